@@ -1,0 +1,44 @@
+//! Choices shared by both models: the flow regime and the right-hand boundary.
+
+use serde::Serialize;
+
+/// How rolling grains meet the surface (paper sections II and IV.B).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Regime {
+    /// Every rolling grain touches the surface.
+    Thin,
+    /// Percolation: small rolling grains sink to the bottom of the flow and screen the
+    /// large ones from the surface while more than `epsilon` of them roll.
+    Thick,
+}
+
+/// What stands at the downhill end of the system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Boundary {
+    /// A silo wall: every rolling grain that reaches it is captured there.
+    Wall,
+    /// A free edge: rolling grains that pass the last column leave as outflow.
+    Open,
+}
+
+impl Regime {
+    /// The configuration spelling, `"thin"` or `"thick"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Thin => "thin",
+            Regime::Thick => "thick",
+        }
+    }
+}
+
+impl Boundary {
+    /// The configuration spelling, `"wall"` or `"open"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Boundary::Wall => "wall",
+            Boundary::Open => "open",
+        }
+    }
+}

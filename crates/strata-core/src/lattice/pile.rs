@@ -1,0 +1,174 @@
+//! Compact storage of the static pile: one run-length encoded stack per column.
+//!
+//! Piles are layered, so a column is a short list of runs `(species, length)` rather than
+//! one byte per grain. Grains are only ever added on top in the lattice model, which makes
+//! the runs an append-only list.
+
+use super::Cell;
+
+/// Bits of a run word that hold its length; the two bits above hold the cell code.
+const LEN_BITS: u32 = 30;
+const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
+
+/// The static grains of every column, bottom to top, run-length encoded.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pile {
+    /// `runs[i]`: the runs of column `i`, bottom first; each word is `code << 30 | length`.
+    runs: Vec<Vec<u32>>,
+    heights: Vec<u32>,
+    /// Code of the top cell of every column (`Empty` for a bare floor).
+    tops: Vec<u8>,
+}
+
+impl Pile {
+    /// `columns` columns, each holding `substrate` grains of substrate.
+    pub fn new(columns: usize, substrate: u32) -> Self {
+        let mut pile = Pile {
+            runs: vec![Vec::new(); columns],
+            heights: vec![0; columns],
+            tops: vec![Cell::Empty as u8; columns],
+        };
+        for i in 0..columns {
+            pile.push(i, Cell::Substrate, substrate);
+        }
+        pile
+    }
+
+    /// Number of columns.
+    pub fn columns(&self) -> usize {
+        self.runs.len()
+    }
+
+    /// Height of every column (static grains, substrate included).
+    pub fn heights(&self) -> &[u32] {
+        &self.heights
+    }
+
+    /// The top cell of column `i` (`Cell::Empty` for a bare floor).
+    #[inline]
+    pub fn top(&self, i: usize) -> Cell {
+        Cell::from_code(self.tops[i])
+    }
+
+    /// Height of the tallest column.
+    pub fn max_height(&self) -> u32 {
+        self.heights.iter().copied().max().unwrap_or(0)
+    }
+
+    /// Stacks `count` grains of `cell` on column `i`.
+    #[inline]
+    pub fn push(&mut self, i: usize, cell: Cell, count: u32) {
+        if count == 0 {
+            return;
+        }
+        self.heights[i] += count;
+        self.tops[i] = cell as u8;
+        let code = cell as u32;
+        let runs = &mut self.runs[i];
+        let mut left = count;
+        if let Some(last) = runs.last_mut() {
+            if *last >> LEN_BITS == code {
+                let room = LEN_MASK - (*last & LEN_MASK);
+                let add = room.min(left);
+                *last += add;
+                left -= add;
+            }
+        }
+        while left > 0 {
+            let len = left.min(LEN_MASK);
+            runs.push(code << LEN_BITS | len);
+            left -= len;
+        }
+    }
+
+    /// The runs of column `i`, bottom first, as `(cell, length)`.
+    pub fn column_runs(&self, i: usize) -> impl Iterator<Item = (Cell, u32)> + '_ {
+        self.runs[i]
+            .iter()
+            .map(|&w| (Cell::from_code((w >> LEN_BITS) as u8), w & LEN_MASK))
+    }
+
+    /// Cell code at height `z` (0 = bottom) of column `i`; `Cell::Empty` above the top.
+    pub fn cell(&self, i: usize, z: u32) -> Cell {
+        let mut base = 0;
+        for (cell, len) in self.column_runs(i) {
+            if z < base + len {
+                return cell;
+            }
+            base += len;
+        }
+        Cell::Empty
+    }
+
+    /// Number of grains of each code in the whole pile, indexed by `Cell as usize`.
+    pub fn census(&self) -> [u64; 4] {
+        let mut n = [0u64; 4];
+        for i in 0..self.columns() {
+            for (cell, len) in self.column_runs(i) {
+                n[cell as usize] += u64::from(len);
+            }
+        }
+        n
+    }
+
+    /// Total number of runs: the storage the pile takes, in 4-byte words.
+    pub fn run_count(&self) -> usize {
+        self.runs.iter().map(Vec::len).sum()
+    }
+
+    /// Streams the pile as a raster, bottom row first, in bands of at most `band` rows.
+    ///
+    /// `emit` receives row-major bytes (`rows * columns`, codes of [`Cell`]), so a pile of
+    /// any height is written with memory for one band only.
+    pub fn for_each_band<E>(
+        &self,
+        band: usize,
+        mut emit: impl FnMut(&[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let width = self.columns();
+        let height = self.max_height() as usize;
+        let band = band.max(1);
+        let mut buf = vec![0u8; band.min(height.max(1)) * width];
+        // Per column: index of the first run not yet wholly written, and its bottom height.
+        let mut cursor = vec![(0usize, 0usize); width];
+        let mut lo = 0;
+        while lo < height {
+            let hi = (lo + band).min(height);
+            let rows = hi - lo;
+            let buf = &mut buf[..rows * width];
+            buf.fill(Cell::Empty as u8);
+            for (i, (run, base)) in cursor.iter_mut().enumerate() {
+                let runs = &self.runs[i];
+                while *run < runs.len() {
+                    let w = runs[*run];
+                    let (code, len) = ((w >> LEN_BITS) as u8, (w & LEN_MASK) as usize);
+                    let (a, b) = ((*base).max(lo), (*base + len).min(hi));
+                    for z in a..b {
+                        buf[(z - lo) * width + i] = code;
+                    }
+                    if *base + len > hi {
+                        break;
+                    }
+                    *base += len;
+                    *run += 1;
+                }
+            }
+            emit(buf)?;
+            lo = hi;
+        }
+        Ok(())
+    }
+
+    /// The whole pile as a row-major raster `[max_height, columns]`, row 0 the bottom.
+    pub fn to_raster(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.max_height() as usize * self.columns());
+        let collected = self.for_each_band(1024, |rows| {
+            out.extend_from_slice(rows);
+            Ok::<(), std::convert::Infallible>(())
+        });
+        match collected {
+            Ok(()) => out,
+            Err(never) => match never {},
+        }
+    }
+}
