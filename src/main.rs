@@ -1,1 +1,108 @@
-fn main(){}
+//! `strata`: the command line of the strata toolkit. The models live in `strata-core`;
+//! this binary reads arguments, draws pictures, shows progress and writes output folders.
+
+mod cli;
+mod output;
+mod progress;
+mod render;
+mod run;
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::Parser;
+use strata_core::config::RunConfig;
+
+use cli::{Args, Command, RunSettings};
+
+/// The demo: the paper's Fig. 3a with its dynamics (Fig. 4) and Fig. 3b, from the files in
+/// `examples/`, built in so that the demo needs no file.
+const DEMO: [(&str, &str); 2] = [
+    ("fig3a", include_str!("../examples/fig3a.toml")),
+    ("fig3b", include_str!("../examples/fig3b.toml")),
+];
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let command: Vec<String> = std::env::args().collect();
+    match dispatch(args, &command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("strata: error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn dispatch(args: Args, command: &[String]) -> Result<()> {
+    match args.command {
+        None => demo(Path::new("runs/demo"), false, command),
+        Some(Command::Demo { out, force }) => demo(&out, force, command),
+        Some(Command::Run {
+            config,
+            out,
+            force,
+            overrides,
+        }) => {
+            let settings = RunSettings::new(&config, out, force, &overrides)?;
+            let label = config
+                .file_stem()
+                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+            let finished = run::run(&settings, &label, command)?;
+            report(&label, &finished);
+            Ok(())
+        }
+        Some(Command::Check { config, overrides }) => {
+            let checked = RunConfig::load(&config, &overrides, cli::memory_budget())?;
+            for warning in &checked.warnings {
+                eprintln!("strata: warning: {}: {warning}", config.display());
+            }
+            println!("{}: valid; resolved configuration:", config.display());
+            print!("{}", checked.to_toml_string());
+            Ok(())
+        }
+    }
+}
+
+/// Runs the demo's configurations side by side, one output folder each under `out`.
+fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
+    let settings = DEMO
+        .iter()
+        .map(|(name, text)| {
+            let config = RunConfig::parse(
+                &format!("examples/{name}.toml"),
+                text,
+                &[],
+                cli::memory_budget(),
+            )?;
+            Ok(RunSettings {
+                config,
+                config_file: format!("examples/{name}.toml").into(),
+                out: out.join(name),
+                force,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let results: Vec<Result<run::Finished>> = {
+        use rayon::prelude::*;
+        settings
+            .par_iter()
+            .zip(DEMO.par_iter())
+            .map(|(s, (name, _))| run::run(s, name, command))
+            .collect()
+    };
+    for ((name, _), result) in DEMO.iter().zip(results) {
+        report(name, &result?);
+    }
+    Ok(())
+}
+
+fn report(label: &str, finished: &run::Finished) {
+    println!(
+        "{label}: {} -> {}/ ({})",
+        finished.headline,
+        finished.folder.display(),
+        finished.files.join(", ")
+    );
+}

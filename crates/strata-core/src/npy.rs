@@ -1,0 +1,112 @@
+//! The NumPy `.npy` format (version 1.0), written and read for the array types the models
+//! export (C order): `uint8` piles.
+
+use std::io::{self, Read};
+
+/// Element types of the arrays this crate exports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dtype {
+    U8,
+}
+
+impl Dtype {
+    fn descr(self) -> &'static str {
+        match self {
+            Dtype::U8 => "|u1",
+        }
+    }
+}
+
+const MAGIC: &[u8] = b"\x93NUMPY";
+
+/// The header of an array of `dtype` and `shape`, padded so the data starts at a multiple
+/// of 64 bytes, as NumPy writes it.
+pub fn header(dtype: Dtype, shape: &[usize]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(usize::to_string).collect();
+    let shape = match dims.len() {
+        1 => format!("({},)", dims[0]),
+        _ => format!("({})", dims.join(", ")),
+    };
+    let mut dict = format!(
+        "{{'descr': '{}', 'fortran_order': False, 'shape': {shape}, }}",
+        dtype.descr()
+    );
+    let unpadded = MAGIC.len() + 2 + 2 + dict.len() + 1;
+    dict.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
+    dict.push('\n');
+    let mut out = Vec::with_capacity(dict.len() + 10);
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&[1, 0]);
+    out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    out.extend_from_slice(dict.as_bytes());
+    out
+}
+
+/// An array read back from a `.npy` file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Array {
+    pub dtype: Dtype,
+    pub shape: Vec<usize>,
+    /// The raw little-endian data, C order.
+    pub data: Vec<u8>,
+}
+
+fn invalid(message: String) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, message)
+}
+
+/// Reads a C-order array of a supported dtype, written by NumPy or by this module.
+pub fn read(input: &mut impl Read) -> io::Result<Array> {
+    let mut preamble = [0u8; 10];
+    input.read_exact(&mut preamble)?;
+    if &preamble[..6] != MAGIC {
+        return Err(invalid("not a .npy file (bad magic)".into()));
+    }
+    let header_len = match preamble[6] {
+        1 => usize::from(u16::from_le_bytes([preamble[8], preamble[9]])),
+        2 | 3 => {
+            let mut more = [0u8; 2];
+            input.read_exact(&mut more)?;
+            u32::from_le_bytes([preamble[8], preamble[9], more[0], more[1]]) as usize
+        }
+        v => return Err(invalid(format!("unsupported .npy version {v}"))),
+    };
+    let mut dict = vec![0u8; header_len];
+    input.read_exact(&mut dict)?;
+    let dict = String::from_utf8_lossy(&dict);
+    let field = |name: &str| -> io::Result<String> {
+        let key = format!("'{name}':");
+        let start = dict
+            .find(&key)
+            .ok_or_else(|| invalid(format!("header has no {name}")))?
+            + key.len();
+        Ok(dict[start..].trim_start().to_string())
+    };
+    let descr = field("descr")?;
+    let dtype = if descr.starts_with("'|u1'") || descr.starts_with("'u1'") {
+        Dtype::U8
+    } else {
+        return Err(invalid(format!("unsupported dtype {descr}")));
+    };
+    if field("fortran_order")?.starts_with("True") {
+        return Err(invalid("Fortran-order arrays are not supported".into()));
+    }
+    let shape = field("shape")?;
+    let inner = shape
+        .strip_prefix('(')
+        .and_then(|s| s.split(')').next())
+        .ok_or_else(|| invalid("bad shape in header".into()))?;
+    let shape = inner
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<usize>()
+                .map_err(|_| invalid(format!("bad dimension {s}")))
+        })
+        .collect::<io::Result<Vec<usize>>>()?;
+    let size = shape.iter().product::<usize>();
+    let mut data = vec![0u8; size];
+    input.read_exact(&mut data)?;
+    Ok(Array { dtype, shape, data })
+}

@@ -12,6 +12,8 @@
 pub mod pile;
 pub mod plain;
 
+use std::ops::ControlFlow;
+
 use serde::Serialize;
 
 use crate::flow::{Boundary, Regime};
@@ -130,6 +132,8 @@ pub struct LatticeStop {
 pub enum StopReason {
     MaxHeight,
     Steps,
+    /// The observer asked to stop.
+    Stopped,
 }
 
 /// Grain counts per species (`[small, large]`), the invariant `poured = static + rolling +
@@ -144,13 +148,16 @@ pub struct Census {
 
 /// Something that looks at the lattice after every step: progress, frames, measurements.
 pub trait Observer {
-    fn after_step(&mut self, lattice: &Lattice);
+    /// Called after each step; `Break` ends the run.
+    fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()>;
 }
 
 /// An observer that does nothing.
 impl Observer for () {
     #[inline]
-    fn after_step(&mut self, _: &Lattice) {}
+    fn after_step(&mut self, _: &Lattice) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
 }
 
 /// How one packet meets the surface of its column (`MODEL.md` section 1, step 2).
@@ -376,7 +383,9 @@ impl Lattice {
                 return reason;
             }
             self.step();
-            observer.after_step(self);
+            if observer.after_step(self).is_break() {
+                return StopReason::Stopped;
+            }
         }
     }
 

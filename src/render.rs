@@ -1,0 +1,743 @@
+//! Pictures of the pile: PNG stills and GIF animations.
+//!
+//! [`render_pile`] works from the pile's runs, not from a raster: each column's runs are
+//! accumulated into the output rows they overlap (a box filter, exact areas), and the
+//! columns are then resampled horizontally with fractional weights. A pile of millions of
+//! cells therefore costs about one pass over its runs plus one over the output pixels.
+
+use std::borrow::Cow;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use strata_core::lattice::{Cell, Pile};
+
+/// Colour of an empty cell (and of the canvas above the pile).
+pub const EMPTY_COLOUR: [u8; 3] = [255, 255, 255];
+/// Colour of a static small grain.
+pub const SMALL_COLOUR: [u8; 3] = [160, 160, 160];
+/// Colour of a static large grain.
+pub const LARGE_COLOUR: [u8; 3] = [0, 0, 0];
+/// Colour of the substrate.
+pub const SUBSTRATE_COLOUR: [u8; 3] = [140, 90, 40];
+/// Colour of rolling small grains.
+pub const ROLLING_SMALL_COLOUR: [u8; 3] = [40, 110, 230];
+/// Colour of rolling large grains.
+pub const ROLLING_LARGE_COLOUR: [u8; 3] = [215, 30, 30];
+
+/// The colour a static cell is drawn in.
+pub fn cell_colour(cell: Cell) -> [u8; 3] {
+    match cell {
+        Cell::Empty => EMPTY_COLOUR,
+        Cell::Small => SMALL_COLOUR,
+        Cell::Large => LARGE_COLOUR,
+        Cell::Substrate => SUBSTRATE_COLOUR,
+    }
+}
+
+/// Picture settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PictureOptions {
+    /// Width of one column in units of the height of one row (horizontal stretch), > 0. A
+    /// lattice pile has slopes of 2 to 7 rows per column; stretching by ~8 makes it look
+    /// like the experiment's pile.
+    pub stretch: f64,
+    /// Longest side of the picture in pixels, at most (larger piles are downsampled).
+    pub max_pixels: u32,
+    /// Smallest long side: small piles are scaled up to at least this (so a 50-column pile
+    /// is legible).
+    pub min_pixels: u32,
+}
+
+/// An RGB picture, row 0 at the top.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// `width * height` pixels, row-major, 3 bytes (R, G, B) each.
+    pub rgb: Vec<u8>,
+}
+
+type Rgb = [f32; 3];
+
+fn to_f32(c: [u8; 3]) -> Rgb {
+    [f32::from(c[0]), f32::from(c[1]), f32::from(c[2])]
+}
+
+/// Adds `colour` over the pixel interval `[u0, u1)` (pixel units, `0 <= u0 < u1`) of a
+/// column profile, each pixel weighted by the fraction of it the interval covers. Pixels
+/// wholly inside the interval are assigned: the intervals of one column never overlap.
+#[inline(always)]
+fn add_span(profile: &mut [Rgb], u0: f64, u1: f64, colour: Rgb) {
+    let h = profile.len();
+    let y0 = u0 as usize; // floor: u0 >= 0
+    if y0 >= h {
+        return;
+    }
+    let y1 = (u1.ceil() as usize).min(h);
+    if y1 <= y0 + 1 {
+        let w = (u1.min(h as f64) - u0) as f32;
+        let p = &mut profile[y0];
+        p[0] += w * colour[0];
+        p[1] += w * colour[1];
+        p[2] += w * colour[2];
+        return;
+    }
+    let w = ((y0 + 1) as f64 - u0) as f32;
+    let p = &mut profile[y0];
+    p[0] += w * colour[0];
+    p[1] += w * colour[1];
+    p[2] += w * colour[2];
+    profile[y0 + 1..y1 - 1].fill(colour);
+    let w = (u1.min(h as f64) - (y1 - 1) as f64) as f32;
+    let p = &mut profile[y1 - 1];
+    p[0] += w * colour[0];
+    p[1] += w * colour[1];
+    p[2] += w * colour[2];
+}
+
+/// The vertical profile of column `i`: `profile[y]` is the mean colour of output row `y`
+/// (row 0 at the top) over this column, the canvas holding `rows` rows and each row being
+/// `ky` output pixels tall.
+fn column_profile(
+    pile: &Pile,
+    i: usize,
+    rolling: Option<[u32; 2]>,
+    rows: u64,
+    ky: f64,
+    profile: &mut [Rgb],
+) {
+    profile.fill([0.0; 3]);
+    // Cells `z0..z1` (height 0 at the bottom), clipped to the canvas.
+    let mut span = |z0: u64, z1: u64, colour: Rgb| {
+        let z1 = z1.min(rows);
+        if z0 < z1 {
+            add_span(
+                profile,
+                (rows - z1) as f64 * ky,
+                (rows - z0) as f64 * ky,
+                colour,
+            );
+        }
+    };
+    let colours = [
+        to_f32(cell_colour(Cell::Empty)),
+        to_f32(cell_colour(Cell::Small)),
+        to_f32(cell_colour(Cell::Large)),
+        to_f32(cell_colour(Cell::Substrate)),
+    ];
+    let mut z = 0u64;
+    for (cell, len) in pile.column_runs(i) {
+        if z >= rows {
+            return;
+        }
+        let top = z + u64::from(len);
+        span(z, top, colours[cell as usize]);
+        z = top;
+    }
+    if let Some([small, large]) = rolling {
+        let top = z + u64::from(small);
+        span(z, top, to_f32(ROLLING_SMALL_COLOUR));
+        z = top;
+        let top = z + u64::from(large);
+        span(z, top, to_f32(ROLLING_LARGE_COLOUR));
+        z = top;
+    }
+    span(z, rows, to_f32(EMPTY_COLOUR));
+}
+
+/// Output size `(width, height)` of a logical picture `w0 x h0` under `opts`.
+fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
+    let long = w0.max(h0);
+    let scale = if long > f64::from(opts.max_pixels) {
+        f64::from(opts.max_pixels) / long
+    } else if long < f64::from(opts.min_pixels) && long > 0.0 {
+        f64::from(opts.min_pixels) / long
+    } else {
+        1.0
+    };
+    let side = |v: f64| (v * scale).round().clamp(1.0, f64::from(u32::MAX)) as u32;
+    (side(w0), side(h0))
+}
+
+/// Draws a pile: large grains black, small grey, substrate brown, empty white. With
+/// `rolling`, each column's rolling small grains are drawn (in their own colour, e.g. a
+/// blue) stacked on top of the column's surface and its rolling large grains (another
+/// colour, e.g. red) on top of those, so the stream and the kink where it stops are
+/// visible. `canvas_rows`: if Some(n), the picture covers rows 0..n (taller content is
+/// clipped at the top, shorter leaves white space), so that all frames of an animation
+/// share one size; if None, it covers up to the tallest column (including rolling grains
+/// when drawn).
+///
+/// Geometry: the logical picture is `columns * stretch` wide and `rows` tall; one factor
+/// scales both axes so that the long side is at most `max_pixels` and at least
+/// `min_pixels`. Each pixel is the area-weighted mean colour of the cells it overlaps.
+///
+/// Panics if `opts.stretch` is not a positive finite number.
+pub fn render_pile(
+    pile: &Pile,
+    rolling: Option<&[[u32; 2]]>,
+    canvas_rows: Option<u32>,
+    opts: &PictureOptions,
+) -> Image {
+    assert!(
+        opts.stretch.is_finite() && opts.stretch > 0.0,
+        "picture stretch must be positive, not {}",
+        opts.stretch
+    );
+    let columns = pile.columns();
+    let packet = |i: usize| rolling.map(|r| r.get(i).copied().unwrap_or([0, 0]));
+    let rows = match canvas_rows {
+        Some(n) => u64::from(n),
+        None => (0..columns)
+            .map(|i| {
+                let [small, large] = packet(i).unwrap_or([0, 0]);
+                u64::from(pile.heights()[i]) + u64::from(small) + u64::from(large)
+            })
+            .max()
+            .unwrap_or(0),
+    }
+    .max(1);
+    let (width, height) = picture_size(columns as f64 * opts.stretch, rows as f64, opts);
+    let (w, h) = (width as usize, height as usize);
+    let mut rgb = vec![0u8; w * h * 3];
+    if columns == 0 {
+        rgb.fill(255);
+        return Image { width, height, rgb };
+    }
+
+    // Pixels per row and per column.
+    let ky = h as f64 / rows as f64;
+    let kx = w as f64 / columns as f64;
+    let mut profile = vec![[0.0f32; 3]; h];
+    let mut profile_of = usize::MAX; // the column `profile` holds
+    let mut acc = vec![[0.0f32; 3]; h];
+    let mut first = 0; // first column that can overlap the current output column
+    for x in 0..w {
+        let (left, right) = (x as f64, (x + 1) as f64);
+        while first + 1 < columns && ((first + 1) as f64 * kx) <= left {
+            first += 1;
+        }
+        let mut terms = 0;
+        let mut i = first;
+        while i < columns && (i as f64 * kx) < right {
+            let weight = (right.min((i + 1) as f64 * kx) - left.max(i as f64 * kx)) as f32;
+            if weight > 0.0 {
+                if profile_of != i {
+                    column_profile(pile, i, packet(i), rows, ky, &mut profile);
+                    profile_of = i;
+                }
+                if terms == 0 {
+                    for (a, p) in acc.iter_mut().zip(&profile) {
+                        *a = [weight * p[0], weight * p[1], weight * p[2]];
+                    }
+                } else {
+                    for (a, p) in acc.iter_mut().zip(&profile) {
+                        a[0] += weight * p[0];
+                        a[1] += weight * p[1];
+                        a[2] += weight * p[2];
+                    }
+                }
+                terms += 1;
+            }
+            i += 1;
+        }
+        if terms == 0 {
+            acc.fill(to_f32(EMPTY_COLOUR));
+        }
+        // `as u8` saturates, so this rounds and clamps.
+        for (y, a) in acc.iter().enumerate() {
+            let o = (y * w + x) * 3;
+            rgb[o] = (a[0] + 0.5) as u8;
+            rgb[o + 1] = (a[1] + 0.5) as u8;
+            rgb[o + 2] = (a[2] + 0.5) as u8;
+        }
+    }
+    Image { width, height, rgb }
+}
+
+/// An `io::Error` of `kind` whose message names `path`.
+fn path_error(path: &Path, kind: io::ErrorKind, what: impl std::fmt::Display) -> io::Error {
+    io::Error::new(kind, format!("{}: {what}", path.display()))
+}
+
+fn with_path(path: &Path, e: io::Error) -> io::Error {
+    path_error(path, e.kind(), e)
+}
+
+/// Checks that `image` holds `width * height` RGB pixels.
+fn check_image(path: &Path, image: &Image) -> io::Result<()> {
+    let expected = (image.width as usize)
+        .checked_mul(image.height as usize)
+        .and_then(|n| n.checked_mul(3));
+    if image.width == 0 || image.height == 0 || expected != Some(image.rgb.len()) {
+        return Err(path_error(
+            path,
+            io::ErrorKind::InvalidInput,
+            format_args!(
+                "image of {} x {} pixels has {} bytes of RGB",
+                image.width,
+                image.height,
+                image.rgb.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Writes an RGB PNG (8-bit, fast compression) atomically enough: to `path` directly;
+/// errors as io::Error with the path in the message.
+pub fn write_png(path: &Path, image: &Image) -> io::Result<()> {
+    check_image(path, image)?;
+    let file = File::create(path).map_err(|e| with_path(path, e))?;
+    let mut encoder = png::Encoder::new(BufWriter::new(file), image.width, image.height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    let png_error = |e: png::EncodingError| with_path(path, e.into());
+    let mut writer = encoder.write_header().map_err(png_error)?;
+    writer.write_image_data(&image.rgb).map_err(png_error)?;
+    writer.finish().map_err(png_error)?;
+    Ok(())
+}
+
+/// Levels of each channel in the palette's colour cube.
+const CUBE_LEVELS: [u8; 5] = [0, 64, 128, 191, 255];
+const CUBE_SIDE: usize = CUBE_LEVELS.len();
+/// The pure colours, first in the palette so that they map exactly to themselves.
+const PURE_COLOURS: [[u8; 3]; 6] = [
+    EMPTY_COLOUR,
+    SMALL_COLOUR,
+    LARGE_COLOUR,
+    SUBSTRATE_COLOUR,
+    ROLLING_SMALL_COLOUR,
+    ROLLING_LARGE_COLOUR,
+];
+/// Palette index of the first cube entry and of the first grey-ramp entry.
+const CUBE_START: usize = PURE_COLOURS.len();
+const RAMP_START: usize = CUBE_START + CUBE_SIDE * CUBE_SIDE * CUBE_SIDE;
+/// Levels of the grey ramp: `k * 255 / (RAMP_LEN + 1)` for `k = 1..=RAMP_LEN`.
+const RAMP_LEN: usize = 256 - RAMP_START;
+
+/// The fixed palette of every GIF and an O(1) map from RGB to its nearest entry.
+///
+/// Layout: the six pure colours, a 5x5x5 colour cube, and a ramp of 125 greys between
+/// black and white (grey-black-white mixes are the common mixed shades of a pile).
+struct Palette {
+    colours: [[u8; 3]; 256],
+    /// Nearest grey entry of the palette to each grey level (pure entries win ties).
+    grey: [u8; 256],
+    /// Nearest cube level to each channel value.
+    cube: [u8; 256],
+}
+
+impl Palette {
+    fn new() -> Self {
+        let mut colours = [[0u8; 3]; 256];
+        colours[..CUBE_START].copy_from_slice(&PURE_COLOURS);
+        for r in 0..CUBE_SIDE {
+            for g in 0..CUBE_SIDE {
+                for b in 0..CUBE_SIDE {
+                    colours[CUBE_START + (r * CUBE_SIDE + g) * CUBE_SIDE + b] =
+                        [CUBE_LEVELS[r], CUBE_LEVELS[g], CUBE_LEVELS[b]];
+                }
+            }
+        }
+        for k in 0..RAMP_LEN {
+            let v = ((k + 1) as f64 * 255.0 / (RAMP_LEN + 1) as f64).round();
+            colours[RAMP_START + k] = [v as u8; 3];
+        }
+        let nearest = |v: u8, candidates: &mut dyn Iterator<Item = (usize, u8)>| {
+            let mut best = (u8::MAX, 0);
+            for (index, level) in candidates {
+                let d = v.abs_diff(level);
+                if d < best.0 {
+                    best = (d, index);
+                }
+            }
+            best.1 as u8
+        };
+        let mut grey = [0u8; 256];
+        let mut cube = [0u8; 256];
+        for v in 0..=255u8 {
+            grey[usize::from(v)] = nearest(
+                v,
+                &mut colours
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c[0] == c[1] && c[1] == c[2])
+                    .map(|(i, c)| (i, c[0])),
+            );
+            cube[usize::from(v)] = nearest(v, &mut CUBE_LEVELS.iter().copied().enumerate());
+        }
+        Palette {
+            colours,
+            grey,
+            cube,
+        }
+    }
+
+    /// The palette as GIF wants it: `[r, g, b, r, g, b, ...]`.
+    fn bytes(&self) -> Vec<u8> {
+        self.colours.iter().flatten().copied().collect()
+    }
+
+    /// Index of the entry nearest to `c`: exact for the pure colours, the nearer of the
+    /// nearest grey and the nearest cube entry otherwise.
+    #[inline]
+    fn index(&self, c: [u8; 3]) -> u8 {
+        if c[0] == c[1] && c[1] == c[2] {
+            return self.grey[usize::from(c[0])];
+        }
+        if let Some(k) = PURE_COLOURS.iter().position(|&p| p == c) {
+            return k as u8;
+        }
+        let distance = |e: u8| {
+            let p = self.colours[usize::from(e)];
+            (0..3)
+                .map(|k| {
+                    let d = i32::from(c[k]) - i32::from(p[k]);
+                    d * d
+                })
+                .sum::<i32>()
+        };
+        let [r, g, b] = c.map(|v| usize::from(self.cube[usize::from(v)]));
+        let in_cube = (CUBE_START + (r * CUBE_SIDE + g) * CUBE_SIDE + b) as u8;
+        let mean = (u32::from(c[0]) + u32::from(c[1]) + u32::from(c[2]) + 1) / 3;
+        let in_ramp = self.grey[mean as usize];
+        if distance(in_ramp) < distance(in_cube) {
+            in_ramp
+        } else {
+            in_cube
+        }
+    }
+}
+
+/// An animated GIF written frame by frame as the run goes (frames must all be the same
+/// size, the size of the first frame).
+pub struct GifWriter {
+    encoder: gif::Encoder<BufWriter<File>>,
+    path: PathBuf,
+    width: u16,
+    height: u16,
+    delay_centis: u16,
+    palette: Palette,
+    /// Palette indices of the frame being written.
+    indices: Vec<u8>,
+}
+
+impl GifWriter {
+    fn gif_error(&self, e: gif::EncodingError) -> io::Error {
+        match e {
+            gif::EncodingError::Io(e) => with_path(&self.path, e),
+            e => path_error(&self.path, io::ErrorKind::InvalidData, e),
+        }
+    }
+
+    /// Creates the file and writes the header: a `width x height` GIF whose frames show
+    /// for `delay_centis` hundredths of a second each and which loops forever.
+    pub fn create(path: &Path, width: u32, height: u32, delay_centis: u16) -> io::Result<Self> {
+        let side = |v: u32| u16::try_from(v).ok().filter(|&v| v > 0);
+        let (Some(w), Some(h)) = (side(width), side(height)) else {
+            return Err(path_error(
+                path,
+                io::ErrorKind::InvalidInput,
+                format_args!("a GIF is 1 to 65535 pixels a side, not {width} x {height}"),
+            ));
+        };
+        let file = File::create(path).map_err(|e| with_path(path, e))?;
+        let palette = Palette::new();
+        let mut writer = GifWriter {
+            encoder: match gif::Encoder::new(BufWriter::new(file), w, h, &palette.bytes()) {
+                Ok(encoder) => encoder,
+                Err(gif::EncodingError::Io(e)) => return Err(with_path(path, e)),
+                Err(e) => return Err(path_error(path, io::ErrorKind::InvalidData, e)),
+            },
+            path: path.to_path_buf(),
+            width: w,
+            height: h,
+            delay_centis,
+            palette,
+            indices: Vec::with_capacity(usize::from(w) * usize::from(h)),
+        };
+        if let Err(e) = writer.encoder.set_repeat(gif::Repeat::Infinite) {
+            return Err(writer.gif_error(e));
+        }
+        Ok(writer)
+    }
+
+    /// Appends a frame; it must have the size the GIF was created with.
+    pub fn add_frame(&mut self, image: &Image) -> io::Result<()> {
+        check_image(&self.path, image)?;
+        if (image.width, image.height) != (u32::from(self.width), u32::from(self.height)) {
+            return Err(path_error(
+                &self.path,
+                io::ErrorKind::InvalidInput,
+                format_args!(
+                    "frame of {} x {} pixels in a GIF of {} x {}",
+                    image.width, image.height, self.width, self.height
+                ),
+            ));
+        }
+        self.indices.clear();
+        let mut last = ([0u8; 3], self.palette.index([0; 3]));
+        for p in image.rgb.chunks_exact(3) {
+            let c = [p[0], p[1], p[2]];
+            if c != last.0 {
+                last = (c, self.palette.index(c));
+            }
+            self.indices.push(last.1);
+        }
+        let frame = gif::Frame {
+            width: self.width,
+            height: self.height,
+            delay: self.delay_centis,
+            buffer: Cow::Borrowed(&self.indices),
+            ..gif::Frame::default()
+        };
+        let written = self.encoder.write_frame(&frame);
+        written.map_err(|e| self.gif_error(e))
+    }
+
+    /// Writes the trailer and flushes the file.
+    pub fn finish(self) -> io::Result<()> {
+        let path = self.path;
+        let mut out = self.encoder.into_inner().map_err(|e| with_path(&path, e))?;
+        out.flush().map_err(|e| with_path(&path, e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pixel(image: &Image, x: u32, y: u32) -> [u8; 3] {
+        let o = ((y * image.width + x) * 3) as usize;
+        [image.rgb[o], image.rgb[o + 1], image.rgb[o + 2]]
+    }
+
+    /// No scaling at all: one pixel per cell.
+    fn unscaled() -> PictureOptions {
+        PictureOptions {
+            stretch: 1.0,
+            max_pixels: 10_000,
+            min_pixels: 1,
+        }
+    }
+
+    fn temp_path(name: &str) -> PathBuf {
+        use std::sync::atomic::{AtomicU32, Ordering};
+        static NEXT: AtomicU32 = AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        std::env::temp_dir().join(format!(
+            "strata-render-test-{}-{n}-{name}",
+            std::process::id()
+        ))
+    }
+
+    #[test]
+    fn tiny_pile_has_exact_colours() {
+        // Column 0: substrate, 2 small, 1 large; column 1: substrate, 1 small; column 2: bare.
+        let mut pile = Pile::new(3, 1);
+        pile.push(0, Cell::Small, 2);
+        pile.push(0, Cell::Large, 1);
+        pile.push(1, Cell::Small, 1);
+        let image = render_pile(&pile, None, None, &unscaled());
+        assert_eq!((image.width, image.height), (3, 4));
+        assert_eq!(image.rgb.len(), 3 * 4 * 3);
+        // Row 0 is the top (height 3).
+        let expect = [
+            [LARGE_COLOUR, EMPTY_COLOUR, EMPTY_COLOUR],
+            [SMALL_COLOUR, EMPTY_COLOUR, EMPTY_COLOUR],
+            [SMALL_COLOUR, SMALL_COLOUR, EMPTY_COLOUR],
+            [SUBSTRATE_COLOUR, SUBSTRATE_COLOUR, SUBSTRATE_COLOUR],
+        ];
+        for (y, row) in expect.iter().enumerate() {
+            for (x, &c) in row.iter().enumerate() {
+                assert_eq!(pixel(&image, x as u32, y as u32), c, "pixel ({x}, {y})");
+            }
+        }
+
+        // A fixed canvas: taller leaves white on top, shorter clips the top.
+        let tall = render_pile(&pile, None, Some(6), &unscaled());
+        assert_eq!((tall.width, tall.height), (3, 6));
+        assert_eq!(pixel(&tall, 0, 0), EMPTY_COLOUR);
+        assert_eq!(pixel(&tall, 0, 1), EMPTY_COLOUR);
+        assert_eq!(pixel(&tall, 0, 2), LARGE_COLOUR);
+        assert_eq!(pixel(&tall, 2, 5), SUBSTRATE_COLOUR);
+        let short = render_pile(&pile, None, Some(2), &unscaled());
+        assert_eq!((short.width, short.height), (3, 2));
+        assert_eq!(pixel(&short, 0, 0), SMALL_COLOUR);
+        assert_eq!(pixel(&short, 0, 1), SUBSTRATE_COLOUR);
+    }
+
+    #[test]
+    fn upscaled_cells_stay_crisp() {
+        let mut pile = Pile::new(4, 1);
+        pile.push(0, Cell::Large, 3);
+        pile.push(1, Cell::Small, 2);
+        // Logical 8 x 4 (stretch 2), scaled up to a long side of 40: 5 pixels per row.
+        let opts = PictureOptions {
+            stretch: 2.0,
+            max_pixels: 1000,
+            min_pixels: 40,
+        };
+        let image = render_pile(&pile, None, None, &opts);
+        assert_eq!((image.width, image.height), (40, 20));
+        // Cell centres: column i at x = 10 i + 5, height z at y = 5 (3 - z) + 2.
+        let at = |i: u32, z: u32| pixel(&image, 10 * i + 5, 5 * (3 - z) + 2);
+        assert_eq!(at(0, 0), SUBSTRATE_COLOUR);
+        assert_eq!(at(0, 3), LARGE_COLOUR);
+        assert_eq!(at(1, 2), SMALL_COLOUR);
+        assert_eq!(at(1, 3), EMPTY_COLOUR);
+        assert_eq!(at(3, 1), EMPTY_COLOUR);
+        // Every pixel is a pure colour: cell edges fall on pixel edges.
+        for p in image.rgb.chunks_exact(3) {
+            let c = [p[0], p[1], p[2]];
+            assert!(PURE_COLOURS.contains(&c), "mixed pixel {c:?}");
+        }
+    }
+
+    #[test]
+    fn downsampling_mixes_layers() {
+        // Alternating single layers of large and small grains, 64 rows, 8 columns.
+        let mut pile = Pile::new(8, 0);
+        for i in 0..8 {
+            for _ in 0..32 {
+                pile.push(i, Cell::Large, 1);
+                pile.push(i, Cell::Small, 1);
+            }
+        }
+        let opts = PictureOptions {
+            stretch: 1.0,
+            max_pixels: 16,
+            min_pixels: 1,
+        };
+        let image = render_pile(&pile, None, None, &opts);
+        assert_eq!((image.width, image.height), (2, 16));
+        let mixed = ((f32::from(LARGE_COLOUR[0]) + f32::from(SMALL_COLOUR[0])) / 2.0).round() as u8;
+        for p in image.rgb.chunks_exact(3) {
+            assert_eq!(p, [mixed; 3]);
+        }
+    }
+
+    #[test]
+    fn rolling_grains_sit_on_the_surface() {
+        let mut pile = Pile::new(3, 1);
+        pile.push(0, Cell::Small, 2);
+        let rolling = [[0, 0], [2, 1], [0, 0]];
+        let image = render_pile(&pile, Some(&rolling), None, &unscaled());
+        // Column 0 is 3 tall, column 1 holds 1 + 2 + 1 = 4.
+        assert_eq!((image.width, image.height), (3, 4));
+        assert_eq!(pixel(&image, 1, 3), SUBSTRATE_COLOUR);
+        assert_eq!(pixel(&image, 1, 2), ROLLING_SMALL_COLOUR);
+        assert_eq!(pixel(&image, 1, 1), ROLLING_SMALL_COLOUR);
+        assert_eq!(pixel(&image, 1, 0), ROLLING_LARGE_COLOUR);
+        assert_eq!(pixel(&image, 0, 0), EMPTY_COLOUR);
+        assert_eq!(pixel(&image, 0, 1), SMALL_COLOUR);
+        assert_eq!(pixel(&image, 2, 2), EMPTY_COLOUR);
+        // Without `rolling` the picture is the static pile only.
+        let bare = render_pile(&pile, None, None, &unscaled());
+        assert_eq!(bare.height, 3);
+        assert!(!bare
+            .rgb
+            .chunks_exact(3)
+            .any(|p| p == ROLLING_SMALL_COLOUR || p == ROLLING_LARGE_COLOUR));
+    }
+
+    #[test]
+    fn picture_sizes() {
+        let opts = PictureOptions {
+            stretch: 8.0,
+            max_pixels: 2000,
+            min_pixels: 400,
+        };
+        // 2000 columns x 9000 rows: 16000 x 9000 logical, scaled by 1/8.
+        assert_eq!(picture_size(16000.0, 9000.0, &opts), (2000, 1125));
+        // 50 columns x 30 rows: 400 x 30 logical, already at the minimum.
+        assert_eq!(picture_size(400.0, 30.0, &opts), (400, 30));
+        // 10 columns x 5 rows: 80 x 5, scaled up by 5.
+        assert_eq!(picture_size(80.0, 5.0, &opts), (400, 25));
+        // Very flat: the short side is at least one pixel.
+        assert_eq!(picture_size(16000.0, 1.0, &opts), (2000, 1));
+    }
+
+    #[test]
+    fn palette_is_exact_for_pure_colours() {
+        let palette = Palette::new();
+        let bytes = palette.bytes();
+        assert_eq!(bytes.len(), 768);
+        for c in PURE_COLOURS {
+            let k = usize::from(palette.index(c));
+            assert_eq!(palette.colours[k], c);
+        }
+        // Greys land within a level or two; other colours on a near cube entry.
+        for v in 0..=255u8 {
+            let g = palette.colours[usize::from(palette.index([v; 3]))];
+            assert_eq!(g[0], g[1]);
+            assert!(g[0].abs_diff(v) <= 1, "grey {v} -> {g:?}");
+        }
+        let c = palette.colours[usize::from(palette.index([200, 100, 10]))];
+        assert_eq!(c, [191, 128, 0]);
+    }
+
+    #[test]
+    fn gif_with_three_frames() {
+        let path = temp_path("three.gif");
+        let mut pile = Pile::new(20, 1);
+        let opts = unscaled();
+        let mut gif = GifWriter::create(&path, 20, 10, 5).unwrap();
+        for step in 0..3 {
+            pile.push(step, Cell::Large, 3);
+            let rolling = vec![[1, 1]; 20];
+            let image = render_pile(&pile, Some(&rolling), Some(10), &opts);
+            gif.add_frame(&image).unwrap();
+        }
+        let wrong = render_pile(&pile, None, Some(11), &opts);
+        assert_eq!(
+            gif.add_frame(&wrong).unwrap_err().kind(),
+            io::ErrorKind::InvalidInput
+        );
+        gif.finish().unwrap();
+
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.starts_with(b"GIF89a"));
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut decoder = options.read_info(bytes.as_slice()).unwrap();
+        assert_eq!((decoder.width(), decoder.height()), (20, 10));
+        let mut frames = 0;
+        while let Some(frame) = decoder.read_next_frame().unwrap() {
+            assert_eq!(frame.delay, 5);
+            let last = &frame.buffer[frame.buffer.len() - 4..];
+            assert_eq!(last[..3], SUBSTRATE_COLOUR);
+            frames += 1;
+        }
+        assert_eq!(frames, 3);
+        std::fs::remove_file(&path).unwrap();
+
+        let too_wide = GifWriter::create(&temp_path("wide.gif"), 70_000, 10, 5);
+        assert_eq!(too_wide.err().unwrap().kind(), io::ErrorKind::InvalidInput);
+    }
+
+    #[test]
+    fn png_decodes_back() {
+        let path = temp_path("pile.png");
+        let mut pile = Pile::new(30, 2);
+        pile.push(3, Cell::Small, 7);
+        let image = render_pile(&pile, None, None, &unscaled());
+        write_png(&path, &image).unwrap();
+        let decoder = png::Decoder::new(File::open(&path).unwrap());
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (image.width, image.height));
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        assert_eq!(&buf[..info.buffer_size()], image.rgb.as_slice());
+        std::fs::remove_file(&path).unwrap();
+
+        let missing = temp_path("no-such-dir").join("pile.png");
+        let err = write_png(&missing, &image).unwrap_err();
+        assert!(err.to_string().contains("no-such-dir"), "{err}");
+    }
+}
