@@ -60,91 +60,23 @@ pub struct Image {
 
 type Rgb = [f32; 3];
 
-fn to_f32(c: [u8; 3]) -> Rgb {
-    [f32::from(c[0]), f32::from(c[1]), f32::from(c[2])]
+const fn to_f32(c: [u8; 3]) -> Rgb {
+    [c[0] as f32, c[1] as f32, c[2] as f32]
 }
 
-/// Adds `colour` over the pixel interval `[u0, u1)` (pixel units, `0 <= u0 < u1`) of a
-/// column profile, each pixel weighted by the fraction of it the interval covers. Pixels
-/// wholly inside the interval are assigned: the intervals of one column never overlap.
-#[inline(always)]
-fn add_span(profile: &mut [Rgb], u0: f64, u1: f64, colour: Rgb) {
-    let h = profile.len();
-    let y0 = u0 as usize; // floor: u0 >= 0
-    if y0 >= h {
-        return;
-    }
-    let y1 = (u1.ceil() as usize).min(h);
-    if y1 <= y0 + 1 {
-        let w = (u1.min(h as f64) - u0) as f32;
-        let p = &mut profile[y0];
-        p[0] += w * colour[0];
-        p[1] += w * colour[1];
-        p[2] += w * colour[2];
-        return;
-    }
-    let w = ((y0 + 1) as f64 - u0) as f32;
-    let p = &mut profile[y0];
-    p[0] += w * colour[0];
-    p[1] += w * colour[1];
-    p[2] += w * colour[2];
-    profile[y0 + 1..y1 - 1].fill(colour);
-    let w = (u1.min(h as f64) - (y1 - 1) as f64) as f32;
-    let p = &mut profile[y1 - 1];
-    p[0] += w * colour[0];
-    p[1] += w * colour[1];
-    p[2] += w * colour[2];
-}
+/// Colour codes of the vertical sweep: the [`Cell`] codes, then the two rolling species.
+const ROLLING_SMALL_CODE: u8 = 4;
+const ROLLING_LARGE_CODE: u8 = 5;
 
-/// The vertical profile of column `i`: `profile[y]` is the mean colour of output row `y`
-/// (row 0 at the top) over this column, the canvas holding `rows` rows and each row being
-/// `ky` output pixels tall.
-fn column_profile(
-    pile: &Pile,
-    i: usize,
-    rolling: Option<[u32; 2]>,
-    rows: u64,
-    ky: f64,
-    profile: &mut [Rgb],
-) {
-    profile.fill([0.0; 3]);
-    // Cells `z0..z1` (height 0 at the bottom), clipped to the canvas.
-    let mut span = |z0: u64, z1: u64, colour: Rgb| {
-        let z1 = z1.min(rows);
-        if z0 < z1 {
-            add_span(
-                profile,
-                (rows - z1) as f64 * ky,
-                (rows - z0) as f64 * ky,
-                colour,
-            );
-        }
-    };
-    let colours = [
-        to_f32(cell_colour(Cell::Empty)),
-        to_f32(cell_colour(Cell::Small)),
-        to_f32(cell_colour(Cell::Large)),
-        to_f32(cell_colour(Cell::Substrate)),
-    ];
-    let mut z = 0u64;
-    for (cell, len) in pile.column_runs(i) {
-        if z >= rows {
-            return;
-        }
-        let top = z + u64::from(len);
-        span(z, top, colours[cell as usize]);
-        z = top;
-    }
-    if let Some([small, large]) = rolling {
-        let top = z + u64::from(small);
-        span(z, top, to_f32(ROLLING_SMALL_COLOUR));
-        z = top;
-        let top = z + u64::from(large);
-        span(z, top, to_f32(ROLLING_LARGE_COLOUR));
-        z = top;
-    }
-    span(z, rows, to_f32(EMPTY_COLOUR));
-}
+/// The colours by code, as `f32`.
+const CODE_COLOURS: [Rgb; 6] = [
+    to_f32(EMPTY_COLOUR),
+    to_f32(SMALL_COLOUR),
+    to_f32(LARGE_COLOUR),
+    to_f32(SUBSTRATE_COLOUR),
+    to_f32(ROLLING_SMALL_COLOUR),
+    to_f32(ROLLING_LARGE_COLOUR),
+];
 
 /// Output size `(width, height)` of a logical picture `w0 x h0` under `opts`.
 fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
@@ -158,6 +90,159 @@ fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
     };
     let side = |v: f64| (v * scale).round().clamp(1.0, f64::from(u32::MAX)) as u32;
     (side(w0), side(h0))
+}
+
+/// The vertical profile of column `i` into `out[y * stride]`, `y` the output row (0 at the
+/// top): the mean colour of the column over each of the `height` output rows, the canvas
+/// holding `rows` rows. `rolling` is the column's rolling packet (`[0, 0]` if not drawn).
+///
+/// Heights are measured in units of `1 / height` of a row, so that a row spans `height`
+/// units, an output pixel `rows` units, and every overlap is an integer (and, below 2^24
+/// units, every sum of products exact in `f32`).
+fn column_profile(
+    pile: &Pile,
+    i: usize,
+    [small, large]: [u32; 2],
+    rows: u64,
+    height: usize,
+    out: &mut [Rgb],
+    stride: usize,
+) {
+    let colours = &CODE_COLOURS;
+    let unit = height as u64;
+    let pixel = rows;
+    let norm = 1.0 / pixel as f32;
+    let mut runs = pile
+        .column_runs(i)
+        .map(|(cell, len)| (cell as u8, len))
+        .chain([(ROLLING_SMALL_CODE, small), (ROLLING_LARGE_CODE, large)]);
+    // The run under way: colour and top, in units; `pos` is how far colour is given out.
+    let (mut colour, mut end) = (colours[Cell::Empty as usize], 0u64);
+    let mut pos = 0u64;
+    for j in 0..height {
+        let top = pos + pixel;
+        let value = if end >= top {
+            // One run covers the whole pixel.
+            pos = top;
+            colour
+        } else {
+            let mut acc = [0.0f32; 3];
+            while end < top {
+                let overlap = (end - pos) as i64 as f32;
+                acc[0] += overlap * colour[0];
+                acc[1] += overlap * colour[1];
+                acc[2] += overlap * colour[2];
+                pos = end;
+                (colour, end) = match runs.next() {
+                    Some((code, len)) => (colours[usize::from(code)], pos + u64::from(len) * unit),
+                    None => (colours[Cell::Empty as usize], u64::MAX),
+                };
+            }
+            let overlap = (top - pos) as i64 as f32;
+            pos = top;
+            [
+                (acc[0] + overlap * colour[0]) * norm,
+                (acc[1] + overlap * colour[1]) * norm,
+                (acc[2] + overlap * colour[2]) * norm,
+            ]
+        };
+        out[(height - 1 - j) * stride] = value;
+    }
+}
+
+/// Horizontal resampling: which columns make up each output pixel, with what weights.
+enum Taps {
+    /// At most two columns a pixel: `(first, second, weight of first, weight of second)`.
+    Two(Vec<(u32, u32, f32, f32)>),
+    /// Any number: the taps of pixel `x` are `taps[start[x]..start[x + 1]]`.
+    Many {
+        start: Vec<usize>,
+        taps: Vec<(u32, f32)>,
+    },
+}
+
+impl Taps {
+    /// `width` output pixels over `columns` columns, box filter.
+    fn new(columns: usize, width: usize) -> Self {
+        // Pixel `x` spans `[x * columns, (x + 1) * columns)`, column `i` spans
+        // `[i * width, (i + 1) * width)`: integer units of `1 / (columns * width)`.
+        let (c, w) = (columns as u64, width as u64);
+        let norm = 1.0 / columns as f64;
+        let mut start = Vec::with_capacity(width + 1);
+        let mut taps = Vec::with_capacity(width + columns);
+        for x in 0..w {
+            start.push(taps.len());
+            let (left, right) = (x * c, (x + 1) * c);
+            for i in left / w..right.div_ceil(w).min(c) {
+                let overlap = right.min((i + 1) * w) - left.max(i * w);
+                if overlap > 0 {
+                    taps.push((i as u32, (overlap as f64 * norm) as f32));
+                }
+            }
+        }
+        start.push(taps.len());
+        if start.windows(2).all(|s| s[1] - s[0] <= 2) {
+            let two = start
+                .windows(2)
+                .map(|s| {
+                    let (i, a) = taps[s[0]];
+                    let (j, b) = if s[1] - s[0] == 2 {
+                        taps[s[0] + 1]
+                    } else {
+                        (i, 0.0)
+                    };
+                    (i, j, a, b)
+                })
+                .collect();
+            Taps::Two(two)
+        } else {
+            Taps::Many { start, taps }
+        }
+    }
+
+    /// The first and the last column pixel `x` takes from.
+    fn columns(&self, x: usize) -> (usize, usize) {
+        match self {
+            Taps::Two(two) => (two[x].0 as usize, two[x].1 as usize),
+            Taps::Many { start, taps } => {
+                (taps[start[x]].0 as usize, taps[start[x + 1] - 1].0 as usize)
+            }
+        }
+    }
+
+    /// Pixels `xs` of one picture row into `out`, from `row`, the colours of one output
+    /// row over the columns from `first` on.
+    #[inline]
+    fn apply(&self, xs: std::ops::Range<usize>, row: &[Rgb], first: usize, out: &mut [u8]) {
+        // `as u8` saturates, so `+ 0.5` and the cast round and clamp.
+        match self {
+            Taps::Two(two) => {
+                for (px, &(i, j, a, b)) in out.chunks_exact_mut(3).zip(&two[xs]) {
+                    let (p, q) = (row[i as usize - first], row[j as usize - first]);
+                    px[0] = (a * p[0] + b * q[0] + 0.5) as u8;
+                    px[1] = (a * p[1] + b * q[1] + 0.5) as u8;
+                    px[2] = (a * p[2] + b * q[2] + 0.5) as u8;
+                }
+            }
+            Taps::Many { start, taps } => {
+                for (px, s) in out
+                    .chunks_exact_mut(3)
+                    .zip(start[xs.start..=xs.end].windows(2))
+                {
+                    let mut acc = [0.5f32; 3];
+                    for &(i, w) in &taps[s[0]..s[1]] {
+                        let p = row[i as usize - first];
+                        acc[0] += w * p[0];
+                        acc[1] += w * p[1];
+                        acc[2] += w * p[2];
+                    }
+                    px[0] = acc[0] as u8;
+                    px[1] = acc[1] as u8;
+                    px[2] = acc[2] as u8;
+                }
+            }
+        }
+    }
 }
 
 /// Draws a pile: large grains black, small grey, substrate brown, empty white. With
@@ -186,12 +271,12 @@ pub fn render_pile(
         opts.stretch
     );
     let columns = pile.columns();
-    let packet = |i: usize| rolling.map(|r| r.get(i).copied().unwrap_or([0, 0]));
+    let packet = |i: usize| rolling.and_then(|r| r.get(i).copied()).unwrap_or([0, 0]);
     let rows = match canvas_rows {
         Some(n) => u64::from(n),
         None => (0..columns)
             .map(|i| {
-                let [small, large] = packet(i).unwrap_or([0, 0]);
+                let [small, large] = packet(i);
                 u64::from(pile.heights()[i]) + u64::from(small) + u64::from(large)
             })
             .max()
@@ -206,52 +291,32 @@ pub fn render_pile(
         return Image { width, height, rgb };
     }
 
-    // Pixels per row and per column.
-    let ky = h as f64 / rows as f64;
-    let kx = w as f64 / columns as f64;
-    let mut profile = vec![[0.0f32; 3]; h];
-    let mut profile_of = usize::MAX; // the column `profile` holds
-    let mut acc = vec![[0.0f32; 3]; h];
-    let mut first = 0; // first column that can overlap the current output column
-    for x in 0..w {
-        let (left, right) = (x as f64, (x + 1) as f64);
-        while first + 1 < columns && ((first + 1) as f64 * kx) <= left {
-            first += 1;
+    // The picture is made a strip of pixel columns at a time: the vertical profiles of the
+    // pile columns the strip takes from go into `block` (row-major, one row per picture
+    // row, about 512 KiB so that it stays in cache), then each block row is resampled
+    // horizontally into its picture row.
+    let taps = Taps::new(columns, w);
+    let span_limit = (512 * 1024 / (h * std::mem::size_of::<Rgb>())).max(2);
+    let mut block = Vec::new();
+    let mut x0 = 0;
+    while x0 < w {
+        let first = taps.columns(x0).0;
+        let mut x1 = x0 + 1;
+        while x1 < w && taps.columns(x1).1 < first + span_limit {
+            x1 += 1;
         }
-        let mut terms = 0;
-        let mut i = first;
-        while i < columns && (i as f64 * kx) < right {
-            let weight = (right.min((i + 1) as f64 * kx) - left.max(i as f64 * kx)) as f32;
-            if weight > 0.0 {
-                if profile_of != i {
-                    column_profile(pile, i, packet(i), rows, ky, &mut profile);
-                    profile_of = i;
-                }
-                if terms == 0 {
-                    for (a, p) in acc.iter_mut().zip(&profile) {
-                        *a = [weight * p[0], weight * p[1], weight * p[2]];
-                    }
-                } else {
-                    for (a, p) in acc.iter_mut().zip(&profile) {
-                        a[0] += weight * p[0];
-                        a[1] += weight * p[1];
-                        a[2] += weight * p[2];
-                    }
-                }
-                terms += 1;
-            }
-            i += 1;
+        let span = taps.columns(x1 - 1).1 + 1 - first;
+        block.clear();
+        block.resize(h * span, [0.0f32; 3]);
+        for s in 0..span {
+            let i = first + s;
+            column_profile(pile, i, packet(i), rows, h, &mut block[s..], span);
         }
-        if terms == 0 {
-            acc.fill(to_f32(EMPTY_COLOUR));
+        for (y, row) in block.chunks_exact(span).enumerate() {
+            let out = &mut rgb[(y * w + x0) * 3..(y * w + x1) * 3];
+            taps.apply(x0..x1, row, first, out);
         }
-        // `as u8` saturates, so this rounds and clamps.
-        for (y, a) in acc.iter().enumerate() {
-            let o = (y * w + x) * 3;
-            rgb[o] = (a[0] + 0.5) as u8;
-            rgb[o + 1] = (a[1] + 0.5) as u8;
-            rgb[o + 2] = (a[2] + 0.5) as u8;
-        }
+        x0 = x1;
     }
     Image { width, height, rgb }
 }

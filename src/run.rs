@@ -35,9 +35,7 @@ pub fn run(settings: &RunSettings, label: &str, command: &[String]) -> Result<Fi
     let dir = OutputDir::prepare(&settings.out, settings.force)?;
     let start = Instant::now();
     let (mut summary, files, headline) = match &config.model {
-        Model::Lattice { params, stop } => {
-            run_lattice(&dir, params, stop, &config.output, label)?
-        }
+        Model::Lattice { params, stop } => run_lattice(&dir, params, stop, &config.output, label)?,
     };
     summary["version"] = json!(env!("CARGO_PKG_VERSION"));
     summary["command"] = json!(command);

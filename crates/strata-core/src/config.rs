@@ -512,11 +512,11 @@ fn validate_lattice(
     let need = lattice_memory_estimate(&params, &stop);
     if need > memory_budget {
         return Err(source.file_error(format!(
-            "this run would need about {} MB ({columns} columns, up to {} grains) but only {} MB \
-             can be had; make it smaller",
-            need >> 20,
+            "this run would need about {:.1} MB ({columns} columns, up to {} grains) but only \
+             {:.1} MB can be had; make it smaller",
+            need as f64 / 1e6,
             grain_bound(&params, &stop),
-            memory_budget >> 20
+            memory_budget as f64 / 1e6
         )));
     }
     Ok((params, stop))

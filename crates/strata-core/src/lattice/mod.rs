@@ -414,7 +414,8 @@ impl Lattice {
     fn mark_packet(&mut self, i: usize, [r1, r2]: [u32; 2]) {
         self.has_small.set(i, r1 > 0);
         self.has_large.set(i, r2 > 0);
-        self.screens.set(i, self.rule.thick && r1 >= self.rule.epsilon);
+        self.screens
+            .set(i, self.rule.thick && r1 >= self.rule.epsilon);
     }
 
     /// One time step: pour, capture, advect (`MODEL.md` section 1).
@@ -433,36 +434,9 @@ impl Lattice {
         self.poured[LARGE] += u64::from(n2);
         self.active_words = self.active_words.max(1);
 
-        // 2. Capture, uphill to downhill, at the columns where a grain stops: those whose
-        // packet holds a species the surface traps (large grains only when not screened).
-        // Going uphill to downhill, column i + 1 is still as it was at the start of the
-        // step when column i reads its height; capturing on column i changes the traps of
-        // columns i and i - 1 only, which this sweep has passed.
-        let mut captured = [0u64; 2];
-        let mut highest = 0; // last word holding a rolling packet
-        for w in 0..self.active_words {
-            let mut stops = (self.has_small.words[w] & self.traps_small.words[w])
-                | (self.has_large.words[w] & !self.screens.words[w] & self.traps_large.words[w]);
-            if w == last / 64 {
-                stops &= !(1 << (last % 64)); // the last column is handled below
-            }
-            while stops != 0 {
-                let i = w * 64 + stops.trailing_zeros() as usize;
-                stops &= stops - 1;
-                let below = self.below(i);
-                let packet = self.packets.window()[i];
-                let left = self.rule.apply(&mut self.pile, i, below, packet, &mut captured);
-                self.packets.window_mut()[i] = left;
-                self.mark_packet(i, left);
-                self.refresh_traps(i);
-                if i > 0 {
-                    self.refresh_traps(i - 1);
-                }
-            }
-            if self.has_small.words[w] | self.has_large.words[w] != 0 {
-                highest = w;
-            }
-        }
+        // 2. Capture, uphill to downhill, at the columns where a grain stops.
+        let captured = self.capture_interior();
+        let mut captured_last = [0u64; 2];
 
         // The last column: a wall captures everything, an open edge (floor height 0 beyond
         // it) lets what is left go.
@@ -472,11 +446,12 @@ impl Lattice {
                 Boundary::Wall => {
                     self.pile.push(last, Cell::Small, packet[SMALL]);
                     self.pile.push(last, Cell::Large, packet[LARGE]);
-                    captured[SMALL] += u64::from(packet[SMALL]);
-                    captured[LARGE] += u64::from(packet[LARGE]);
+                    captured_last = packet.map(u64::from);
                 }
                 Boundary::Open => {
-                    let left = self.rule.apply(&mut self.pile, last, 0, packet, &mut captured);
+                    let left = self
+                        .rule
+                        .apply(&mut self.pile, last, 0, packet, &mut captured_last);
                     self.outflow[SMALL] += u64::from(left[SMALL]);
                     self.outflow[LARGE] += u64::from(left[LARGE]);
                 }
@@ -488,16 +463,110 @@ impl Lattice {
                 self.refresh_traps(last - 1);
             }
         }
-        self.static_[SMALL] += captured[SMALL];
-        self.static_[LARGE] += captured[LARGE];
+        for species in [SMALL, LARGE] {
+            self.static_[species] += captured[species] + captured_last[species];
+        }
 
         // 3. Advect: the packets' frame moves, and so do the packet sets.
         self.packets.advect();
-        self.active_words = (highest + 2).min(self.has_small.words.len());
         let words = self.active_words;
         self.has_small.shift_up(words);
         self.has_large.shift_up(words);
         self.screens.shift_up(words);
         self.steps += 1;
     }
+
+    /// Step 2 on every column but the last: visits only the columns whose packet holds a
+    /// species the surface traps (large grains only when not screened), a word of 64
+    /// columns at a time. Returns the grains captured, and leaves `active_words` covering
+    /// the packets after advection.
+    ///
+    /// Going uphill to downhill, column `i + 1` is still as it was at the start of the step
+    /// when column `i` reads its height; capturing on column `i` changes the traps of
+    /// columns `i` and `i - 1` only, which the sweep has passed. The small grain's capture
+    /// is read straight off the sets; the large grain's is decided after it.
+    #[inline(always)]
+    fn capture_interior(&mut self) -> [u64; 2] {
+        let last = self.params.columns - 1;
+        let CaptureRule {
+            s1,
+            s2,
+            thick,
+            epsilon,
+        } = self.rule;
+        let base = self.packets.base;
+        let packets = &mut self.packets.buf[base..base + self.params.columns];
+        let mut surface = self.pile.surface();
+        let (has_small, has_large) = (&mut self.has_small.words, &mut self.has_large.words);
+        let screens = &mut self.screens.words;
+        let (traps_small, traps_large) = (&mut self.traps_small.words, &mut self.traps_large.words);
+        let mut captured = [0u64; 2];
+        let mut highest = 0; // last word holding a rolling packet
+        for w in 0..self.active_words {
+            let (mut hs, mut hl, mut sc) = (has_small[w], has_large[w], screens[w]);
+            let (mut t1, mut t2) = (traps_small[w], traps_large[w]);
+            let mut stops = (hs & t1) | (hl & !sc & t2);
+            if w == last / 64 {
+                stops &= !(1 << (last % 64)); // the last column is handled on its own
+            }
+            while stops != 0 {
+                let b = stops.trailing_zeros();
+                stops &= stops - 1;
+                let bit = 1u64 << b;
+                let i = w * 64 + b as usize;
+                let [mut r1, mut r2] = packets[i];
+                let below = surface.heights[i + 1];
+                if hs & t1 & bit != 0 {
+                    surface.stack_one(i, Cell::Small);
+                    r1 -= 1;
+                    captured[SMALL] += 1;
+                }
+                let mut h = surface.heights[i];
+                let mut top = surface.tops[i] as usize;
+                if hl & !sc & bit != 0 && h <= below + s2[top] {
+                    surface.stack_one(i, Cell::Large);
+                    r2 -= 1;
+                    captured[LARGE] += 1;
+                    h += 1;
+                    top = Cell::Large as usize;
+                }
+                packets[i] = [r1, r2];
+                hs = set_bit(hs, bit, r1 > 0);
+                hl = set_bit(hl, bit, r2 > 0);
+                sc = set_bit(sc, bit, thick && r1 >= epsilon);
+                t1 = set_bit(t1, bit, h <= below + s1[top]);
+                t2 = set_bit(t2, bit, h <= below + s2[top]);
+                if i > 0 {
+                    // Column i - 1 now has a higher neighbour.
+                    let (hp, tp) = (surface.heights[i - 1], surface.tops[i - 1] as usize);
+                    let (trap1, trap2) = (hp <= h + s1[tp], hp <= h + s2[tp]);
+                    if b > 0 {
+                        t1 = set_bit(t1, bit >> 1, trap1);
+                        t2 = set_bit(t2, bit >> 1, trap2);
+                    } else {
+                        let top_bit = 1 << 63;
+                        traps_small[w - 1] = set_bit(traps_small[w - 1], top_bit, trap1);
+                        traps_large[w - 1] = set_bit(traps_large[w - 1], top_bit, trap2);
+                    }
+                }
+            }
+            has_small[w] = hs;
+            has_large[w] = hl;
+            screens[w] = sc;
+            traps_small[w] = t1;
+            traps_large[w] = t2;
+            if hs | hl != 0 {
+                highest = w;
+            }
+        }
+        // After advection the packets reach at most one word further.
+        self.active_words = (highest + 2).min(has_small.len());
+        captured
+    }
+}
+
+/// `word` with the bits of `mask` set to `on`.
+#[inline(always)]
+fn set_bit(word: u64, mask: u64, on: bool) -> u64 {
+    (word & !mask) | (mask * u64::from(on))
 }

@@ -14,13 +14,19 @@ const LEN_BITS: u32 = 30;
 const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
 
 /// The static grains of every column, bottom to top, run-length encoded.
+///
+/// The top run of each column is kept apart, in flat arrays, so that stacking a grain on a
+/// surface of its own species (by far the most common case) touches no list.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Pile {
-    /// `runs[i]`: the runs of column `i`, bottom first; each word is `code << 30 | length`.
+    /// `runs[i]`: the runs of column `i` below its top run, bottom first; each word is
+    /// `code << 30 | length`.
     runs: Vec<Vec<u32>>,
     heights: Vec<u32>,
     /// Code of the top cell of every column (`Empty` for a bare floor).
     tops: Vec<u8>,
+    /// Length of the top run of every column (0 for a bare floor).
+    top_lengths: Vec<u32>,
 }
 
 impl Pile {
@@ -30,6 +36,7 @@ impl Pile {
             runs: vec![Vec::new(); columns],
             heights: vec![0; columns],
             tops: vec![Cell::Empty as u8; columns],
+            top_lengths: vec![0; columns],
         };
         for i in 0..columns {
             pile.push(i, Cell::Substrate, substrate);
@@ -43,6 +50,7 @@ impl Pile {
     }
 
     /// Height of every column (static grains, substrate included).
+    #[inline]
     pub fn heights(&self) -> &[u32] {
         &self.heights
     }
@@ -65,30 +73,55 @@ impl Pile {
             return;
         }
         self.heights[i] += count;
-        self.tops[i] = cell as u8;
-        let code = cell as u32;
-        let runs = &mut self.runs[i];
-        let mut left = count;
-        if let Some(last) = runs.last_mut() {
-            if *last >> LEN_BITS == code {
-                let room = LEN_MASK - (*last & LEN_MASK);
-                let add = room.min(left);
-                *last += add;
-                left -= add;
-            }
+        let top = &mut self.top_lengths[i];
+        if self.tops[i] == cell as u8 && *top <= LEN_MASK - count {
+            *top += count;
+        } else {
+            self.start_run(i, cell, count);
         }
-        while left > 0 {
-            let len = left.min(LEN_MASK);
-            runs.push(code << LEN_BITS | len);
-            left -= len;
+    }
+
+    /// Closes the top run of column `i` and starts one of `count` grains of `cell`.
+    #[cold]
+    fn start_run(&mut self, i: usize, cell: Cell, count: u32) {
+        start_run(
+            &mut self.runs[i],
+            &mut self.tops[i],
+            &mut self.top_lengths[i],
+            cell,
+            count,
+        );
+    }
+
+    /// The surface, for the lattice's inner loop: heights and top cells as plain slices.
+    pub(super) fn surface(&mut self) -> Surface<'_> {
+        Surface {
+            heights: &mut self.heights,
+            tops: &mut self.tops,
+            top_lengths: &mut self.top_lengths,
+            runs: &mut self.runs,
+        }
+    }
+
+    /// Number of runs of column `i`.
+    fn runs_in(&self, i: usize) -> usize {
+        self.runs[i].len() + usize::from(self.top_lengths[i] > 0)
+    }
+
+    /// Run `j` (bottom first) of column `i`, as `(code, length)`.
+    fn run(&self, i: usize, j: usize) -> (u8, u32) {
+        match self.runs[i].get(j) {
+            Some(&w) => ((w >> LEN_BITS) as u8, w & LEN_MASK),
+            None => (self.tops[i], self.top_lengths[i]),
         }
     }
 
     /// The runs of column `i`, bottom first, as `(cell, length)`.
     pub fn column_runs(&self, i: usize) -> impl Iterator<Item = (Cell, u32)> + '_ {
-        self.runs[i]
-            .iter()
-            .map(|&w| (Cell::from_code((w >> LEN_BITS) as u8), w & LEN_MASK))
+        (0..self.runs_in(i)).map(move |j| {
+            let (code, len) = self.run(i, j);
+            (Cell::from_code(code), len)
+        })
     }
 
     /// Cell code at height `z` (0 = bottom) of column `i`; `Cell::Empty` above the top.
@@ -116,7 +149,7 @@ impl Pile {
 
     /// Total number of runs: the storage the pile takes, in 4-byte words.
     pub fn run_count(&self) -> usize {
-        self.runs.iter().map(Vec::len).sum()
+        (0..self.columns()).map(|i| self.runs_in(i)).sum()
     }
 
     /// Streams the pile as a raster, bottom row first, in bands of at most `band` rows.
@@ -141,10 +174,10 @@ impl Pile {
             let buf = &mut buf[..rows * width];
             buf.fill(Cell::Empty as u8);
             for (i, (run, base)) in cursor.iter_mut().enumerate() {
-                let runs = &self.runs[i];
-                while *run < runs.len() {
-                    let w = runs[*run];
-                    let (code, len) = ((w >> LEN_BITS) as u8, (w & LEN_MASK) as usize);
+                let count = self.runs_in(i);
+                while *run < count {
+                    let (code, len) = self.run(i, *run);
+                    let len = len as usize;
                     let (a, b) = ((*base).max(lo), (*base + len).min(hi));
                     for z in a..b {
                         buf[(z - lo) * width + i] = code;
@@ -181,5 +214,60 @@ impl Pile {
         let shape = [self.max_height() as usize, self.columns()];
         out.write_all(&npy::header(npy::Dtype::U8, &shape))?;
         self.for_each_band(256, |rows| out.write_all(rows))
+    }
+}
+
+/// Closes a column's top run `(top, top_length)` into `runs` and starts one of `count`
+/// grains of `cell`, splitting runs longer than a run word holds.
+fn start_run(runs: &mut Vec<u32>, top: &mut u8, top_length: &mut u32, cell: Cell, count: u32) {
+    let (mut code, mut len) = (u32::from(*top), *top_length);
+    let mut left = count;
+    if code == cell as u32 {
+        let add = (LEN_MASK - len).min(left);
+        len += add;
+        left -= add;
+    }
+    while left > 0 {
+        if len > 0 {
+            runs.push(code << LEN_BITS | len);
+        }
+        code = cell as u32;
+        len = left.min(LEN_MASK);
+        left -= len;
+    }
+    *top = cell as u8;
+    *top_length = len;
+}
+
+/// The pile's surface, borrowed for the inner loop of a lattice step.
+pub(super) struct Surface<'a> {
+    pub heights: &'a mut [u32],
+    pub tops: &'a mut [u8],
+    top_lengths: &'a mut [u32],
+    runs: &'a mut [Vec<u32>],
+}
+
+impl Surface<'_> {
+    /// Stacks one grain of `cell` on column `i`.
+    #[inline(always)]
+    pub fn stack_one(&mut self, i: usize, cell: Cell) {
+        self.heights[i] += 1;
+        if self.tops[i] == cell as u8 && self.top_lengths[i] < LEN_MASK {
+            self.top_lengths[i] += 1;
+        } else {
+            self.new_run(i, cell);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn new_run(&mut self, i: usize, cell: Cell) {
+        start_run(
+            &mut self.runs[i],
+            &mut self.tops[i],
+            &mut self.top_lengths[i],
+            cell,
+            1,
+        );
     }
 }

@@ -93,9 +93,7 @@ impl PlainLattice {
                 self.static_[SMALL] += 1;
             }
             let meets = !thick || small_at_start < epsilon;
-            if self.r2[i] >= 1
-                && meets
-                && self.cells[i].len() as i64 - next <= self.slope(LARGE, i)
+            if self.r2[i] >= 1 && meets && self.cells[i].len() as i64 - next <= self.slope(LARGE, i)
             {
                 self.cells[i].push(Cell::Large);
                 self.r2[i] -= 1;

@@ -1,0 +1,256 @@
+//! The `strata` command as a user meets it: examples run and leave their outputs, results
+//! are never overwritten without --force, bad input gives one clear paragraph (never a
+//! panic), and the same configuration gives the same bytes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn strata(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("strata runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A fresh, empty scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("strata-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn summary(folder: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap()
+}
+
+fn example(name: &str) -> String {
+    format!("examples/{name}.toml")
+}
+
+#[test]
+fn every_example_runs_and_leaves_its_outputs() {
+    let dir = scratch("examples");
+    let examples = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"));
+    for path in examples {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = dir.join(&name);
+        let result = strata(&[
+            "run",
+            &path.to_string_lossy(),
+            "--out",
+            &out.to_string_lossy(),
+        ]);
+        assert!(result.status.success(), "{name}: {}", text(&result.stderr));
+        assert!(text(&result.stdout).contains(&out.display().to_string()));
+        for file in ["summary.json", "pile.npy", "pile.png", "config.toml"] {
+            assert!(out.join(file).is_file(), "{name}: no {file}");
+        }
+        let s = summary(&out);
+        assert_eq!(s["model"], "lattice");
+        assert_eq!(s["version"], env!("CARGO_PKG_VERSION"));
+        assert!(s["command"].as_array().is_some_and(|c| c.len() >= 3));
+        assert!(s["config"]["lattice"]["columns"].is_u64());
+        for species in ["small", "large"] {
+            let n = |key: &str| s["grains"][key][species].as_u64().unwrap();
+            assert_eq!(
+                n("poured"),
+                n("static") + n("rolling") + n("outflow"),
+                "{name}"
+            );
+        }
+        // The resolved configuration reruns the run.
+        let again = dir.join(format!("{name}-again"));
+        let config = out.join("config.toml");
+        let result = strata(&[
+            "run",
+            &config.to_string_lossy(),
+            "--out",
+            &again.to_string_lossy(),
+        ]);
+        assert!(result.status.success(), "{name}: {}", text(&result.stderr));
+        assert_eq!(
+            std::fs::read(out.join("pile.npy")).unwrap(),
+            std::fs::read(again.join("pile.npy")).unwrap(),
+            "{name}: rerun from config.toml differs"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn reference_vector_through_the_command_line() {
+    let dir = scratch("reference");
+    let out = dir.join("fig3a");
+    let result = strata(&["run", &example("fig3a"), "--out", &out.to_string_lossy()]);
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    let s = summary(&out);
+    assert_eq!(s["steps"], 3694);
+    assert_eq!(s["stop_reason"], "max_height");
+    assert_eq!(s["grains"]["static"]["small"], 36881);
+    assert_eq!(s["grains"]["static"]["large"], 36592);
+    assert_eq!(s["grains"]["rolling"]["small"], 59);
+    assert_eq!(s["grains"]["rolling"]["large"], 348);
+    assert!(out.join("dynamics.gif").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn identical_outputs_from_identical_runs() {
+    let dir = scratch("determinism");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for out in [&a, &b] {
+        let result = strata(&[
+            "run",
+            &example("fig3a"),
+            "--out",
+            &out.to_string_lossy(),
+            "--set",
+            "output.frames_every=200",
+        ]);
+        assert!(result.status.success(), "{}", text(&result.stderr));
+    }
+    for file in ["pile.npy", "pile.png", "dynamics.gif", "config.toml"] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file} differs between two identical runs"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn results_are_not_overwritten_without_force() {
+    let dir = scratch("force");
+    let out = dir.join("run");
+    let out_arg = out.to_string_lossy().into_owned();
+    let args = [
+        "run",
+        "examples/fig3b.toml",
+        "--out",
+        &out_arg,
+        "--set",
+        "stop.steps=100",
+    ];
+    assert!(strata(&args).status.success());
+    let before = std::fs::read(out.join("pile.npy")).unwrap();
+
+    let mut again = args.to_vec();
+    again[5] = "stop.steps=200";
+    let refused = strata(&again);
+    assert!(!refused.status.success());
+    assert!(
+        text(&refused.stderr).contains("--force"),
+        "{}",
+        text(&refused.stderr)
+    );
+    assert_eq!(std::fs::read(out.join("pile.npy")).unwrap(), before);
+
+    again.push("--force");
+    let forced = strata(&again);
+    assert!(forced.status.success(), "{}", text(&forced.stderr));
+    assert_eq!(summary(&out)["steps"], 200);
+
+    // A folder that is not a strata output is never replaced, even with --force.
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let other_arg = other.to_string_lossy().into_owned();
+    let refused = strata(&["run", "examples/fig3b.toml", "--out", &other_arg, "--force"]);
+    assert!(!refused.status.success());
+    assert!(other.join("notes.txt").is_file());
+    // No staging folder is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_gives_a_clear_error_and_no_output() {
+    let dir = scratch("bad");
+    for path in super::config::bad_inputs() {
+        let expected = super::config::expected_error(&path);
+        let out = dir.join(path.file_stem().unwrap());
+        for command in ["run", "check"] {
+            let mut args = vec![command, path.to_str().unwrap()];
+            let out_arg = out.to_string_lossy().into_owned();
+            if command == "run" {
+                args.extend(["--out", &out_arg]);
+            }
+            let result = strata(&args);
+            let stderr = text(&result.stderr);
+            assert_eq!(
+                result.status.code(),
+                Some(1),
+                "{}: {stderr}",
+                path.display()
+            );
+            assert!(stderr.starts_with("strata: error: "), "{stderr}");
+            assert!(stderr.contains(&expected), "{}: {stderr}", path.display());
+            assert!(!stderr.contains("panicked"), "{stderr}");
+            assert!(!out.exists(), "{}: left an output folder", path.display());
+        }
+    }
+    let missing = strata(&["run", "examples/no-such-file.toml"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(text(&missing.stderr).contains("examples/no-such-file.toml: cannot read it"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn check_validates_and_prints_the_resolved_configuration() {
+    let result = strata(&["check", &example("fig3a"), "--set", "lattice.N2=3"]);
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    let stdout = text(&result.stdout);
+    assert!(stdout.contains("valid"), "{stdout}");
+    assert!(stdout.contains("N2 = 3"), "{stdout}");
+    assert!(stdout.contains("substrate = 1"), "{stdout}");
+}
+
+#[test]
+fn demo_writes_both_figures() {
+    let dir = scratch("demo");
+    let out = dir.join("demo");
+    let result = strata(&["demo", "--out", &out.to_string_lossy()]);
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    let stdout = text(&result.stdout);
+    for (name, files) in [
+        (
+            "fig3a",
+            &["pile.png", "dynamics.gif", "pile.npy", "summary.json"][..],
+        ),
+        ("fig3b", &["pile.png", "pile.npy", "summary.json"][..]),
+    ] {
+        assert!(
+            stdout.contains(&out.join(name).display().to_string()),
+            "{stdout}"
+        );
+        for file in files {
+            assert!(out.join(name).join(file).is_file(), "{name}/{file}");
+        }
+    }
+    assert_eq!(summary(&out.join("fig3a"))["steps"], 3694);
+    let again = strata(&["demo", "--out", &out.to_string_lossy()]);
+    assert!(
+        !again.status.success(),
+        "the demo must not overwrite without --force"
+    );
+    let forced = strata(&["demo", "--out", &out.to_string_lossy(), "--force"]);
+    assert!(forced.status.success(), "{}", text(&forced.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

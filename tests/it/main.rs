@@ -1,0 +1,5 @@
+//! The integration tests, in one binary (one link instead of many).
+
+mod cli;
+mod config;
+mod lattice;
