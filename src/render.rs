@@ -58,25 +58,57 @@ pub struct Image {
     pub rgb: Vec<u8>,
 }
 
-type Rgb = [f32; 3];
+/// A colour as three 21-bit fields of a `u64` (red lowest), each holding the 8-bit value
+/// in fixed point with [`FRACTION_BITS`] fraction bits. Weighted sums of such colours with
+/// weights summing to `1 << WEIGHT_BITS` stay within the fields, so the three channels are
+/// resampled by one multiply-add (SWAR).
+type Packed = u64;
 
-const fn to_f32(c: [u8; 3]) -> Rgb {
-    [c[0] as f32, c[1] as f32, c[2] as f32]
+/// Fraction bits of a [`Packed`] channel.
+const FRACTION_BITS: u32 = 4;
+/// Bits of the horizontal weights of [`Taps::Two`]: the two weights of a pixel sum to
+/// `1 << WEIGHT_BITS`.
+const WEIGHT_BITS: u32 = 9;
+/// Width of a [`Packed`] field; a channel times a weight sum fits in it.
+const FIELD_BITS: u32 = 21;
+const _: () = assert!(8 + FRACTION_BITS + WEIGHT_BITS <= FIELD_BITS);
+
+/// Packs three channels, each already in fixed point.
+const fn pack(c: [u64; 3]) -> Packed {
+    c[0] | c[1] << FIELD_BITS | c[2] << (2 * FIELD_BITS)
 }
 
 /// Colour codes of the vertical sweep: the [`Cell`] codes, then the two rolling species.
 const ROLLING_SMALL_CODE: u8 = 4;
 const ROLLING_LARGE_CODE: u8 = 5;
 
-/// The colours by code, as `f32`.
-const CODE_COLOURS: [Rgb; 6] = [
-    to_f32(EMPTY_COLOUR),
-    to_f32(SMALL_COLOUR),
-    to_f32(LARGE_COLOUR),
-    to_f32(SUBSTRATE_COLOUR),
-    to_f32(ROLLING_SMALL_COLOUR),
-    to_f32(ROLLING_LARGE_COLOUR),
+/// The colours by code (padded to 8 entries, so that `code & 7` indexes it).
+const CODE_COLOURS: [[u8; 3]; 8] = [
+    EMPTY_COLOUR,
+    SMALL_COLOUR,
+    LARGE_COLOUR,
+    SUBSTRATE_COLOUR,
+    ROLLING_SMALL_COLOUR,
+    ROLLING_LARGE_COLOUR,
+    EMPTY_COLOUR,
+    EMPTY_COLOUR,
 ];
+
+/// The colours by code, packed.
+const CODE_PACKED: [Packed; 8] = {
+    let mut packed = [0; 8];
+    let mut k = 0;
+    while k < 8 {
+        let [r, g, b] = CODE_COLOURS[k];
+        packed[k] = pack([
+            (r as u64) << FRACTION_BITS,
+            (g as u64) << FRACTION_BITS,
+            (b as u64) << FRACTION_BITS,
+        ]);
+        k += 1;
+    }
+    packed
+};
 
 /// Output size `(width, height)` of a logical picture `w0 x h0` under `opts`.
 fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
@@ -97,54 +129,57 @@ fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
 /// holding `rows` rows. `rolling` is the column's rolling packet (`[0, 0]` if not drawn).
 ///
 /// Heights are measured in units of `1 / height` of a row, so that a row spans `height`
-/// units, an output pixel `rows` units, and every overlap is an integer (and, below 2^24
-/// units, every sum of products exact in `f32`).
+/// units and an output pixel `rows` units: every overlap is an integer, and the sums of
+/// overlap times colour are exact (in `u64`) until the one division per mixed pixel.
 fn column_profile(
     pile: &Pile,
     i: usize,
     [small, large]: [u32; 2],
     rows: u64,
     height: usize,
-    out: &mut [Rgb],
+    out: &mut [Packed],
     stride: usize,
 ) {
-    let colours = &CODE_COLOURS;
     let unit = height as u64;
     let pixel = rows;
-    let norm = 1.0 / pixel as f32;
+    // Mean in fixed point: `(sum * reciprocal) >> RECIPROCAL_BITS` with `sum` at most
+    // `255 * pixel`, so the product stays below 2^53.
+    const RECIPROCAL_BITS: u32 = 40;
+    let reciprocal = ((1u64 << (FRACTION_BITS + RECIPROCAL_BITS)) + pixel / 2) / pixel;
+    let half = 1u64 << (RECIPROCAL_BITS - 1);
     let mut runs = pile
         .column_runs(i)
         .map(|(cell, len)| (cell as u8, len))
         .chain([(ROLLING_SMALL_CODE, small), (ROLLING_LARGE_CODE, large)]);
-    // The run under way: colour and top, in units; `pos` is how far colour is given out.
-    let (mut colour, mut end) = (colours[Cell::Empty as usize], 0u64);
+    // The run under way: colour code and top, in units; colour is given out up to `pos`.
+    let (mut code, mut end) = (Cell::Empty as u8, 0u64);
     let mut pos = 0u64;
     for j in 0..height {
         let top = pos + pixel;
         let value = if end >= top {
             // One run covers the whole pixel.
             pos = top;
-            colour
+            CODE_PACKED[usize::from(code & 7)]
         } else {
-            let mut acc = [0.0f32; 3];
+            let mut acc = [0u64; 3];
             while end < top {
-                let overlap = (end - pos) as i64 as f32;
-                acc[0] += overlap * colour[0];
-                acc[1] += overlap * colour[1];
-                acc[2] += overlap * colour[2];
+                let (overlap, c) = (end - pos, CODE_COLOURS[usize::from(code & 7)]);
+                acc[0] += overlap * u64::from(c[0]);
+                acc[1] += overlap * u64::from(c[1]);
+                acc[2] += overlap * u64::from(c[2]);
                 pos = end;
-                (colour, end) = match runs.next() {
-                    Some((code, len)) => (colours[usize::from(code)], pos + u64::from(len) * unit),
-                    None => (colours[Cell::Empty as usize], u64::MAX),
+                (code, end) = match runs.next() {
+                    Some((next, len)) => (next, pos + u64::from(len) * unit),
+                    None => (Cell::Empty as u8, u64::MAX),
                 };
             }
-            let overlap = (top - pos) as i64 as f32;
+            let (overlap, c) = (top - pos, CODE_COLOURS[usize::from(code & 7)]);
             pos = top;
-            [
-                (acc[0] + overlap * colour[0]) * norm,
-                (acc[1] + overlap * colour[1]) * norm,
-                (acc[2] + overlap * colour[2]) * norm,
-            ]
+            // The mean rounds to at most 255 << FRACTION_BITS: it stays in its field.
+            pack([0, 1, 2].map(|k| {
+                let sum = acc[k] + overlap * u64::from(c[k]);
+                (sum * reciprocal + half) >> RECIPROCAL_BITS
+            }))
         };
         out[(height - 1 - j) * stride] = value;
     }
@@ -152,14 +187,20 @@ fn column_profile(
 
 /// Horizontal resampling: which columns make up each output pixel, with what weights.
 enum Taps {
-    /// At most two columns a pixel: `(first, second, weight of first, weight of second)`.
-    Two(Vec<(u32, u32, f32, f32)>),
-    /// Any number: the taps of pixel `x` are `taps[start[x]..start[x + 1]]`.
+    /// At most two columns a pixel: `(first, second, weight of first, weight of second)`,
+    /// the weights summing to `1 << WEIGHT_BITS`; resampled packed.
+    Two(Vec<(u32, u32, u32, u32)>),
+    /// Any number: the taps of pixel `x` are `taps[start[x]..start[x + 1]]`, the weights
+    /// summing to `1 << MANY_WEIGHT_BITS`; resampled channel by channel, in `u64`.
     Many {
         start: Vec<usize>,
-        taps: Vec<(u32, f32)>,
+        taps: Vec<(u32, u32)>,
     },
 }
+
+/// Bits of the weights of [`Taps::Many`]: fine, since with many columns a pixel the
+/// rounding errors of the weights add up.
+const MANY_WEIGHT_BITS: u32 = 20;
 
 impl Taps {
     /// `width` output pixels over `columns` columns, box filter.
@@ -167,31 +208,40 @@ impl Taps {
         // Pixel `x` spans `[x * columns, (x + 1) * columns)`, column `i` spans
         // `[i * width, (i + 1) * width)`: integer units of `1 / (columns * width)`.
         let (c, w) = (columns as u64, width as u64);
-        let norm = 1.0 / columns as f64;
+        let full = 1u64 << MANY_WEIGHT_BITS;
         let mut start = Vec::with_capacity(width + 1);
-        let mut taps = Vec::with_capacity(width + columns);
+        let mut taps: Vec<(u32, u32)> = Vec::with_capacity(width + columns);
         for x in 0..w {
             start.push(taps.len());
             let (left, right) = (x * c, (x + 1) * c);
+            // Weights from the rounded cumulative overlap, so that they sum to `full`.
+            let mut done = 0u64;
             for i in left / w..right.div_ceil(w).min(c) {
-                let overlap = right.min((i + 1) * w) - left.max(i * w);
-                if overlap > 0 {
-                    taps.push((i as u32, (overlap as f64 * norm) as f32));
+                let covered = right.min((i + 1) * w) - left;
+                let cumulative =
+                    (u128::from(covered) * u128::from(full) + u128::from(c / 2)) / u128::from(c);
+                let cumulative = cumulative as u64;
+                if cumulative > done {
+                    taps.push((i as u32, (cumulative - done) as u32));
+                    done = cumulative;
                 }
             }
+            debug_assert_eq!(done, full);
         }
         start.push(taps.len());
         if start.windows(2).all(|s| s[1] - s[0] <= 2) {
+            let shift = MANY_WEIGHT_BITS - WEIGHT_BITS;
             let two = start
                 .windows(2)
                 .map(|s| {
                     let (i, a) = taps[s[0]];
-                    let (j, b) = if s[1] - s[0] == 2 {
-                        taps[s[0] + 1]
+                    let j = if s[1] - s[0] == 2 {
+                        taps[s[0] + 1].0
                     } else {
-                        (i, 0.0)
+                        i
                     };
-                    (i, j, a, b)
+                    let a = (a + (1 << (shift - 1))) >> shift;
+                    (i, j, a, (1 << WEIGHT_BITS) - a)
                 })
                 .collect();
             Taps::Two(two)
@@ -213,32 +263,36 @@ impl Taps {
     /// Pixels `xs` of one picture row into `out`, from `row`, the colours of one output
     /// row over the columns from `first` on.
     #[inline]
-    fn apply(&self, xs: std::ops::Range<usize>, row: &[Rgb], first: usize, out: &mut [u8]) {
-        // `as u8` saturates, so `+ 0.5` and the cast round and clamp.
+    fn apply(&self, xs: std::ops::Range<usize>, row: &[Packed], first: usize, out: &mut [u8]) {
         match self {
             Taps::Two(two) => {
+                // The weighted sum has FRACTION_BITS + WEIGHT_BITS fraction bits: add a
+                // half in every field, then take the integer part of each.
+                const SHIFT: u32 = FRACTION_BITS + WEIGHT_BITS;
+                const HALF: Packed = pack([1 << (SHIFT - 1); 3]);
                 for (px, &(i, j, a, b)) in out.chunks_exact_mut(3).zip(&two[xs]) {
                     let (p, q) = (row[i as usize - first], row[j as usize - first]);
-                    px[0] = (a * p[0] + b * q[0] + 0.5) as u8;
-                    px[1] = (a * p[1] + b * q[1] + 0.5) as u8;
-                    px[2] = (a * p[2] + b * q[2] + 0.5) as u8;
+                    let v = u64::from(a) * p + u64::from(b) * q + HALF;
+                    px[0] = (v >> SHIFT) as u8;
+                    px[1] = (v >> (FIELD_BITS + SHIFT)) as u8;
+                    px[2] = (v >> (2 * FIELD_BITS + SHIFT)) as u8;
                 }
             }
             Taps::Many { start, taps } => {
-                for (px, s) in out
-                    .chunks_exact_mut(3)
-                    .zip(start[xs.start..=xs.end].windows(2))
-                {
-                    let mut acc = [0.5f32; 3];
+                const SHIFT: u32 = FRACTION_BITS + MANY_WEIGHT_BITS;
+                const MASK: u64 = (1 << FIELD_BITS) - 1;
+                let starts = start[xs.start..=xs.end].windows(2);
+                for (px, s) in out.chunks_exact_mut(3).zip(starts) {
+                    let mut acc = [1u64 << (SHIFT - 1); 3];
                     for &(i, w) in &taps[s[0]..s[1]] {
                         let p = row[i as usize - first];
-                        acc[0] += w * p[0];
-                        acc[1] += w * p[1];
-                        acc[2] += w * p[2];
+                        for (k, a) in acc.iter_mut().enumerate() {
+                            *a += u64::from(w) * (p >> (k as u32 * FIELD_BITS) & MASK);
+                        }
                     }
-                    px[0] = acc[0] as u8;
-                    px[1] = acc[1] as u8;
-                    px[2] = acc[2] as u8;
+                    for (px, a) in px.iter_mut().zip(acc) {
+                        *px = (a >> SHIFT) as u8;
+                    }
                 }
             }
         }
@@ -296,7 +350,7 @@ pub fn render_pile(
     // row, about 512 KiB so that it stays in cache), then each block row is resampled
     // horizontally into its picture row.
     let taps = Taps::new(columns, w);
-    let span_limit = (512 * 1024 / (h * std::mem::size_of::<Rgb>())).max(2);
+    let span_limit = 4096;
     let mut block = Vec::new();
     let mut x0 = 0;
     while x0 < w {
@@ -307,7 +361,7 @@ pub fn render_pile(
         }
         let span = taps.columns(x1 - 1).1 + 1 - first;
         block.clear();
-        block.resize(h * span, [0.0f32; 3]);
+        block.resize(h * span, 0);
         for s in 0..span {
             let i = first + s;
             column_profile(pile, i, packet(i), rows, h, &mut block[s..], span);
@@ -684,6 +738,17 @@ mod tests {
         for p in image.rgb.chunks_exact(3) {
             assert_eq!(p, [mixed; 3]);
         }
+
+        // Alternating columns, 62 a pixel (the rounding of many weights must not add up).
+        let mut pile = Pile::new(16 * 62, 0);
+        for i in 0..16 * 62 {
+            pile.push(i, [Cell::Large, Cell::Small][i % 2], 10);
+        }
+        let image = render_pile(&pile, None, None, &opts);
+        assert_eq!((image.width, image.height), (16, 1));
+        for p in image.rgb.chunks_exact(3) {
+            assert_eq!(p, [mixed; 3]);
+        }
     }
 
     #[test]
@@ -725,6 +790,102 @@ mod tests {
         assert_eq!(picture_size(80.0, 5.0, &opts), (400, 25));
         // Very flat: the short side is at least one pixel.
         assert_eq!(picture_size(16000.0, 1.0, &opts), (2000, 1));
+    }
+
+    /// The box filter computed directly, cell by cell, in `f64`.
+    fn reference(pile: &Pile, rolling: &[[u32; 2]], rows: u32, width: u32, height: u32) -> Image {
+        let columns = pile.columns();
+        let colour = |i: usize, z: u32| {
+            let h = pile.heights()[i];
+            let [small, large] = rolling[i];
+            if z < h {
+                cell_colour(pile.cell(i, z))
+            } else if z < h + small {
+                ROLLING_SMALL_COLOUR
+            } else if z < h + small + large {
+                ROLLING_LARGE_COLOUR
+            } else {
+                EMPTY_COLOUR
+            }
+        };
+        let (sx, sy) = (
+            columns as f64 / f64::from(width),
+            f64::from(rows) / f64::from(height),
+        );
+        let overlap = |a0: f64, a1: f64, b0: f64, b1: f64| (a1.min(b1) - a0.max(b0)).max(0.0);
+        let mut rgb = Vec::new();
+        for y in 0..height {
+            for x in 0..width {
+                let (x0, x1) = (f64::from(x) * sx, f64::from(x + 1) * sx);
+                let (t0, t1) = (f64::from(y) * sy, f64::from(y + 1) * sy);
+                let mut acc = [0.0f64; 3];
+                for i in 0..columns {
+                    for t in 0..rows {
+                        let a = overlap(x0, x1, i as f64, i as f64 + 1.0)
+                            * overlap(t0, t1, f64::from(t), f64::from(t) + 1.0);
+                        if a > 0.0 {
+                            let c = colour(i, rows - 1 - t);
+                            for k in 0..3 {
+                                acc[k] += a * f64::from(c[k]);
+                            }
+                        }
+                    }
+                }
+                rgb.extend(acc.map(|v| (v / (sx * sy)).round() as u8));
+            }
+        }
+        Image { width, height, rgb }
+    }
+
+    #[test]
+    fn matches_a_direct_box_filter() {
+        let mut seed = 7u64;
+        let mut random = |n: u32| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) % u64::from(n)) as u32
+        };
+        // Cases with several columns a pixel, with several pixels a row.
+        let (mut narrow, mut tall) = (0, 0);
+        for case in 0..40 {
+            let columns = 1 + random(12) as usize;
+            let mut pile = Pile::new(columns, random(3));
+            let mut rolling = vec![[0; 2]; columns];
+            for (i, packet) in rolling.iter_mut().enumerate() {
+                for _ in 0..random(6) {
+                    let cell = [Cell::Small, Cell::Large][random(2) as usize];
+                    pile.push(i, cell, 1 + random(4));
+                }
+                *packet = [random(3), random(3)];
+            }
+            let opts = PictureOptions {
+                stretch: [0.3, 1.0, 2.5, 8.0][case % 4],
+                max_pixels: 8 + random(40),
+                min_pixels: 1 + random(30),
+            };
+            let canvas = [None, Some(5 + random(20))][case / 4 % 2];
+            let image = render_pile(&pile, Some(&rolling), canvas, &opts);
+            let rows = canvas.unwrap_or_else(|| {
+                (0..columns)
+                    .map(|i| pile.heights()[i] + rolling[i][0] + rolling[i][1])
+                    .max()
+                    .unwrap()
+                    .max(1)
+            });
+            narrow += usize::from((image.width as usize) < columns);
+            tall += usize::from(image.height > rows);
+            let expect = reference(&pile, &rolling, rows, image.width, image.height);
+            for (k, (a, b)) in image.rgb.iter().zip(&expect.rgb).enumerate() {
+                assert!(
+                    a.abs_diff(*b) <= 1,
+                    "case {case}: byte {k} is {a}, directly {b} ({} x {})",
+                    image.width,
+                    image.height
+                );
+            }
+        }
+        assert!(narrow > 0 && tall > 0, "{narrow} narrow, {tall} tall cases");
     }
 
     #[test]

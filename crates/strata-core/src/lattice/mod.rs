@@ -487,22 +487,28 @@ impl Lattice {
     /// is read straight off the sets; the large grain's is decided after it.
     #[inline(always)]
     fn capture_interior(&mut self) -> [u64; 2] {
-        let last = self.params.columns - 1;
-        let CaptureRule {
-            s1,
-            s2,
-            thick,
-            epsilon,
-        } = self.rule;
+        let l = self.params.columns;
+        let last = l - 1;
+        let CaptureRule { s1, s2, .. } = self.rule;
+        // Screening ends once fewer than epsilon small grains are left (never set in thin
+        // flow, so clearing it there changes nothing).
+        let epsilon = self.rule.epsilon;
         let base = self.packets.base;
-        let packets = &mut self.packets.buf[base..base + self.params.columns];
-        let mut surface = self.pile.surface();
-        let (has_small, has_large) = (&mut self.has_small.words, &mut self.has_large.words);
-        let screens = &mut self.screens.words;
-        let (traps_small, traps_large) = (&mut self.traps_small.words, &mut self.traps_large.words);
+        let packets = &mut self.packets.buf[base..base + l];
+        let surface = self.pile.surface();
+        let (heights, top_runs) = (&mut surface.heights[..l], &mut surface.top_runs[..l]);
+        let runs = surface.runs;
+        let words = self.has_small.words.len();
+        let has_small = &mut self.has_small.words[..words];
+        let has_large = &mut self.has_large.words[..words];
+        let screens = &mut self.screens.words[..words];
+        let traps_small = &mut self.traps_small.words[..words];
+        let traps_large = &mut self.traps_large.words[..words];
+        // Repose slopes by run word: the code is the word's top two bits.
+        let slope = |s: &[u32; 4], run: u32| s[usize::from(pile::run_code(run))];
         let mut captured = [0u64; 2];
         let mut highest = 0; // last word holding a rolling packet
-        for w in 0..self.active_words {
+        for w in 0..self.active_words.min(words) {
             let (mut hs, mut hl, mut sc) = (has_small[w], has_large[w], screens[w]);
             let (mut t1, mut t2) = (traps_small[w], traps_large[w]);
             let mut stops = (hs & t1) | (hl & !sc & t2);
@@ -514,39 +520,51 @@ impl Lattice {
                 stops &= stops - 1;
                 let bit = 1u64 << b;
                 let i = w * 64 + b as usize;
+                if i >= last {
+                    break; // cannot happen: the last column is masked out above
+                }
                 let [mut r1, mut r2] = packets[i];
-                let below = surface.heights[i + 1];
+                let below = heights[i + 1];
+                let mut h = heights[i];
+                let mut top = top_runs[i];
                 if hs & t1 & bit != 0 {
-                    surface.stack_one(i, Cell::Small);
+                    top = pile::stack_one(runs, i, top, Cell::Small);
+                    h += 1;
                     r1 -= 1;
                     captured[SMALL] += 1;
                 }
-                let mut h = surface.heights[i];
-                let mut top = surface.tops[i] as usize;
-                if hl & !sc & bit != 0 && h <= below + s2[top] {
-                    surface.stack_one(i, Cell::Large);
+                if hl & !sc & bit != 0 && h <= below + slope(&s2, top) {
+                    top = pile::stack_one(runs, i, top, Cell::Large);
+                    h += 1;
                     r2 -= 1;
                     captured[LARGE] += 1;
-                    h += 1;
-                    top = Cell::Large as usize;
                 }
+                heights[i] = h;
+                top_runs[i] = top;
                 packets[i] = [r1, r2];
-                hs = set_bit(hs, bit, r1 > 0);
-                hl = set_bit(hl, bit, r2 > 0);
-                sc = set_bit(sc, bit, thick && r1 >= epsilon);
-                t1 = set_bit(t1, bit, h <= below + s1[top]);
-                t2 = set_bit(t2, bit, h <= below + s2[top]);
+                // A packet only loses grains: its bits can only go off.
+                if r1 == 0 {
+                    hs &= !bit;
+                }
+                if r2 == 0 {
+                    hl &= !bit;
+                }
+                if r1 < epsilon {
+                    sc &= !bit;
+                }
+                t1 = set_bit(t1, bit, h <= below + slope(&s1, top));
+                t2 = set_bit(t2, bit, h <= below + slope(&s2, top));
                 if i > 0 {
-                    // Column i - 1 now has a higher neighbour.
-                    let (hp, tp) = (surface.heights[i - 1], surface.tops[i - 1] as usize);
-                    let (trap1, trap2) = (hp <= h + s1[tp], hp <= h + s2[tp]);
+                    // Column i - 1 now has a higher neighbour: its traps can only open.
+                    let (hp, tp) = (heights[i - 1], top_runs[i - 1]);
+                    let trap1 = u64::from(hp <= h + slope(&s1, tp));
+                    let trap2 = u64::from(hp <= h + slope(&s2, tp));
                     if b > 0 {
-                        t1 = set_bit(t1, bit >> 1, trap1);
-                        t2 = set_bit(t2, bit >> 1, trap2);
+                        t1 |= trap1 << (b - 1);
+                        t2 |= trap2 << (b - 1);
                     } else {
-                        let top_bit = 1 << 63;
-                        traps_small[w - 1] = set_bit(traps_small[w - 1], top_bit, trap1);
-                        traps_large[w - 1] = set_bit(traps_large[w - 1], top_bit, trap2);
+                        traps_small[w - 1] |= trap1 << 63;
+                        traps_large[w - 1] |= trap2 << 63;
                     }
                 }
             }
@@ -560,7 +578,7 @@ impl Lattice {
             }
         }
         // After advection the packets reach at most one word further.
-        self.active_words = (highest + 2).min(has_small.len());
+        self.active_words = (highest + 2).min(words);
         captured
     }
 }

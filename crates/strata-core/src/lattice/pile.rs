@@ -15,18 +15,21 @@ const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
 
 /// The static grains of every column, bottom to top, run-length encoded.
 ///
-/// The top run of each column is kept apart, in flat arrays, so that stacking a grain on a
+/// The top run of each column is kept apart, in a flat array, so that stacking a grain on a
 /// surface of its own species (by far the most common case) touches no list.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Pile {
-    /// `runs[i]`: the runs of column `i` below its top run, bottom first; each word is
-    /// `code << 30 | length`.
+    /// `runs[i]`: the runs of column `i` below its top run, bottom first.
     runs: Vec<Vec<u32>>,
     heights: Vec<u32>,
-    /// Code of the top cell of every column (`Empty` for a bare floor).
-    tops: Vec<u8>,
-    /// Length of the top run of every column (0 for a bare floor).
-    top_lengths: Vec<u32>,
+    /// The top run of every column (`0`, an empty run, for a bare floor).
+    top_runs: Vec<u32>,
+}
+
+/// A run word: `code << 30 | length`.
+#[inline(always)]
+pub(super) fn run_code(word: u32) -> u8 {
+    (word >> LEN_BITS) as u8
 }
 
 impl Pile {
@@ -35,8 +38,7 @@ impl Pile {
         let mut pile = Pile {
             runs: vec![Vec::new(); columns],
             heights: vec![0; columns],
-            tops: vec![Cell::Empty as u8; columns],
-            top_lengths: vec![0; columns],
+            top_runs: vec![0; columns],
         };
         for i in 0..columns {
             pile.push(i, Cell::Substrate, substrate);
@@ -58,7 +60,7 @@ impl Pile {
     /// The top cell of column `i` (`Cell::Empty` for a bare floor).
     #[inline]
     pub fn top(&self, i: usize) -> Cell {
-        Cell::from_code(self.tops[i])
+        Cell::from_code(run_code(self.top_runs[i]))
     }
 
     /// Height of the tallest column.
@@ -67,53 +69,46 @@ impl Pile {
     }
 
     /// Stacks `count` grains of `cell` on column `i`.
-    #[inline]
     pub fn push(&mut self, i: usize, cell: Cell, count: u32) {
         if count == 0 {
             return;
         }
         self.heights[i] += count;
-        let top = &mut self.top_lengths[i];
-        if self.tops[i] == cell as u8 && *top <= LEN_MASK - count {
-            *top += count;
-        } else {
-            self.start_run(i, cell, count);
+        let (mut top, mut left) = (self.top_runs[i], count);
+        if run_code(top) == cell as u8 {
+            let add = (LEN_MASK - (top & LEN_MASK)).min(left);
+            top += add;
+            left -= add;
         }
+        while left > 0 {
+            if top & LEN_MASK > 0 {
+                self.runs[i].push(top);
+            }
+            let len = left.min(LEN_MASK);
+            top = (cell as u32) << LEN_BITS | len;
+            left -= len;
+        }
+        self.top_runs[i] = top;
     }
 
-    /// Closes the top run of column `i` and starts one of `count` grains of `cell`.
-    #[cold]
-    fn start_run(&mut self, i: usize, cell: Cell, count: u32) {
-        start_run(
-            &mut self.runs[i],
-            &mut self.tops[i],
-            &mut self.top_lengths[i],
-            cell,
-            count,
-        );
-    }
-
-    /// The surface, for the lattice's inner loop: heights and top cells as plain slices.
+    /// The surface, for the lattice's inner loop: heights and top runs as plain slices.
     pub(super) fn surface(&mut self) -> Surface<'_> {
         Surface {
             heights: &mut self.heights,
-            tops: &mut self.tops,
-            top_lengths: &mut self.top_lengths,
+            top_runs: &mut self.top_runs,
             runs: &mut self.runs,
         }
     }
 
     /// Number of runs of column `i`.
     fn runs_in(&self, i: usize) -> usize {
-        self.runs[i].len() + usize::from(self.top_lengths[i] > 0)
+        self.runs[i].len() + usize::from(self.top_runs[i] & LEN_MASK > 0)
     }
 
     /// Run `j` (bottom first) of column `i`, as `(code, length)`.
     fn run(&self, i: usize, j: usize) -> (u8, u32) {
-        match self.runs[i].get(j) {
-            Some(&w) => ((w >> LEN_BITS) as u8, w & LEN_MASK),
-            None => (self.tops[i], self.top_lengths[i]),
-        }
+        let w = self.runs[i].get(j).copied().unwrap_or(self.top_runs[i]);
+        (run_code(w), w & LEN_MASK)
     }
 
     /// The runs of column `i`, bottom first, as `(cell, length)`.
@@ -217,57 +212,30 @@ impl Pile {
     }
 }
 
-/// Closes a column's top run `(top, top_length)` into `runs` and starts one of `count`
-/// grains of `cell`, splitting runs longer than a run word holds.
-fn start_run(runs: &mut Vec<u32>, top: &mut u8, top_length: &mut u32, cell: Cell, count: u32) {
-    let (mut code, mut len) = (u32::from(*top), *top_length);
-    let mut left = count;
-    if code == cell as u32 {
-        let add = (LEN_MASK - len).min(left);
-        len += add;
-        left -= add;
-    }
-    while left > 0 {
-        if len > 0 {
-            runs.push(code << LEN_BITS | len);
-        }
-        code = cell as u32;
-        len = left.min(LEN_MASK);
-        left -= len;
-    }
-    *top = cell as u8;
-    *top_length = len;
-}
-
 /// The pile's surface, borrowed for the inner loop of a lattice step.
 pub(super) struct Surface<'a> {
     pub heights: &'a mut [u32],
-    pub tops: &'a mut [u8],
-    top_lengths: &'a mut [u32],
-    runs: &'a mut [Vec<u32>],
+    pub top_runs: &'a mut [u32],
+    pub runs: &'a mut [Vec<u32>],
 }
 
-impl Surface<'_> {
-    /// Stacks one grain of `cell` on column `i`.
-    #[inline(always)]
-    pub fn stack_one(&mut self, i: usize, cell: Cell) {
-        self.heights[i] += 1;
-        if self.tops[i] == cell as u8 && self.top_lengths[i] < LEN_MASK {
-            self.top_lengths[i] += 1;
-        } else {
-            self.new_run(i, cell);
-        }
+/// Stacks one grain of `cell` on a column whose top run is `top` (column `i` of `runs`,
+/// the height kept by the caller); returns the new top run.
+#[inline(always)]
+pub(super) fn stack_one(runs: &mut [Vec<u32>], i: usize, top: u32, cell: Cell) -> u32 {
+    if run_code(top) == cell as u8 && top & LEN_MASK < LEN_MASK {
+        top + 1
+    } else {
+        new_run(runs, i, top, cell)
     }
+}
 
-    #[cold]
-    #[inline(never)]
-    fn new_run(&mut self, i: usize, cell: Cell) {
-        start_run(
-            &mut self.runs[i],
-            &mut self.tops[i],
-            &mut self.top_lengths[i],
-            cell,
-            1,
-        );
+/// Closes the top run `top` of column `i`; returns a new one-grain run of `cell`.
+#[cold]
+#[inline(never)]
+fn new_run(runs: &mut [Vec<u32>], i: usize, top: u32, cell: Cell) -> u32 {
+    if top & LEN_MASK > 0 {
+        runs[i].push(top);
     }
+    (cell as u32) << LEN_BITS | 1
 }
