@@ -1,9 +1,10 @@
 //! Pictures of the pile: PNG stills and GIF animations.
 //!
 //! [`render_pile`] works from the pile's runs, not from a raster: each column's runs are
-//! accumulated into the output rows they overlap (a box filter, exact areas), and the
-//! columns are then resampled horizontally with fractional weights. A pile of millions of
-//! cells therefore costs about one pass over its runs plus one over the output pixels.
+//! swept once, bottom up, against the output rows they overlap (a box filter with exact
+//! integer areas), and the column profiles are then resampled horizontally with
+//! fractional weights. A pile of millions of cells therefore costs about one pass over its
+//! runs plus one over the output pixels.
 
 use std::borrow::Cow;
 use std::fs::File;
@@ -26,7 +27,7 @@ pub const ROLLING_SMALL_COLOUR: [u8; 3] = [40, 110, 230];
 pub const ROLLING_LARGE_COLOUR: [u8; 3] = [215, 30, 30];
 
 /// The colour a static cell is drawn in.
-pub fn cell_colour(cell: Cell) -> [u8; 3] {
+pub const fn cell_colour(cell: Cell) -> [u8; 3] {
     match cell {
         Cell::Empty => EMPTY_COLOUR,
         Cell::Small => SMALL_COLOUR,
@@ -84,10 +85,10 @@ const ROLLING_LARGE_CODE: u8 = 5;
 
 /// The colours by code (padded to 8 entries, so that `code & 7` indexes it).
 const CODE_COLOURS: [[u8; 3]; 8] = [
-    EMPTY_COLOUR,
-    SMALL_COLOUR,
-    LARGE_COLOUR,
-    SUBSTRATE_COLOUR,
+    cell_colour(Cell::Empty),
+    cell_colour(Cell::Small),
+    cell_colour(Cell::Large),
+    cell_colour(Cell::Substrate),
     ROLLING_SMALL_COLOUR,
     ROLLING_LARGE_COLOUR,
     EMPTY_COLOUR,
@@ -109,6 +110,12 @@ const CODE_PACKED: [Packed; 8] = {
     }
     packed
 };
+
+/// Size `(width, height)` in pixels of the picture of `columns` columns and `rows` rows
+/// (the size of every frame of an animation whose canvas holds `rows` rows).
+pub fn canvas_size(columns: usize, rows: u32, opts: &PictureOptions) -> (u32, u32) {
+    picture_size(columns as f64 * opts.stretch, f64::from(rows.max(1)), opts)
+}
 
 /// Output size `(width, height)` of a logical picture `w0 x h0` under `opts`.
 fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
@@ -337,7 +344,10 @@ pub fn render_pile(
             .unwrap_or(0),
     }
     .max(1);
-    let (width, height) = picture_size(columns as f64 * opts.stretch, rows as f64, opts);
+    let (width, height) = match canvas_rows {
+        Some(n) => canvas_size(columns, n, opts),
+        None => picture_size(columns as f64 * opts.stretch, rows as f64, opts),
+    };
     let (w, h) = (width as usize, height as usize);
     let mut rgb = vec![0u8; w * h * 3];
     if columns == 0 {
@@ -350,7 +360,7 @@ pub fn render_pile(
     // row, about 512 KiB so that it stays in cache), then each block row is resampled
     // horizontally into its picture row.
     let taps = Taps::new(columns, w);
-    let span_limit = 4096;
+    let span_limit = (512 * 1024 / (h * std::mem::size_of::<Packed>())).max(2);
     let mut block = Vec::new();
     let mut x0 = 0;
     while x0 < w {

@@ -103,7 +103,7 @@ fn run_lattice(
                 every,
                 output,
                 frame_rows(params, stop),
-                params,
+                params.columns,
             )?)
         }
         None => None,
@@ -254,13 +254,12 @@ impl FrameRecorder {
         every: u64,
         output: &OutputOptions,
         rows: u32,
-        params: &LatticeParams,
+        columns: usize,
     ) -> Result<FrameRecorder> {
         let options = picture_options(output, output.frame_pixels);
-        // The frame size is that of a picture of the full canvas.
-        let blank = strata_core::lattice::Pile::new(params.columns, 0);
-        let size = render::render_pile(&blank, None, Some(rows), &options);
-        let gif = GifWriter::create(gif_path, size.width, size.height, output.frame_delay as u16)?;
+        let (width, height) = render::canvas_size(columns, rows, &options);
+        let delay = u16::try_from(output.frame_delay).unwrap_or(u16::MAX);
+        let gif = GifWriter::create(gif_path, width, height, delay)?;
         Ok(FrameRecorder {
             gif,
             pngs,

@@ -379,9 +379,8 @@ fn validate(
         if !TABLES.contains(&key.as_str()) {
             return Err(source.key_error(
                 key,
-                format!(
-                    "unknown table; a run file holds [lattice], [stop] and optionally [output]"
-                ),
+                "unknown table; a run file holds [lattice], [stop] and optionally [output]"
+                    .to_string(),
             ));
         }
         if !value.is_table() {
