@@ -39,9 +39,9 @@ impl Progress {
         let permille = (fraction.clamp(0.0, 1.0) * 1000.0) as u64;
         if self.terminal {
             let bar = self.bar.get_or_insert_with(|| {
-                let bar = ProgressBar::new(1000);
+                let bar = ProgressBar::new(1000).with_elapsed(elapsed);
                 let style = ProgressStyle::with_template(
-                    "{prefix} [{elapsed_precise}] {wide_bar} {percent:>3}% {msg} (eta {eta})",
+                    "{prefix} {bar:30} {percent:>3}% [{elapsed_precise}, eta {eta}] {msg}",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar());
                 bar.set_style(style);

@@ -228,7 +228,7 @@ impl Observer for RunObserver {
                 .map_or(0.0, |m| f64::from(h1) / f64::from(m));
             let by_steps = self.stop.steps.map_or(0.0, |s| steps as f64 / s as f64);
             self.progress.update(by_height.max(by_steps), || {
-                format!("step {steps}, column 1 at height {h1}")
+                format!("step {steps}, h1 = {h1}")
             });
         }
         ControlFlow::Continue(())
