@@ -2,6 +2,7 @@
 //! this binary reads arguments, draws pictures, shows progress and writes output folders.
 
 mod cli;
+mod deposit_picture;
 mod output;
 mod progress;
 mod render;

@@ -131,64 +131,117 @@ fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
     (side(w0), side(h0))
 }
 
-/// The vertical profile of column `i` into `out[y * stride]`, `y` the output row (0 at the
-/// top): the mean colour of the column over each of the `height` output rows, the canvas
-/// holding `rows` rows. `rolling` is the column's rolling packet (`[0, 0]` if not drawn).
-///
-/// Heights are measured in units of `1 / height` of a row, so that a row spans `height`
-/// units and an output pixel `rows` units: every overlap is an integer, and the sums of
-/// overlap times colour are exact (in `u64`) until the one division per mixed pixel.
-fn column_profile(
-    pile: &Pile,
-    i: usize,
-    [small, large]: [u32; 2],
-    rows: u64,
-    height: usize,
-    out: &mut [Packed],
-    stride: usize,
-) {
-    let unit = height as u64;
-    let pixel = rows;
-    // Mean in fixed point: `(sum * reciprocal) >> RECIPROCAL_BITS` with `sum` at most
-    // `255 * pixel`, so the product stays below 2^53.
-    const RECIPROCAL_BITS: u32 = 40;
-    let reciprocal = ((1u64 << (FRACTION_BITS + RECIPROCAL_BITS)) + pixel / 2) / pixel;
-    let half = 1u64 << (RECIPROCAL_BITS - 1);
-    let mut runs = pile
-        .column_runs(i)
-        .map(|(cell, len)| (cell as u8, len))
-        .chain([(ROLLING_SMALL_CODE, small), (ROLLING_LARGE_CODE, large)]);
-    // The run under way: colour code and top, in units; colour is given out up to `pos`.
-    let (mut code, mut end) = (Cell::Empty as u8, 0u64);
-    let mut pos = 0u64;
-    for j in 0..height {
-        let top = pos + pixel;
-        let value = if end >= top {
-            // One run covers the whole pixel.
-            pos = top;
-            CODE_PACKED[usize::from(code & 7)]
-        } else {
-            let mut acc = [0u64; 3];
-            while end < top {
-                let (overlap, c) = (end - pos, CODE_COLOURS[usize::from(code & 7)]);
-                acc[0] += overlap * u64::from(c[0]);
-                acc[1] += overlap * u64::from(c[1]);
-                acc[2] += overlap * u64::from(c[2]);
-                pos = end;
-                (code, end) = match runs.next() {
-                    Some((next, len)) => (next, pos + u64::from(len) * unit),
-                    None => (Cell::Empty as u8, u64::MAX),
-                };
+/// A value no [`Packed`] colour takes (bit 63 lies above the three fields): "no colour
+/// given out yet".
+const NO_COLOUR: Packed = u64::MAX;
+
+/// Fraction bits of the reciprocal of the output row height in the vertical means:
+/// `(sum * reciprocal) >> RECIPROCAL_BITS` with `sum` at most `255 * pixel`, so the
+/// product stays below 2^53.
+const RECIPROCAL_BITS: u32 = 40;
+
+/// Vertical geometry, in units of `1 / height` of a row: a row spans `unit` units (the
+/// picture height) and an output row `pixel` units (the canvas rows). Every overlap is an
+/// integer, and the sums of overlap times colour are exact (in `u64`) until the one
+/// multiplication by `reciprocal` per mixed pixel.
+struct Vertical {
+    /// The number of output rows.
+    height: u64,
+    unit: u64,
+    pixel: u64,
+    reciprocal: u64,
+    half: u64,
+}
+
+impl Vertical {
+    fn new(rows: u64, height: usize) -> Self {
+        let pixel = rows;
+        Vertical {
+            height: height as u64,
+            unit: height as u64,
+            pixel,
+            reciprocal: ((1u64 << (FRACTION_BITS + RECIPROCAL_BITS)) + pixel / 2) / pixel,
+            half: 1u64 << (RECIPROCAL_BITS - 1),
+        }
+    }
+}
+
+/// The vertical sweep of one column: its runs (colour codes and lengths, bottom up, the
+/// rolling packet last) swept against the output rows, bottom up, a band of rows at a
+/// time. Output row `j` counts from the bottom and spans units `j * pixel..(j + 1) *
+/// pixel`; the profile of the column is the mean colour over each.
+struct ColumnSweep<I> {
+    runs: I,
+    /// The run under way: colour code and top, in units; colour is given out up to the
+    /// bottom of the next output row.
+    code: u8,
+    end: u64,
+    /// The colour of the column in the last output row swept.
+    last: Packed,
+}
+
+impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
+    fn new(runs: I) -> Self {
+        ColumnSweep {
+            runs,
+            code: Cell::Empty as u8,
+            end: 0,
+            last: NO_COLOUR,
+        }
+    }
+
+    /// Output rows `j..j1` of column `i`, in the band of output rows `j0..j1`: each row
+    /// where the column's colour differs from the row below is posted to `changes[row -
+    /// j0]` as `(i, colour)`. Returns the next row where the colour may change (at least
+    /// `j1`): the rows up to it have the colour of the last row swept. A run that covers
+    /// many output rows costs one step, not one per row.
+    fn sweep(
+        &mut self,
+        i: u32,
+        mut j: usize,
+        (j0, j1): (usize, usize),
+        v: &Vertical,
+        changes: &mut [Vec<(u32, Packed)>],
+    ) -> usize {
+        let pixel = v.pixel;
+        while j < j1 {
+            let bottom = j as u64 * pixel;
+            let top = bottom + pixel;
+            let (value, next) = if self.end >= top {
+                // One run covers this output row and all those below the one its top is
+                // in.
+                let next = (self.end / pixel).min(v.height) as usize;
+                (CODE_PACKED[usize::from(self.code & 7)], next)
+            } else {
+                let mut pos = bottom;
+                let mut acc = [0u64; 3];
+                while self.end < top {
+                    let c = CODE_COLOURS[usize::from(self.code & 7)];
+                    let overlap = self.end - pos;
+                    acc[0] += overlap * u64::from(c[0]);
+                    acc[1] += overlap * u64::from(c[1]);
+                    acc[2] += overlap * u64::from(c[2]);
+                    pos = self.end;
+                    (self.code, self.end) = match self.runs.next() {
+                        Some((next, len)) => (next, pos + u64::from(len) * v.unit),
+                        None => (Cell::Empty as u8, u64::MAX),
+                    };
+                }
+                let (overlap, c) = (top - pos, CODE_COLOURS[usize::from(self.code & 7)]);
+                // The mean rounds to at most 255 << FRACTION_BITS: it stays in its field.
+                let value = pack([0, 1, 2].map(|k| {
+                    let sum = acc[k] + overlap * u64::from(c[k]);
+                    (sum * v.reciprocal + v.half) >> RECIPROCAL_BITS
+                }));
+                (value, j + 1)
+            };
+            if value != self.last {
+                changes[j - j0].push((i, value));
+                self.last = value;
             }
-            let (overlap, c) = (top - pos, CODE_COLOURS[usize::from(code & 7)]);
-            pos = top;
-            // The mean rounds to at most 255 << FRACTION_BITS: it stays in its field.
-            pack([0, 1, 2].map(|k| {
-                let sum = acc[k] + overlap * u64::from(c[k]);
-                (sum * reciprocal + half) >> RECIPROCAL_BITS
-            }))
-        };
-        out[(height - 1 - j) * stride] = value;
+            j = next;
+        }
+        j
     }
 }
 
@@ -248,12 +301,29 @@ impl Taps {
                         i
                     };
                     let a = (a + (1 << (shift - 1))) >> shift;
-                    (i, j, a, (1 << WEIGHT_BITS) - a)
+                    let b = (1 << WEIGHT_BITS) - a;
+                    // A tap of weight 0 adds exactly 0, and `a * p + b * p` is
+                    // `(a + b) * p`: one column a pixel, whatever the split.
+                    if i == j || b == 0 {
+                        (i, i, 1 << WEIGHT_BITS, 0)
+                    } else if a == 0 {
+                        (j, j, 1 << WEIGHT_BITS, 0)
+                    } else {
+                        (i, j, a, b)
+                    }
                 })
                 .collect();
             Taps::Two(two)
         } else {
             Taps::Many { start, taps }
+        }
+    }
+
+    /// Number of pixels (or groups).
+    fn len(&self) -> usize {
+        match self {
+            Taps::Two(two) => two.len(),
+            Taps::Many { start, .. } => start.len() - 1,
         }
     }
 
@@ -267,44 +337,127 @@ impl Taps {
         }
     }
 
-    /// Pixels `xs` of one picture row into `out`, from `row`, the colours of one output
-    /// row over the columns from `first` on.
+    /// Whether pixels `x` and `y` have the same taps.
+    fn same(&self, x: usize, y: usize) -> bool {
+        match self {
+            Taps::Two(two) => two[x] == two[y],
+            Taps::Many { start, taps } => {
+                taps[start[x]..start[x + 1]] == taps[start[y]..start[y + 1]]
+            }
+        }
+    }
+
+    /// The taps of the pixels `firsts` only (the first pixel of each group).
+    fn select(&self, firsts: &[usize]) -> Self {
+        match self {
+            Taps::Two(two) => Taps::Two(firsts.iter().map(|&x| two[x]).collect()),
+            Taps::Many { start, taps } => {
+                let mut new_start = Vec::with_capacity(firsts.len() + 1);
+                let mut new_taps = Vec::new();
+                for &x in firsts {
+                    new_start.push(new_taps.len());
+                    new_taps.extend_from_slice(&taps[start[x]..start[x + 1]]);
+                }
+                new_start.push(new_taps.len());
+                Taps::Many {
+                    start: new_start,
+                    taps: new_taps,
+                }
+            }
+        }
+    }
+
+    /// The colour of pixel (or group) `x`, `cur` holding the colour of every column in
+    /// the output row.
     #[inline]
-    fn apply(&self, xs: std::ops::Range<usize>, row: &[Packed], first: usize, out: &mut [u8]) {
+    fn colour(&self, x: usize, cur: &[Packed]) -> [u8; 3] {
         match self {
             Taps::Two(two) => {
                 // The weighted sum has FRACTION_BITS + WEIGHT_BITS fraction bits: add a
                 // half in every field, then take the integer part of each.
                 const SHIFT: u32 = FRACTION_BITS + WEIGHT_BITS;
                 const HALF: Packed = pack([1 << (SHIFT - 1); 3]);
-                for (px, &(i, j, a, b)) in out.chunks_exact_mut(3).zip(&two[xs]) {
-                    let (p, q) = (row[i as usize - first], row[j as usize - first]);
-                    let v = u64::from(a) * p + u64::from(b) * q + HALF;
-                    px[0] = (v >> SHIFT) as u8;
-                    px[1] = (v >> (FIELD_BITS + SHIFT)) as u8;
-                    px[2] = (v >> (2 * FIELD_BITS + SHIFT)) as u8;
-                }
+                let (i, j, a, b) = two[x];
+                let (p, q) = (cur[i as usize], cur[j as usize]);
+                let v = u64::from(a) * p + u64::from(b) * q + HALF;
+                [
+                    (v >> SHIFT) as u8,
+                    (v >> (FIELD_BITS + SHIFT)) as u8,
+                    (v >> (2 * FIELD_BITS + SHIFT)) as u8,
+                ]
             }
             Taps::Many { start, taps } => {
                 const SHIFT: u32 = FRACTION_BITS + MANY_WEIGHT_BITS;
                 const MASK: u64 = (1 << FIELD_BITS) - 1;
-                let starts = start[xs.start..=xs.end].windows(2);
-                for (px, s) in out.chunks_exact_mut(3).zip(starts) {
-                    let mut acc = [1u64 << (SHIFT - 1); 3];
-                    for &(i, w) in &taps[s[0]..s[1]] {
-                        let p = row[i as usize - first];
-                        for (k, a) in acc.iter_mut().enumerate() {
-                            *a += u64::from(w) * (p >> (k as u32 * FIELD_BITS) & MASK);
-                        }
-                    }
-                    for (px, a) in px.iter_mut().zip(acc) {
-                        *px = (a >> SHIFT) as u8;
+                let mut acc = [1u64 << (SHIFT - 1); 3];
+                for &(i, w) in &taps[start[x]..start[x + 1]] {
+                    let p = cur[i as usize];
+                    for (k, a) in acc.iter_mut().enumerate() {
+                        *a += u64::from(w) * (p >> (k as u32 * FIELD_BITS) & MASK);
                     }
                 }
+                acc.map(|a| (a >> SHIFT) as u8)
             }
         }
     }
 }
+
+/// The horizontal resampling in groups of consecutive pixels that have the same taps
+/// (one group a pixel when downsampling; the pixels inside one column when upscaling).
+struct Resampler {
+    /// The taps of each group.
+    taps: Taps,
+    /// Group `g` covers pixels `bounds[g]..bounds[g + 1]`.
+    bounds: Vec<usize>,
+    /// The groups that take from column `i`: `groups_of[i].0..groups_of[i].1`; they rise
+    /// with `i`.
+    groups_of: Vec<(usize, usize)>,
+}
+
+impl Resampler {
+    fn new(columns: usize, width: usize) -> Self {
+        let pixels = Taps::new(columns, width);
+        let mut firsts = Vec::new();
+        for x in 0..pixels.len() {
+            if x == 0 || !pixels.same(x - 1, x) {
+                firsts.push(x);
+            }
+        }
+        let taps = pixels.select(&firsts);
+        let mut bounds = firsts;
+        bounds.push(width);
+        let mut groups_of = vec![(usize::MAX, 0); columns];
+        for g in 0..taps.len() {
+            let (first, last) = taps.columns(g);
+            for range in &mut groups_of[first..=last] {
+                *range = (range.0.min(g), range.1.max(g + 1));
+            }
+        }
+        Resampler {
+            taps,
+            bounds,
+            groups_of,
+        }
+    }
+
+    /// Draws group `g` into `row`, one picture row.
+    #[inline]
+    fn draw(&self, g: usize, cur: &[Packed], row: &mut [u8]) {
+        let colour = self.taps.colour(g, cur);
+        let pixels = &mut row[self.bounds[g] * 3..self.bounds[g + 1] * 3];
+        if let [r, gr, b] = pixels {
+            [*r, *gr, *b] = colour;
+        } else {
+            for px in pixels.chunks_exact_mut(3) {
+                px.copy_from_slice(&colour);
+            }
+        }
+    }
+}
+
+/// The most colour changes a band of output rows may post (`columns` a row at most): the
+/// band's change lists stay in cache.
+const BAND_CHANGES: usize = 1 << 16;
 
 /// Draws a pile: large grains black, small grey, substrate brown, empty white. With
 /// `rolling`, each column's rolling small grains are drawn (in their own colour, e.g. a
@@ -355,32 +508,59 @@ pub fn render_pile(
         return Image { width, height, rgb };
     }
 
-    // The picture is made a strip of pixel columns at a time: the vertical profiles of the
-    // pile columns the strip takes from go into `block` (row-major, one row per picture
-    // row, about 512 KiB so that it stays in cache), then each block row is resampled
-    // horizontally into its picture row.
-    let taps = Taps::new(columns, w);
-    let span_limit = (512 * 1024 / (h * std::mem::size_of::<Packed>())).max(2);
-    let mut block = Vec::new();
-    let mut x0 = 0;
-    while x0 < w {
-        let first = taps.columns(x0).0;
-        let mut x1 = x0 + 1;
-        while x1 < w && taps.columns(x1).1 < first + span_limit {
-            x1 += 1;
+    // The picture is made bottom up, a band of output rows at a time. Every column is
+    // swept over the band first: a change list for each output row names the columns
+    // whose mean colour differs from the row below (along a run, none does). Each picture
+    // row is then the one below it, copied, with the pixels that take from a changed
+    // column redrawn.
+    let resampler = Resampler::new(columns, w);
+    let vertical = Vertical::new(rows, h);
+    let mut sweeps: Vec<_> = (0..columns)
+        .map(|i| {
+            let [small, large] = packet(i);
+            let runs = pile
+                .column_runs(i)
+                .map(|(cell, len)| (cell as u8, len))
+                .chain([(ROLLING_SMALL_CODE, small), (ROLLING_LARGE_CODE, large)]);
+            ColumnSweep::new(runs)
+        })
+        .collect();
+    // The next output row where each column's colour may change.
+    let mut resume = vec![0; columns];
+    let band = (BAND_CHANGES / columns).clamp(1, h);
+    let mut changes: Vec<Vec<(u32, Packed)>> = vec![Vec::new(); band];
+    let mut cur: Vec<Packed> = vec![0; columns];
+    let stride = 3 * w;
+    for j0 in (0..h).step_by(band) {
+        let j1 = (j0 + band).min(h);
+        for (i, (sweep, resume)) in sweeps.iter_mut().zip(&mut resume).enumerate() {
+            if *resume < j1 {
+                *resume = sweep.sweep(i as u32, *resume, (j0, j1), &vertical, &mut changes);
+            }
         }
-        let span = taps.columns(x1 - 1).1 + 1 - first;
-        block.clear();
-        block.resize(h * span, 0);
-        for s in 0..span {
-            let i = first + s;
-            column_profile(pile, i, packet(i), rows, h, &mut block[s..], span);
+        for (j, list) in (j0..j1).zip(&mut changes) {
+            // Output row `j` from the bottom is picture row `y`; the first one changes in
+            // every column, so that all of it is drawn.
+            let y = h - 1 - j;
+            if j > 0 {
+                rgb.copy_within((y + 1) * stride..(y + 2) * stride, y * stride);
+            }
+            let row = &mut rgb[y * stride..(y + 1) * stride];
+            for &(i, value) in list.iter() {
+                cur[i as usize] = value;
+            }
+            // Changes come in column order, so the groups they touch rise: each is drawn
+            // once.
+            let mut drawn = 0;
+            for &(i, _) in list.iter() {
+                let (lo, hi) = resampler.groups_of[i as usize];
+                for g in lo.max(drawn)..hi {
+                    resampler.draw(g, &cur, row);
+                }
+                drawn = drawn.max(hi);
+            }
+            list.clear();
         }
-        for (y, row) in block.chunks_exact(span).enumerate() {
-            let out = &mut rgb[(y * w + x0) * 3..(y * w + x1) * 3];
-            taps.apply(x0..x1, row, first, out);
-        }
-        x0 = x1;
     }
     Image { width, height, rgb }
 }

@@ -53,20 +53,33 @@ fn every_example_runs_and_leaves_its_outputs() {
         ]);
         assert!(result.status.success(), "{name}: {}", text(&result.stderr));
         assert!(text(&result.stdout).contains(&out.display().to_string()));
-        for file in ["summary.json", "pile.npy", "pile.png", "config.toml"] {
+        let s = summary(&out);
+        let (model, data) = match s["model"].as_str() {
+            Some("lattice") => ("lattice", "pile.npy"),
+            Some("continuum") => ("continuum", "deposit.npy"),
+            other => panic!("{name}: model {other:?}"),
+        };
+        let pictures = if model == "lattice" {
+            &["pile.npy", "pile.png"][..]
+        } else {
+            &["deposit.npy", "deposit.png", "profile.csv"][..]
+        };
+        for file in ["summary.json", "config.toml"].iter().chain(pictures) {
             assert!(out.join(file).is_file(), "{name}: no {file}");
         }
-        let s = summary(&out);
-        assert_eq!(s["model"], "lattice");
         assert_eq!(s["version"], env!("CARGO_PKG_VERSION"));
         assert!(s["command"].as_array().is_some_and(|c| c.len() >= 3));
-        assert!(s["config"]["lattice"]["columns"].is_u64());
+        assert!(
+            s["config"][model].is_object(),
+            "{name}: config has no [{model}]"
+        );
         for species in ["small", "large"] {
-            let n = |key: &str| s["grains"][key][species].as_u64().unwrap();
-            assert_eq!(
-                n("poured"),
-                n("static") + n("rolling") + n("outflow"),
-                "{name}"
+            let n = |key: &str| s["grains"][key][species].as_f64().unwrap();
+            let held = n("static") + n("rolling") + n("outflow");
+            assert!(
+                (n("poured") - held).abs() <= 1e-9 * n("poured"),
+                "{name}: {species} poured {} but {held} accounted for",
+                n("poured")
             );
         }
         // The resolved configuration reruns the run.
@@ -80,8 +93,8 @@ fn every_example_runs_and_leaves_its_outputs() {
         ]);
         assert!(result.status.success(), "{name}: {}", text(&result.stderr));
         assert_eq!(
-            std::fs::read(out.join("pile.npy")).unwrap(),
-            std::fs::read(again.join("pile.npy")).unwrap(),
+            std::fs::read(out.join(data)).unwrap(),
+            std::fs::read(again.join(data)).unwrap(),
             "{name}: rerun from config.toml differs"
         );
     }

@@ -82,7 +82,9 @@ fn overrides_change_keys_and_are_validated() {
         "lattice.regime=thin".to_string(),
     ];
     let config = RunConfig::load(&fig3a(), &overrides, BUDGET).unwrap();
-    let Model::Lattice { params, .. } = &config.model;
+    let Model::Lattice { params, .. } = &config.model else {
+        panic!("fig3a is a lattice run")
+    };
     assert_eq!(params.n1, 5);
     assert_eq!(params.regime, Regime::Thin);
 

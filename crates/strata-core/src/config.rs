@@ -8,6 +8,7 @@ use std::path::Path;
 use serde::Serialize;
 use thiserror::Error;
 
+use crate::continuum::{ContinuumParams, ContinuumStop};
 use crate::flow::{Boundary, Regime};
 use crate::lattice::{LatticeParams, LatticeStop};
 
@@ -58,18 +59,32 @@ pub enum Model {
         params: LatticeParams,
         stop: LatticeStop,
     },
+    Continuum {
+        params: ContinuumParams,
+        stop: ContinuumStop,
+    },
+}
+
+/// An interval between recordings: steps of the lattice, time of the continuum model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Every {
+    Steps(u64),
+    Time(f64),
 }
 
 /// Settings of the pictures and animations a run writes (the `[output]` table).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct OutputOptions {
-    /// Width drawn for one column, in units of the height drawn for one row of grains.
+    /// Horizontal stretch of pictures: the width drawn for one column (lattice) or one unit
+    /// of length (continuum), in units of the height drawn for one row or one unit of height.
     pub stretch: f64,
     /// Longest side of the pile picture, in pixels; larger piles are downsampled.
     pub picture_pixels: u32,
-    /// Record the pile every this many steps for an animation (none if absent).
+    /// Record the pile every this many steps (lattice) or time units (continuum) for an
+    /// animation (none if absent).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub frames_every: Option<u64>,
+    pub frames_every: Option<Every>,
     /// Longest side of an animation frame, in pixels.
     pub frame_pixels: u32,
     /// At most this many frames are recorded.
@@ -78,18 +93,24 @@ pub struct OutputOptions {
     pub frame_delay: u32,
     /// Also write every frame as a numbered PNG.
     pub frame_pngs: bool,
+    /// Continuum: write the profile every this many time units into `profiles.csv`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub profile_every: Option<f64>,
 }
 
-impl Default for OutputOptions {
-    fn default() -> Self {
+impl OutputOptions {
+    /// The defaults for a model: lattice pictures are stretched 8 times horizontally (slopes
+    /// of 2 to 7 cells per column), continuum pictures are drawn to scale.
+    fn defaults(lattice: bool) -> Self {
         OutputOptions {
-            stretch: 8.0,
+            stretch: if lattice { 8.0 } else { 1.0 },
             picture_pixels: 2400,
             frames_every: None,
             frame_pixels: 1000,
             max_frames: 600,
             frame_delay: 5,
             frame_pngs: false,
+            profile_every: None,
         }
     }
 }
@@ -146,6 +167,10 @@ impl RunConfig {
         match &self.model {
             Model::Lattice { params, stop } => {
                 root.insert("lattice".into(), to_toml_value(params));
+                root.insert("stop".into(), to_toml_value(stop));
+            }
+            Model::Continuum { params, stop } => {
+                root.insert("continuum".into(), to_toml_value(params));
                 root.insert("stop".into(), to_toml_value(stop));
             }
         }
@@ -298,6 +323,39 @@ impl<'a> Section<'a> {
         }
     }
 
+    fn required_float(
+        &mut self,
+        key: &'static str,
+        min: f64,
+        max: f64,
+    ) -> Result<f64, ConfigError> {
+        self.float(key, min, max)?
+            .ok_or_else(|| self.missing(key, &format!("a number from {min} to {max}")))
+    }
+
+    /// A finite float key above 0, at most `max`.
+    fn positive(&mut self, key: &'static str, max: f64) -> Result<Option<f64>, ConfigError> {
+        let accepted = format!("a number above 0, at most {max}");
+        let value = match self.get(key) {
+            None => return Ok(None),
+            Some(toml::Value::Float(x)) => Some(*x),
+            Some(toml::Value::Integer(n)) => Some(*n as f64),
+            Some(_) => None,
+        };
+        match value {
+            Some(x) if x.is_finite() && x > 0.0 && x <= max => Ok(Some(x)),
+            _ => {
+                let got = self.table.get(key).map(describe).unwrap_or_default();
+                Err(self.error(key, format!("must be {accepted}, got {got}")))
+            }
+        }
+    }
+
+    fn required_positive(&mut self, key: &'static str, max: f64) -> Result<f64, ConfigError> {
+        self.positive(key, max)?
+            .ok_or_else(|| self.missing(key, &format!("a number above 0, at most {max}")))
+    }
+
     fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, ConfigError> {
         match self.get(key) {
             None => Ok(None),
@@ -374,12 +432,13 @@ fn validate(
     root: &toml::Table,
     memory_budget: u64,
 ) -> Result<RunConfig, ConfigError> {
-    const TABLES: [&str; 3] = ["lattice", "stop", "output"];
+    const TABLES: [&str; 4] = ["lattice", "continuum", "stop", "output"];
     for (key, value) in root {
         if !TABLES.contains(&key.as_str()) {
             return Err(source.key_error(
                 key,
-                "unknown table; a run file holds [lattice], [stop] and optionally [output]"
+                "unknown table; a run file holds [lattice] or [continuum], [stop], and \
+                 optionally [output]"
                     .to_string(),
             ));
         }
@@ -390,17 +449,33 @@ fn validate(
     let table = |name: &str| root.get(name).and_then(toml::Value::as_table);
     let empty = toml::Table::new();
     let mut warnings = Vec::new();
-
-    let lattice = table("lattice").ok_or_else(|| {
-        source.file_error("no [lattice] table: a run file must describe a model".into())
-    })?;
-    let stop = table("stop").ok_or_else(|| {
-        source.file_error("no [stop] table: say when the run ends (max_height and/or steps)".into())
-    })?;
-    let (params, stop) = validate_lattice(source, lattice, stop, memory_budget, &mut warnings)?;
-    let output = validate_output(source, table("output").unwrap_or(&empty))?;
+    let stop = table("stop")
+        .ok_or_else(|| source.file_error("no [stop] table: say when the run ends".into()))?;
+    let (model, lattice) = match (table("lattice"), table("continuum")) {
+        (Some(_), Some(_)) => {
+            return Err(source.file_error(
+                "holds both [lattice] and [continuum]: a run file describes one model".into(),
+            ))
+        }
+        (None, None) => {
+            return Err(source.file_error(
+                "no [lattice] or [continuum] table: a run file must describe a model".into(),
+            ))
+        }
+        (Some(lattice), None) => {
+            let (params, stop) =
+                validate_lattice(source, lattice, stop, memory_budget, &mut warnings)?;
+            (Model::Lattice { params, stop }, true)
+        }
+        (None, Some(continuum)) => {
+            let (params, stop) =
+                validate_continuum(source, continuum, stop, memory_budget, &mut warnings)?;
+            (Model::Continuum { params, stop }, false)
+        }
+    };
+    let output = validate_output(source, table("output").unwrap_or(&empty), lattice)?;
     Ok(RunConfig {
-        model: Model::Lattice { params, stop },
+        model,
         output,
         warnings,
     })
@@ -545,22 +620,153 @@ fn lattice_memory_estimate(params: &LatticeParams, stop: &LatticeStop) -> u64 {
         .saturating_add(grain_bound(params, stop).saturating_mul(4))
 }
 
-fn validate_output(source: &Source, table: &toml::Table) -> Result<OutputOptions, ConfigError> {
-    let d = OutputOptions::default();
+fn validate_output(
+    source: &Source,
+    table: &toml::Table,
+    lattice: bool,
+) -> Result<OutputOptions, ConfigError> {
+    let d = OutputOptions::defaults(lattice);
     let mut t = Section::new(source, "output", table);
+    let stretch = t.float("stretch", 0.01, 100.0)?.unwrap_or(d.stretch);
+    let picture_pixels = t
+        .int("picture_pixels", 16, 16384)?
+        .map_or(d.picture_pixels, count);
+    let frames_every = if lattice {
+        t.int("frames_every", 1, MAX_STEPS)?
+            .map(|k| Every::Steps(k as u64))
+    } else {
+        t.positive("frames_every", MAX_TIME)?.map(Every::Time)
+    };
     let options = OutputOptions {
-        stretch: t.float("stretch", 0.01, 100.0)?.unwrap_or(d.stretch),
-        picture_pixels: t
-            .int("picture_pixels", 16, 16384)?
-            .map_or(d.picture_pixels, count),
-        frames_every: t.int("frames_every", 1, MAX_STEPS)?.map(|k| k as u64),
+        stretch,
+        picture_pixels,
+        frames_every,
         frame_pixels: t
             .int("frame_pixels", 16, 4096)?
             .map_or(d.frame_pixels, count),
         max_frames: t.int("max_frames", 1, 100_000)?.map_or(d.max_frames, count),
         frame_delay: t.int("frame_delay", 1, 1000)?.map_or(d.frame_delay, count),
         frame_pngs: t.boolean("frame_pngs")?.unwrap_or(d.frame_pngs),
+        profile_every: if lattice {
+            None
+        } else {
+            t.positive("profile_every", MAX_TIME)?
+        },
     };
     t.finish()?;
     Ok(options)
+}
+
+/// Largest simulated time, length or rate accepted by the continuum model.
+pub const MAX_TIME: f64 = 1e9;
+
+fn validate_continuum(
+    source: &Source,
+    table: &toml::Table,
+    stop_table: &toml::Table,
+    memory_budget: u64,
+    warnings: &mut Vec<String>,
+) -> Result<(ContinuumParams, ContinuumStop), ConfigError> {
+    let mut t = Section::new(source, "continuum", table);
+    let length = t.required_positive("length", MAX_TIME)?;
+    let cells = t.required_int("cells", 2, 10_000_000)? as usize;
+    let regime = match t.choice("regime", &["thin", "thick"])? {
+        Some("thin") => Regime::Thin,
+        _ => Regime::Thick,
+    };
+    let r1_0 = t.required_float("R1_0", 0.0, 1e6)?;
+    let r2_0 = t.required_float("R2_0", 0.0, 1e6)?;
+    let epsilon_given = t.float("epsilon", 0.0, 1e6)?;
+    let v = t.required_positive("v", 1e6)?;
+    let theta11 = t.required_float("theta11", 0.0, 1e3)?;
+    let theta12 = t.required_float("theta12", 0.0, 1e3)?;
+    let theta21 = t.required_float("theta21", 0.0, 1e3)?;
+    let theta22 = t.required_float("theta22", 0.0, 1e3)?;
+    let g11 = t.required_float("g11", 0.0, 1e6)?;
+    let g22 = t.required_float("g22", 0.0, 1e6)?;
+    let g12 = t.required_float("g12", 0.0, 1e6)?;
+    let g21 = t.required_float("g21", 0.0, 1e6)?;
+    let boundary = match t.choice("boundary", &["wall", "open"])? {
+        Some("open") => Boundary::Open,
+        _ => Boundary::Wall,
+    };
+    let courant = t.float("courant", 0.01, 1.0)?.unwrap_or(0.9);
+    let dx = length / cells as f64;
+    let deposit_dz = t.positive("deposit_dz", MAX_TIME)?.unwrap_or(dx);
+    let deposit_tolerance = t.float("deposit_tolerance", 0.0, 1.0)?.unwrap_or(0.01);
+    t.finish()?;
+    if r1_0 == 0.0 && r2_0 == 0.0 {
+        return Err(source.key_error(
+            "continuum.R2_0",
+            "R1_0 and R2_0 are both 0: nothing would be poured; set at least one above 0".into(),
+        ));
+    }
+    if regime == Regime::Thin && epsilon_given.is_some() {
+        warnings.push(
+            "continuum.epsilon is ignored in thin flow (it sets percolation in thick flow)".into(),
+        );
+    }
+    for (ok, text) in [
+        (
+            theta21 < theta11,
+            "theta21 < theta11: large grains roll more easily on small grains than small ones do",
+        ),
+        (
+            theta22 < theta12,
+            "theta22 < theta12: large grains roll more easily on large grains than small ones do",
+        ),
+    ] {
+        if !ok {
+            warnings.push(format!(
+                "the paper assumes {text} (section IV.A); this run does not"
+            ));
+        }
+    }
+    let params = ContinuumParams {
+        length,
+        cells,
+        regime,
+        r1_0,
+        r2_0,
+        epsilon: epsilon_given.unwrap_or(0.25),
+        v,
+        theta11,
+        theta12,
+        theta21,
+        theta22,
+        g11,
+        g22,
+        g12,
+        g21,
+        boundary,
+        courant,
+        deposit_dz,
+        deposit_tolerance,
+    };
+
+    let mut t = Section::new(source, "stop", stop_table);
+    let time = t
+        .positive("time", MAX_TIME)?
+        .ok_or_else(|| t.missing("time", &format!("a number above 0, at most {MAX_TIME}")))?;
+    t.finish()?;
+    let stop = ContinuumStop { time };
+
+    // The fields, and the deposit as exported: rows up to the mean height poured plus the
+    // steepest slope over the length.
+    let poured = v * (r1_0 + r2_0) * time;
+    let top = poured / length + theta11.max(theta12).max(theta21).max(theta22) * length;
+    let rows = top / deposit_dz + 1.0;
+    // Per cell: the fields and scratch; per deposit row and cell, the exported raster and
+    // its picture (20 bytes).
+    let need = cells as f64 * (160.0 + 20.0 * rows);
+    if need > memory_budget as f64 {
+        return Err(source.file_error(format!(
+            "this run would need about {:.1} MB ({cells} cells, a deposit of about {rows:.0} \
+             rows of continuum.deposit_dz = {deposit_dz}) but only {:.1} MB can be had; use \
+             fewer cells or a larger deposit_dz",
+            need / 1e6,
+            memory_budget as f64 / 1e6
+        )));
+    }
+    Ok((params, stop))
 }

@@ -1,18 +1,20 @@
 //! The NumPy `.npy` format (version 1.0), written and read for the array types the models
-//! export (C order): `uint8` piles.
+//! export (C order): `uint8` lattice piles and `float32` continuum deposits.
 
-use std::io::{self, Read};
+use std::io::{self, Read, Write};
 
 /// Element types of the arrays this crate exports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Dtype {
     U8,
+    F32,
 }
 
 impl Dtype {
     fn descr(self) -> &'static str {
         match self {
             Dtype::U8 => "|u1",
+            Dtype::F32 => "<f4",
         }
     }
 }
@@ -42,6 +44,16 @@ pub fn header(dtype: Dtype, shape: &[usize]) -> Vec<u8> {
     out
 }
 
+/// Writes a whole `float32` array.
+pub fn write_f32(out: &mut impl Write, shape: &[usize], data: &[f32]) -> io::Result<()> {
+    out.write_all(&header(Dtype::F32, shape))?;
+    let mut bytes = Vec::with_capacity(data.len() * 4);
+    for x in data {
+        bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    out.write_all(&bytes)
+}
+
 /// An array read back from a `.npy` file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Array {
@@ -49,6 +61,16 @@ pub struct Array {
     pub shape: Vec<usize>,
     /// The raw little-endian data, C order.
     pub data: Vec<u8>,
+}
+
+impl Array {
+    /// The elements of a `float32` array.
+    pub fn to_f32(&self) -> Vec<f32> {
+        self.data
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect()
+    }
 }
 
 fn invalid(message: String) -> io::Error {
@@ -85,6 +107,8 @@ pub fn read(input: &mut impl Read) -> io::Result<Array> {
     let descr = field("descr")?;
     let dtype = if descr.starts_with("'|u1'") || descr.starts_with("'u1'") {
         Dtype::U8
+    } else if descr.starts_with("'<f4'") {
+        Dtype::F32
     } else {
         return Err(invalid(format!("unsupported dtype {descr}")));
     };
@@ -105,7 +129,7 @@ pub fn read(input: &mut impl Read) -> io::Result<Array> {
                 .map_err(|_| invalid(format!("bad dimension {s}")))
         })
         .collect::<io::Result<Vec<usize>>>()?;
-    let size = shape.iter().product::<usize>();
+    let size = shape.iter().product::<usize>() * if dtype == Dtype::F32 { 4 } else { 1 };
     let mut data = vec![0u8; size];
     input.read_exact(&mut data)?;
     Ok(Array { dtype, shape, data })

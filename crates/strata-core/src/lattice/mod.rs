@@ -12,11 +12,10 @@
 pub mod pile;
 pub mod plain;
 
-use std::ops::ControlFlow;
-
 use serde::Serialize;
 
 use crate::flow::{Boundary, Regime};
+use crate::Observer;
 pub use pile::Pile;
 
 /// What a cell of the pile holds; the discriminants are the codes of `pile.npy`.
@@ -144,20 +143,6 @@ pub struct Census {
     pub static_: [u64; 2],
     pub rolling: [u64; 2],
     pub outflow: [u64; 2],
-}
-
-/// Something that looks at the lattice after every step: progress, frames, measurements.
-pub trait Observer {
-    /// Called after each step; `Break` ends the run.
-    fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()>;
-}
-
-/// An observer that does nothing.
-impl Observer for () {
-    #[inline]
-    fn after_step(&mut self, _: &Lattice) -> ControlFlow<()> {
-        ControlFlow::Continue(())
-    }
 }
 
 /// How one packet meets the surface of its column (`MODEL.md` section 1, step 2).
@@ -377,7 +362,7 @@ impl Lattice {
     }
 
     /// Steps until a stop limit is reached, showing every step to `observer`.
-    pub fn run(&mut self, stop: &LatticeStop, observer: &mut impl Observer) -> StopReason {
+    pub fn run(&mut self, stop: &LatticeStop, observer: &mut impl Observer<Self>) -> StopReason {
         loop {
             if let Some(reason) = self.stop_reason(stop) {
                 return reason;

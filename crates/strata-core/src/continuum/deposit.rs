@@ -1,0 +1,136 @@
+//! The stratigraphy of a continuum pile: the static pile recorded as it is built
+//! (`MODEL.md` section 2). Where `h` grows, the material laid down carries the surface
+//! composition `phi1` of that moment; where it falls (amplification), material is removed
+//! from the top of the record.
+
+use std::io::{self, Write};
+
+use crate::npy;
+
+/// One layer of a column's record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layer {
+    pub thickness: f64,
+    /// Fraction of small grains, `phi1`.
+    pub phi1: f64,
+}
+
+/// The record of every column, bottom layer first.
+///
+/// Consecutive deposits whose composition differs by at most `tolerance` are merged into one
+/// layer (of their thickness-weighted mean composition), so that the storage of a long run
+/// grows with the number of composition changes, not with the number of time steps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deposit {
+    columns: Vec<Vec<Layer>>,
+    tolerance: f64,
+}
+
+impl Deposit {
+    /// An empty record of `cells` columns.
+    pub fn new(cells: usize, tolerance: f64) -> Self {
+        Deposit {
+            columns: vec![Vec::new(); cells],
+            tolerance,
+        }
+    }
+
+    /// The layers of column `i`, bottom first.
+    pub fn layers(&self, i: usize) -> &[Layer] {
+        &self.columns[i]
+    }
+
+    /// Number of layers stored.
+    pub fn layer_count(&self) -> usize {
+        self.columns.iter().map(Vec::len).sum()
+    }
+
+    /// Thickness recorded in column `i`.
+    pub fn thickness(&self, i: usize) -> f64 {
+        self.columns[i].iter().map(|l| l.thickness).sum()
+    }
+
+    /// Lays down `dz > 0` of composition `phi1` on column `i`.
+    #[inline]
+    pub fn lay(&mut self, i: usize, dz: f64, phi1: f64) {
+        let column = &mut self.columns[i];
+        match column.last_mut() {
+            Some(top) if (top.phi1 - phi1).abs() <= self.tolerance => {
+                let total = top.thickness + dz;
+                top.phi1 += (phi1 - top.phi1) * (dz / total);
+                top.thickness = total;
+            }
+            _ => column.push(Layer {
+                thickness: dz,
+                phi1,
+            }),
+        }
+    }
+
+    /// Removes `dz > 0` from the top of column `i` (at most what it holds).
+    #[inline]
+    pub fn erode(&mut self, i: usize, mut dz: f64) {
+        let column = &mut self.columns[i];
+        while let Some(top) = column.last_mut() {
+            if top.thickness > dz {
+                top.thickness -= dz;
+                return;
+            }
+            dz -= top.thickness;
+            column.pop();
+        }
+    }
+
+    /// The record as a raster of `rows` rows of height `dz` (row 0 the bottom), row-major
+    /// `[rows, cells]`: each entry the mean `phi1` of the deposit over the part of its row
+    /// that is deposit, NaN where less than half the row is.
+    pub fn raster(&self, dz: f64, rows: usize) -> Vec<f32> {
+        let cells = self.columns.len();
+        let mut out = vec![f32::NAN; rows * cells];
+        for (i, column) in self.columns.iter().enumerate() {
+            let mut base = 0.0;
+            let mut row = 0;
+            let (mut covered, mut sum) = (0.0, 0.0);
+            for layer in column {
+                let top = base + layer.thickness;
+                while row < rows {
+                    let row_top = (row + 1) as f64 * dz;
+                    let upto = top.min(row_top);
+                    let bottom = base.max(row as f64 * dz);
+                    if upto > bottom {
+                        covered += upto - bottom;
+                        sum += (upto - bottom) * layer.phi1;
+                    }
+                    if top < row_top {
+                        break; // the next layer continues this row
+                    }
+                    if covered >= 0.5 * dz {
+                        out[row * cells + i] = (sum / covered) as f32;
+                    }
+                    (covered, sum) = (0.0, 0.0);
+                    row += 1;
+                }
+                base = top;
+            }
+            if row < rows && covered >= 0.5 * dz {
+                out[row * cells + i] = (sum / covered) as f32;
+            }
+        }
+        out
+    }
+
+    /// Rows of height `dz` that cover the thickest column.
+    pub fn rows(&self, dz: f64) -> usize {
+        let top = (0..self.columns.len())
+            .map(|i| self.thickness(i))
+            .fold(0.0, f64::max);
+        (top / dz).ceil() as usize
+    }
+
+    /// Writes the record as `deposit.npy` (`INTERFACE.md`): `float32 [rows, cells]`, row 0
+    /// the bottom, `phi1` of the deposit, NaN where there is none.
+    pub fn write_npy(&self, dz: f64, out: &mut impl Write) -> io::Result<()> {
+        let rows = self.rows(dz);
+        npy::write_f32(out, &[rows, self.columns.len()], &self.raster(dz, rows))
+    }
+}

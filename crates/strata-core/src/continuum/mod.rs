@@ -1,0 +1,531 @@
+//! The continuum model of paper sections III and IV: surface flows of two species in the
+//! form of Boutreux and de Gennes, with the collision matrix of eq. (canonical1) (capture,
+//! amplification, cross-amplification), thin flow, and thick flow with percolation, exactly
+//! as `MODEL.md` section 2 writes them.
+//!
+//! Equations (eq. R_et_h): `dR_a/dt = -v dR_a/dx + Gamma_a`, `dh/dt = -Gamma_1 - Gamma_2`.
+//!
+//! Discretization: finite volumes of width `dx = L / cells`, first-order upwind advection of
+//! the rolling thicknesses, the local angle `theta_i = (h_i - h_{i+1}) / dx` (the downstream
+//! difference, upwind for the uphill-moving kink), and explicit Euler steps whose length is
+//! chosen every step from the advection and collision rates (see [`Continuum::stable_dt`]).
+//! Every volume that leaves one field enters another in the same step, so grains are
+//! conserved to rounding: docs/numerics.md.
+
+pub mod deposit;
+
+use serde::Serialize;
+
+use crate::flow::{Boundary, Regime};
+use crate::Observer;
+pub use deposit::Deposit;
+
+/// Index of the small species (1 in the paper) and of the large one (2).
+pub const SMALL: usize = 0;
+pub const LARGE: usize = 1;
+
+/// A validated description of a continuum run (the `[continuum]` table of a configuration).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContinuumParams {
+    /// `L`, the length of the silo, in units of `v / g`.
+    pub length: f64,
+    /// Grid cells.
+    pub cells: usize,
+    pub regime: Regime,
+    /// Inflow thickness of small rolling grains at `x = 0`, `R1^0`.
+    #[serde(rename = "R1_0")]
+    pub r1_0: f64,
+    /// Inflow thickness of large rolling grains, `R2^0`.
+    #[serde(rename = "R2_0")]
+    pub r2_0: f64,
+    /// Thick flow: percolation where `R1 > epsilon`.
+    pub epsilon: f64,
+    /// Rolling speed.
+    pub v: f64,
+    /// Generalized repose angles `theta_ab` (tangents) of a rolling `a` on a surface of `b`.
+    pub theta11: f64,
+    pub theta12: f64,
+    pub theta21: f64,
+    pub theta22: f64,
+    /// Collision rates `gamma_ab`.
+    pub g11: f64,
+    pub g22: f64,
+    pub g12: f64,
+    pub g21: f64,
+    pub boundary: Boundary,
+    /// Courant number: every step takes this fraction of the largest stable step.
+    pub courant: f64,
+    /// Height of a row of the exported deposit.
+    pub deposit_dz: f64,
+    /// Deposits whose compositions differ by at most this are merged into one layer.
+    pub deposit_tolerance: f64,
+}
+
+impl ContinuumParams {
+    /// The paper's Fig. 6a (thick flow, stratification) on 400 cells of a silo of length 50.
+    pub fn fig6a() -> Self {
+        ContinuumParams {
+            length: 50.0,
+            cells: 400,
+            regime: Regime::Thick,
+            r1_0: 1.0,
+            r2_0: 1.0,
+            epsilon: 0.25,
+            v: 1.0,
+            theta11: 0.5,
+            theta12: 0.9,
+            theta21: 0.2,
+            theta22: 0.6,
+            g11: 1.0,
+            g22: 1.0,
+            g12: 0.1,
+            g21: 0.1,
+            boundary: Boundary::Wall,
+            courant: 0.9,
+            deposit_dz: 0.125,
+            deposit_tolerance: 0.01,
+        }
+    }
+
+    /// The paper's Fig. 6b (thick flow, segregation): Fig. 6a with `theta11 = 0.7`,
+    /// `theta22 = 0.5`.
+    pub fn fig6b() -> Self {
+        ContinuumParams {
+            theta11: 0.7,
+            theta22: 0.5,
+            ..Self::fig6a()
+        }
+    }
+
+    /// Cell width `dx = L / cells`.
+    pub fn dx(&self) -> f64 {
+        self.length / self.cells as f64
+    }
+}
+
+/// When a continuum run ends (the `[stop]` table).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ContinuumStop {
+    /// Simulated time.
+    pub time: f64,
+}
+
+/// Volumes per species (`[small, large]`): `poured + initial = static + rolling + outflow`
+/// to rounding.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Volumes {
+    pub poured: [f64; 2],
+    /// What the pile and the flow held at the start (zero for the paper's start).
+    pub initial: [f64; 2],
+    pub static_: [f64; 2],
+    pub rolling: [f64; 2],
+    pub outflow: [f64; 2],
+}
+
+impl Volumes {
+    /// The largest relative imbalance of the two species' budgets.
+    pub fn imbalance(&self) -> f64 {
+        [SMALL, LARGE]
+            .iter()
+            .map(|&s| {
+                let inflow = self.poured[s] + self.initial[s];
+                let held = self.static_[s] + self.rolling[s] + self.outflow[s];
+                (inflow - held).abs() / inflow.abs().max(f64::MIN_POSITIVE)
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A state to start from other than the paper's (flat floor, nothing rolling, a surface of
+/// large grains): all four fields, one value per cell. The pile below the surface is
+/// recorded as one layer of the surface composition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitialState {
+    pub h: Vec<f64>,
+    pub phi1: Vec<f64>,
+    pub r1: Vec<f64>,
+    pub r2: Vec<f64>,
+}
+
+/// The exchange rates `[Gamma_1, Gamma_2]` between the rolling phase and the surface of a
+/// cell (negative: capture, positive: amplification), and the largest rate of the cell
+/// for the choice of the time step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exchange {
+    pub gamma: [f64; 2],
+    /// `sum |M_ab|`: how fast the collisions change `R`.
+    pub collision_rate: f64,
+    /// `d(Gamma_1 + Gamma_2)/d theta`: how fast the collisions move `h`, per unit slope.
+    pub slope_coupling: f64,
+}
+
+/// The collision terms of `MODEL.md` section 2, for one cell.
+#[derive(Clone, Copy, Debug)]
+pub struct Collisions {
+    pub theta11: f64,
+    pub theta12: f64,
+    pub theta21: f64,
+    pub theta22: f64,
+    pub g11: f64,
+    pub g22: f64,
+    pub g12: f64,
+    pub g21: f64,
+    /// Thick flow: `Some(epsilon)`.
+    pub percolation: Option<f64>,
+}
+
+impl Collisions {
+    pub fn new(p: &ContinuumParams) -> Self {
+        Collisions {
+            theta11: p.theta11,
+            theta12: p.theta12,
+            theta21: p.theta21,
+            theta22: p.theta22,
+            g11: p.g11,
+            g22: p.g22,
+            g12: p.g12,
+            g21: p.g21,
+            percolation: (p.regime == Regime::Thick).then_some(p.epsilon),
+        }
+    }
+
+    /// Exchange rates on a surface of slope `theta` and composition `phi1` under rolling
+    /// thicknesses `r1`, `r2`.
+    #[inline(always)]
+    pub fn exchange(&self, theta: f64, phi1: f64, r1: f64, r2: f64) -> Exchange {
+        if self.percolation.is_some_and(|epsilon| r1 > epsilon) {
+            // Thick flow (section IV.B, eq. percoUpperPart): only the small grains at the
+            // bottom of the flow meet the surface, pressed by the whole flow above them.
+            let m = self.g11 * (theta - self.theta11);
+            return Exchange {
+                gamma: [m * (r1 + r2), 0.0],
+                collision_rate: 2.0 * m.abs(),
+                slope_coupling: self.g11 * (r1 + r2),
+            };
+        }
+        // Thin flow, eq. (canonical1): d_a = theta - theta_a(phi), repose angles linear in
+        // the surface composition (Fig. 5).
+        let phi2 = 1.0 - phi1;
+        let d1 = theta - (self.theta11 * phi1 + self.theta12 * phi2);
+        let d2 = theta - (self.theta21 * phi1 + self.theta22 * phi2);
+        let (m11, c11) = if d1 < 0.0 {
+            (self.g11 * d1, self.g11)
+        } else {
+            (self.g11 * d1 * phi1, self.g11 * phi1)
+        };
+        let (m22, c22) = if d2 < 0.0 {
+            (self.g22 * d2, self.g22)
+        } else {
+            (self.g22 * d2 * phi2, self.g22 * phi2)
+        };
+        // Cross-amplification: static small set rolling by rolling large, and vice versa.
+        let (m12, c12) = if d2 > 0.0 {
+            (self.g12 * d2 * phi1, self.g12 * phi1)
+        } else {
+            (0.0, 0.0)
+        };
+        let (m21, c21) = if d1 > 0.0 {
+            (self.g21 * d1 * phi2, self.g21 * phi2)
+        } else {
+            (0.0, 0.0)
+        };
+        Exchange {
+            gamma: [m11 * r1 + m12 * r2, m21 * r1 + m22 * r2],
+            collision_rate: m11.abs() + m12.abs() + m21.abs() + m22.abs(),
+            slope_coupling: (c11 + c21) * r1 + (c12 + c22) * r2,
+        }
+    }
+}
+
+/// The composition laid down by captures `capture = [-Gamma_1, -Gamma_2]` (eq. phi): the
+/// captured fractions where both species are captured, pure where one is, `phi1` unchanged
+/// where neither is.
+#[inline(always)]
+pub fn laid_composition(capture: [f64; 2], phi1: f64) -> f64 {
+    match (capture[SMALL] > 0.0, capture[LARGE] > 0.0) {
+        (true, true) => capture[SMALL] / (capture[SMALL] + capture[LARGE]),
+        (true, false) => 1.0,
+        (false, true) => 0.0,
+        (false, false) => phi1,
+    }
+}
+
+/// The state of a continuum run.
+#[derive(Clone, Debug)]
+pub struct Continuum {
+    params: ContinuumParams,
+    collisions: Collisions,
+    dx: f64,
+    /// Rolling thicknesses `R1`, `R2`, pile height `h`, surface composition `phi1`.
+    r: [Vec<f64>; 2],
+    h: Vec<f64>,
+    phi1: Vec<f64>,
+    /// Per cell, this step: the local angle and the exchange rates.
+    theta: Vec<f64>,
+    gamma: [Vec<f64>; 2],
+    deposit: Deposit,
+    /// Cells at and beyond this index hold no rolling grain and do not change.
+    front: usize,
+    time: f64,
+    steps: u64,
+    cell_updates: u64,
+    dt_range: (f64, f64),
+    volumes: Volumes,
+}
+
+impl Continuum {
+    /// The paper's start: a flat floor `h = 0`, nothing rolling, a surface of large grains.
+    pub fn new(params: ContinuumParams) -> Self {
+        let n = params.cells;
+        let start = InitialState {
+            h: vec![0.0; n],
+            phi1: vec![0.0; n],
+            r1: vec![0.0; n],
+            r2: vec![0.0; n],
+        };
+        Self::with_state(params, start)
+    }
+
+    /// Starts from `state` (each field must have one value per cell).
+    pub fn with_state(params: ContinuumParams, state: InitialState) -> Self {
+        let n = params.cells;
+        assert!(
+            [&state.h, &state.phi1, &state.r1, &state.r2]
+                .iter()
+                .all(|f| f.len() == n),
+            "an initial state needs one value per cell"
+        );
+        let dx = params.dx();
+        let mut deposit = Deposit::new(n, params.deposit_tolerance);
+        let mut initial = [0.0; 2];
+        for i in 0..n {
+            if state.h[i] > 0.0 {
+                deposit.lay(i, state.h[i], state.phi1[i]);
+            }
+            initial[SMALL] += (state.h[i] * state.phi1[i] + state.r1[i]) * dx;
+            initial[LARGE] += (state.h[i] * (1.0 - state.phi1[i]) + state.r2[i]) * dx;
+        }
+        let front = (0..n)
+            .rev()
+            .find(|&i| state.r1[i] > 0.0 || state.r2[i] > 0.0)
+            .map_or(0, |i| i + 1);
+        let volumes = Volumes {
+            initial,
+            static_: [
+                (0..n).map(|i| state.h[i] * state.phi1[i] * dx).sum(),
+                (0..n)
+                    .map(|i| state.h[i] * (1.0 - state.phi1[i]) * dx)
+                    .sum(),
+            ],
+            ..Volumes::default()
+        };
+        Continuum {
+            collisions: Collisions::new(&params),
+            dx,
+            r: [state.r1, state.r2],
+            h: state.h,
+            phi1: state.phi1,
+            theta: vec![0.0; n],
+            gamma: [vec![0.0; n], vec![0.0; n]],
+            deposit,
+            front,
+            time: 0.0,
+            steps: 0,
+            cell_updates: 0,
+            dt_range: (f64::INFINITY, 0.0),
+            volumes,
+            params,
+        }
+    }
+
+    pub fn params(&self) -> &ContinuumParams {
+        &self.params
+    }
+
+    /// Simulated time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Cell updates so far (idle cells beyond the rolling front are not updated).
+    pub fn cell_updates(&self) -> u64 {
+        self.cell_updates
+    }
+
+    /// Shortest and longest time step taken so far.
+    pub fn dt_range(&self) -> (f64, f64) {
+        self.dt_range
+    }
+
+    /// Cell centres `x_i = (i + 1/2) dx`.
+    pub fn x(&self, i: usize) -> f64 {
+        (i as f64 + 0.5) * self.dx
+    }
+
+    pub fn dx(&self) -> f64 {
+        self.dx
+    }
+
+    pub fn h(&self) -> &[f64] {
+        &self.h
+    }
+
+    pub fn r1(&self) -> &[f64] {
+        &self.r[SMALL]
+    }
+
+    pub fn r2(&self) -> &[f64] {
+        &self.r[LARGE]
+    }
+
+    pub fn phi1(&self) -> &[f64] {
+        &self.phi1
+    }
+
+    pub fn deposit(&self) -> &Deposit {
+        &self.deposit
+    }
+
+    /// The local angles `theta = -dh/dx` of the current state.
+    pub fn theta(&self) -> Vec<f64> {
+        (0..self.params.cells).map(|i| self.slope_at(i)).collect()
+    }
+
+    /// `theta_i = (h_i - h_{i+1}) / dx`; the last cell, with no downhill neighbour, takes
+    /// the slope of the one before it.
+    #[inline(always)]
+    fn slope_at(&self, i: usize) -> f64 {
+        let n = self.params.cells;
+        let j = i.min(n - 2);
+        (self.h[j] - self.h[j + 1]) / self.dx
+    }
+
+    /// Volumes per species.
+    pub fn volumes(&self) -> Volumes {
+        let mut v = self.volumes;
+        for s in [SMALL, LARGE] {
+            v.rolling[s] = self.r[s].iter().sum::<f64>() * self.dx;
+        }
+        v
+    }
+
+    /// Runs until `stop.time`, showing every step to `observer`; `true` if it got there.
+    pub fn run(&mut self, stop: &ContinuumStop, observer: &mut impl Observer<Self>) -> bool {
+        self.run_until(stop.time, observer)
+    }
+
+    /// Runs until time `target` exactly (the last step is shortened to land on it), showing
+    /// every step to `observer`; `true` if it got there.
+    pub fn run_until(&mut self, target: f64, observer: &mut impl Observer<Self>) -> bool {
+        while self.time < target {
+            self.step_towards(target);
+            if observer.after_step(self).is_break() {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The longest stable step of the current state, times the Courant number. Each field's
+    /// explicit update stays monotone (no overshoot) if, in every cell,
+    /// `dt (v / dx + sum |M_ab|) <= 1` for the rolling thicknesses (advected downhill,
+    /// exchanged by the collisions), and `dt c / dx <= 1` for the height, where
+    /// `c = d(Gamma_1 + Gamma_2)/d theta` (about `gamma R`) is the speed at which the
+    /// collisions carry `h` uphill (`dh/dt = c dh/dx +` sources). The step is `courant`
+    /// times the smallest of these bounds.
+    fn stable_dt(&mut self) -> f64 {
+        let active = (self.front + 1).min(self.params.cells);
+        let mut rate: f64 = self.params.v / self.dx;
+        for i in 0..active {
+            let theta = self.slope_at(i);
+            let e =
+                self.collisions
+                    .exchange(theta, self.phi1[i], self.r[SMALL][i], self.r[LARGE][i]);
+            self.theta[i] = theta;
+            self.gamma[SMALL][i] = e.gamma[SMALL];
+            self.gamma[LARGE][i] = e.gamma[LARGE];
+            let rolling = self.params.v / self.dx + e.collision_rate;
+            rate = rate.max(rolling).max(e.slope_coupling / self.dx);
+        }
+        self.params.courant / rate
+    }
+
+    /// One explicit step, of the stable length or to time `target`, whichever is sooner.
+    pub fn step_towards(&mut self, target: f64) {
+        let stable = self.stable_dt();
+        let (dt, landing) = if self.time + stable >= target {
+            (target - self.time, true)
+        } else {
+            (stable, false)
+        };
+        let n = self.params.cells;
+        let active = (self.front + 1).min(n);
+        let (dx, v) = (self.dx, self.params.v);
+        let last = n - 1;
+        let wall = self.params.boundary == Boundary::Wall;
+        let mut inflow = [v * self.params.r1_0, v * self.params.r2_0];
+        let mut captured = [0.0; 2];
+        let mut front = 0;
+        for i in 0..active {
+            let r = [self.r[SMALL][i], self.r[LARGE][i]];
+            let out = [v * r[SMALL], v * r[LARGE]];
+            let mut gamma = [self.gamma[SMALL][i], self.gamma[LARGE][i]];
+            if i == last && wall {
+                // Every grain that reaches the wall is captured there.
+                gamma[SMALL] -= out[SMALL] / dx;
+                gamma[LARGE] -= out[LARGE] / dx;
+            }
+            // The floor cannot be amplified: erosion is limited to the pile there is.
+            let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
+            let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
+            let h = self.h[i];
+            if erosion > 0.0 && h + dt * (growth - erosion) < 0.0 {
+                let k = (h / dt + growth) / erosion;
+                for g in &mut gamma {
+                    if *g > 0.0 {
+                        *g *= k;
+                    }
+                }
+            }
+            let mut flux_out = out;
+            if i == last && wall {
+                flux_out = [0.0; 2];
+            }
+            for s in [SMALL, LARGE] {
+                self.r[s][i] = r[s] + dt * ((inflow[s] - flux_out[s]) / dx + gamma[s]);
+                if i == last && !wall {
+                    self.volumes.outflow[s] += dt * out[s];
+                }
+                captured[s] -= dt * gamma[s] * dx;
+            }
+            inflow = out;
+            let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
+            let phi1 = laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1[i]);
+            self.phi1[i] = phi1;
+            self.h[i] = (h + dh).max(0.0);
+            if dh > 0.0 {
+                self.deposit.lay(i, dh, phi1);
+            } else if dh < 0.0 {
+                self.deposit.erode(i, -dh);
+            }
+            if self.r[SMALL][i] > 0.0 || self.r[LARGE][i] > 0.0 {
+                front = i + 1;
+            }
+        }
+        for s in [SMALL, LARGE] {
+            self.volumes.poured[s] += dt * [self.params.r1_0, self.params.r2_0][s] * v;
+            self.volumes.static_[s] += captured[s];
+        }
+        self.front = front.max(usize::from(
+            self.params.r1_0 > 0.0 || self.params.r2_0 > 0.0,
+        ));
+        self.time = if landing { target } else { self.time + dt };
+        self.steps += 1;
+        self.cell_updates += active as u64;
+        self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
+    }
+}

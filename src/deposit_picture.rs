@@ -1,0 +1,167 @@
+//! Pictures of a continuum pile: the recorded deposit, small grains grey, large black,
+//! shades between for mixtures, white where there is none; for animation frames, the rolling
+//! layers `R1` (blue) and `R2` (red) stacked on the surface.
+
+use strata_core::continuum::{Continuum, ContinuumParams};
+
+use crate::render::{
+    canvas_size, Image, PictureOptions, EMPTY_COLOUR, LARGE_COLOUR, ROLLING_LARGE_COLOUR,
+    ROLLING_SMALL_COLOUR, SMALL_COLOUR,
+};
+
+/// Colour of a deposit of small-grain fraction `phi1` (NaN: no deposit).
+fn deposit_colour(phi1: f32) -> [f32; 3] {
+    if phi1.is_nan() {
+        return EMPTY_COLOUR.map(f32::from);
+    }
+    let p = phi1.clamp(0.0, 1.0);
+    [0, 1, 2].map(|k| f32::from(LARGE_COLOUR[k]) * (1.0 - p) + f32::from(SMALL_COLOUR[k]) * p)
+}
+
+/// The picture of `continuum`'s deposit, recorded in rows of `dz`. With `rolling`, the
+/// rolling layers are drawn on the surface; `canvas_rows` fixes the rows shown (frames of
+/// one animation share it), else the picture covers the deposit.
+pub fn render_deposit(
+    continuum: &Continuum,
+    dz: f64,
+    rolling: bool,
+    canvas_rows: Option<usize>,
+    opts: &PictureOptions,
+) -> Image {
+    let deposit = continuum.deposit();
+    let cells = continuum.params().cells;
+    let rows = canvas_rows.unwrap_or_else(|| deposit.rows(dz)).max(1);
+    let phi = deposit.raster(dz, rows);
+    let mut raster: Vec<[f32; 3]> = phi.iter().map(|&p| deposit_colour(p)).collect();
+    if rolling {
+        let (h, r1, r2) = (continuum.h(), continuum.r1(), continuum.r2());
+        for i in 0..cells {
+            for row in 0..rows {
+                let z = (row as f64 + 0.5) * dz;
+                let colour = if z < h[i] {
+                    continue;
+                } else if z < h[i] + r1[i] {
+                    ROLLING_SMALL_COLOUR
+                } else if z < h[i] + r1[i] + r2[i] {
+                    ROLLING_LARGE_COLOUR
+                } else {
+                    continue;
+                };
+                raster[row * cells + i] = colour.map(f32::from);
+            }
+        }
+    }
+    let (width, height) = deposit_size(continuum.params(), dz, rows, opts);
+    resample(&raster, cells, rows, width as usize, height as usize)
+}
+
+/// Size in pixels of the picture of `rows` rows of `dz` of a deposit: drawn to scale (one
+/// cell is `dx / dz` rows wide), times the stretch.
+pub fn deposit_size(
+    params: &ContinuumParams,
+    dz: f64,
+    rows: usize,
+    opts: &PictureOptions,
+) -> (u32, u32) {
+    let widened = PictureOptions {
+        stretch: opts.stretch * params.dx() / dz,
+        ..*opts
+    };
+    canvas_size(params.cells, rows.min(u32::MAX as usize) as u32, &widened)
+}
+
+/// Box-filter resampling of a raster (`rows` rows of `cells`, row 0 at the bottom) to an
+/// image of `width x height` (row 0 at the top): each pixel the area-weighted mean of the
+/// raster cells it covers.
+fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height: usize) -> Image {
+    let across = taps(cells, width);
+    let down = taps(rows, height);
+    let mut rgb = Vec::with_capacity(width * height * 3);
+    let mut line = vec![[0f32; 3]; cells];
+    for row_taps in &down {
+        // Vertical: the raster rows under this pixel row (row 0 of the image is the top).
+        line.fill([0.0; 3]);
+        for &(row, w) in row_taps {
+            let src = &raster[(rows - 1 - row) * cells..(rows - row) * cells];
+            for (d, s) in line.iter_mut().zip(src) {
+                for k in 0..3 {
+                    d[k] += w * s[k];
+                }
+            }
+        }
+        // Horizontal.
+        for pixel_taps in &across {
+            let mut c = [0f32; 3];
+            for &(i, w) in pixel_taps {
+                for k in 0..3 {
+                    c[k] += w * line[i][k];
+                }
+            }
+            rgb.extend(c.map(|v| v.round().clamp(0.0, 255.0) as u8));
+        }
+    }
+    Image {
+        width: width as u32,
+        height: height as u32,
+        rgb,
+    }
+}
+
+/// For each of `m` output pixels over `n` source cells, the cells it overlaps and their
+/// weights (summing to 1). Output pixel 0 starts at source cell 0 (the top row is flipped by
+/// the caller).
+fn taps(n: usize, m: usize) -> Vec<Vec<(usize, f32)>> {
+    let scale = n as f64 / m as f64;
+    (0..m)
+        .map(|j| {
+            let (a, b) = (j as f64 * scale, (j + 1) as f64 * scale);
+            let first = a.floor() as usize;
+            let last = (b.ceil() as usize).min(n).max(first + 1);
+            (first..last)
+                .map(|i| {
+                    let overlap = (b.min(i as f64 + 1.0) - a.max(i as f64)).max(0.0);
+                    (i, (overlap / scale) as f32)
+                })
+                .filter(|&(_, w)| w > 0.0)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taps_cover_each_pixel_with_unit_weight() {
+        for (n, m) in [(10, 3), (3, 10), (400, 1200), (1000, 7), (5, 5)] {
+            for pixel in taps(n, m) {
+                let total: f32 = pixel.iter().map(|t| t.1).sum();
+                assert!((total - 1.0).abs() < 1e-5, "{n} -> {m}: {total}");
+            }
+        }
+    }
+
+    #[test]
+    fn resampling_keeps_pure_colours_and_mixes_at_borders() {
+        // Two columns, bottom row large (black), top row small (grey), scaled up 4 times.
+        let black = LARGE_COLOUR.map(f32::from);
+        let grey = SMALL_COLOUR.map(f32::from);
+        let raster = vec![black, black, grey, grey];
+        let image = resample(&raster, 2, 2, 8, 8);
+        let pixel = |x: usize, y: usize| &image.rgb[(y * 8 + x) * 3..(y * 8 + x) * 3 + 3];
+        assert_eq!(pixel(0, 0), SMALL_COLOUR); // top
+        assert_eq!(pixel(7, 7), LARGE_COLOUR); // bottom
+                                               // Downsampled to one pixel: the mean of the two.
+        let one = resample(&raster, 2, 2, 1, 1);
+        assert_eq!(one.rgb, vec![80, 80, 80]);
+    }
+
+    #[test]
+    fn colours_of_compositions() {
+        assert_eq!(deposit_colour(1.0), SMALL_COLOUR.map(f32::from));
+        assert_eq!(deposit_colour(0.0), LARGE_COLOUR.map(f32::from));
+        assert_eq!(deposit_colour(f32::NAN), EMPTY_COLOUR.map(f32::from));
+        assert_eq!(deposit_colour(0.5)[0], 80.0);
+    }
+}

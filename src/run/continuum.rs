@@ -1,0 +1,202 @@
+//! A continuum run: the solver with progress, frames and profiles at fixed times, then
+//! `deposit.npy`, `deposit.png` and `profile.csv`.
+
+use std::io::{self, Write};
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use serde_json::json;
+use strata_core::config::{Every, OutputOptions};
+use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop, LARGE, SMALL};
+use strata_core::Observer;
+
+use super::{picture_options, write_file, Frames, Outcome};
+use crate::deposit_picture::{deposit_size, render_deposit};
+use crate::output::OutputDir;
+use crate::progress::Progress;
+
+/// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
+const PROFILE_HEADER: &str = "x,h,R1,R2,phi1,theta";
+
+pub fn run(
+    dir: &OutputDir,
+    params: &ContinuumParams,
+    stop: &ContinuumStop,
+    output: &OutputOptions,
+    label: &str,
+) -> Result<Outcome> {
+    let mut files = vec![
+        "deposit.npy".to_string(),
+        "deposit.png".to_string(),
+        "profile.csv".to_string(),
+    ];
+    let dz = params.deposit_dz;
+    let mut model = Continuum::new(params.clone());
+
+    let frame_every = match output.frames_every {
+        Some(Every::Time(t)) => Some(t),
+        _ => None,
+    };
+    let frame_options = picture_options(output, output.frame_pixels);
+    let frame_rows = canvas_rows(params, stop);
+    let mut frames = match frame_every {
+        Some(_) => {
+            let size = deposit_size(params, dz, frame_rows, &frame_options);
+            Some(Frames::create(dir, output, size, &mut files)?)
+        }
+        None => None,
+    };
+    let mut profiles = match output.profile_every {
+        Some(_) => {
+            files.push("profiles.csv".into());
+            let path = dir.file("profiles.csv");
+            let file = std::fs::File::create(&path)?;
+            let mut out = io::BufWriter::new(file);
+            writeln!(out, "t,{PROFILE_HEADER}")?;
+            Some((out, path))
+        }
+        None => None,
+    };
+
+    let mut observer = ProgressObserver {
+        progress: Progress::new(label),
+        end: stop.time,
+    };
+    let start = Instant::now();
+    // The run goes from one recording time to the next, landing on each exactly; times
+    // are k * interval, so they do not drift.
+    let (mut frame_k, mut profile_k) = (1u64, 1u64);
+    let at = |k: u64, every: Option<f64>| every.map_or(f64::INFINITY, |e| k as f64 * e);
+    loop {
+        let next_frame = at(frame_k, frame_every);
+        let next_profile = at(profile_k, output.profile_every);
+        let target = stop.time.min(next_frame).min(next_profile);
+        if !model.run_until(target, &mut observer) {
+            bail!("the run was stopped at t = {}", model.time());
+        }
+        if target == next_frame {
+            if let Some(frames) = frames.as_mut().filter(|f| f.open()) {
+                let frame = render_deposit(&model, dz, true, Some(frame_rows), &frame_options);
+                frames.add(&frame, || format!("t = {target}"))?;
+            }
+            frame_k += 1;
+        }
+        if target == next_profile {
+            if let Some((out, _)) = profiles.as_mut() {
+                write_profile(out, &model, Some(target))?;
+            }
+            profile_k += 1;
+        }
+        if target >= stop.time {
+            break;
+        }
+    }
+    let simulated = start.elapsed();
+    observer.progress.finish();
+    let frame_count = match frames {
+        Some(frames) => Some(frames.finish()?),
+        None => None,
+    };
+    if let Some((mut out, path)) = profiles {
+        out.flush()
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+    }
+
+    let deposit = model.deposit();
+    write_file(&dir.file("deposit.npy"), |out| deposit.write_npy(dz, out))?;
+    write_file(&dir.file("profile.csv"), |out| {
+        write_profile(out, &model, None)
+    })?;
+    let options = picture_options(output, output.picture_pixels);
+    let picture = render_deposit(&model, dz, false, None, &options);
+    crate::render::write_png(&dir.file("deposit.png"), &picture)?;
+
+    let volumes = model.volumes();
+    let species = |v: [f64; 2]| json!({"small": v[SMALL], "large": v[LARGE]});
+    let (dt_min, dt_max) = model.dt_range();
+    let mut summary = json!({
+        "model": "continuum",
+        "steps": model.steps(),
+        "time": model.time(),
+        "grains": {
+            "poured": species(volumes.poured),
+            "static": species(volumes.static_),
+            "rolling": species(volumes.rolling),
+            "outflow": species(volumes.outflow),
+        },
+        "conservation": {"relative_imbalance": volumes.imbalance()},
+        "deposit_dz": dz,
+        "deposit": {
+            "rows": deposit.rows(dz),
+            "cells": params.cells,
+            "layers": deposit.layer_count(),
+        },
+        "dt": {"min": dt_min, "max": dt_max},
+        "cell_updates": model.cell_updates(),
+        "picture": {"width": picture.width, "height": picture.height},
+        "simulation_time": simulated.as_secs_f64(),
+    });
+    if let Some(count) = frame_count {
+        summary["frames"] = json!({"every": frame_every, "count": count});
+    }
+    let headline = format!(
+        "t = {}, {} steps, grains conserved to {:.1e}",
+        model.time(),
+        model.steps(),
+        volumes.imbalance()
+    );
+    Ok((summary, files, headline))
+}
+
+/// Rows of `dz` every animation frame shows: the mean height poured by the end, plus the
+/// steepest repose slope over the whole length, plus the inflow thickness.
+fn canvas_rows(params: &ContinuumParams, stop: &ContinuumStop) -> usize {
+    let poured = params.v * (params.r1_0 + params.r2_0) * stop.time;
+    let steepest = params
+        .theta11
+        .max(params.theta12)
+        .max(params.theta21)
+        .max(params.theta22);
+    let top = poured / params.length + steepest * params.length + params.r1_0 + params.r2_0;
+    (top / params.deposit_dz).ceil().max(1.0) as usize
+}
+
+/// One row per cell: `x,h,R1,R2,phi1,theta`, after `t,` when `t` is given.
+fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io::Result<()> {
+    if t.is_none() {
+        writeln!(out, "{PROFILE_HEADER}")?;
+    }
+    for (i, theta) in model.theta().into_iter().enumerate() {
+        if let Some(t) = t {
+            write!(out, "{t},")?;
+        }
+        writeln!(
+            out,
+            "{},{},{},{},{},{theta}",
+            model.x(i),
+            model.h()[i],
+            model.r1()[i],
+            model.r2()[i],
+            model.phi1()[i],
+        )?;
+    }
+    Ok(())
+}
+
+/// Progress by simulated time.
+struct ProgressObserver {
+    progress: Progress,
+    end: f64,
+}
+
+impl Observer<Continuum> for ProgressObserver {
+    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+        if model.steps() % 256 == 0 {
+            let t = model.time();
+            self.progress
+                .update(t / self.end, || format!("t = {t:.1} of {}", self.end));
+        }
+        ControlFlow::Continue(())
+    }
+}

@@ -1,0 +1,179 @@
+//! A lattice run: the automaton with progress and frames, then `pile.npy`, `pile.png`.
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use anyhow::Result;
+use serde_json::json;
+use strata_core::config::{Every, OutputOptions};
+use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason, LARGE, SMALL};
+use strata_core::Observer;
+
+use super::{picture_options, write_file, Frames, Outcome};
+use crate::output::OutputDir;
+use crate::progress::Progress;
+use crate::render::{self, PictureOptions};
+
+pub fn run(
+    dir: &OutputDir,
+    params: &LatticeParams,
+    stop: &LatticeStop,
+    output: &OutputOptions,
+    label: &str,
+) -> Result<Outcome> {
+    let mut files = vec!["pile.npy".to_string(), "pile.png".to_string()];
+    let frames = match output.frames_every {
+        Some(Every::Steps(every)) => {
+            let options = picture_options(output, output.frame_pixels);
+            let rows = frame_rows(params, stop);
+            let size = render::canvas_size(params.columns, rows, &options);
+            let frames = Frames::create(dir, output, size, &mut files)?;
+            Some(FrameRecorder {
+                frames,
+                every,
+                rows,
+                options,
+            })
+        }
+        _ => None,
+    };
+    let mut observer = RunObserver {
+        progress: Progress::new(label),
+        frames,
+        stop: *stop,
+        error: None,
+    };
+    let mut lattice = Lattice::new(params.clone());
+    let start = Instant::now();
+    let reason = lattice.run(stop, &mut observer);
+    let simulated = start.elapsed();
+    observer.progress.finish();
+    if let Some(error) = observer.error {
+        return Err(error);
+    }
+    let frame_count = match observer.frames {
+        Some(recorder) => Some(recorder.frames.finish()?),
+        None => None,
+    };
+
+    let pile = lattice.pile();
+    write_file(&dir.file("pile.npy"), |out| pile.write_npy(out))?;
+    let options = picture_options(output, output.picture_pixels);
+    let picture = render::render_pile(pile, None, None, &options);
+    render::write_png(&dir.file("pile.png"), &picture)?;
+
+    let census = lattice.census();
+    let species = |n: [u64; 2]| json!({"small": n[SMALL], "large": n[LARGE]});
+    let mut summary = json!({
+        "model": "lattice",
+        "steps": lattice.steps(),
+        "stop_reason": reason,
+        "grains": {
+            "poured": species(census.poured),
+            "static": species(census.static_),
+            "rolling": species(census.rolling),
+            "outflow": species(census.outflow),
+        },
+        "substrate_grains": params.columns as u64 * u64::from(params.substrate),
+        "pile": {
+            "columns": params.columns,
+            "height": pile.max_height(),
+            "height_at_column_1": pile.heights()[0],
+            "runs": pile.run_count(),
+        },
+        "picture": {"width": picture.width, "height": picture.height},
+        "simulation_time": simulated.as_secs_f64(),
+    });
+    if let Some(count) = frame_count {
+        summary["frames"] = json!({"every": output.frames_every, "count": count});
+    }
+    let headline = format!(
+        "{} steps, {} static grains, stopped by {}",
+        lattice.steps(),
+        census.static_[SMALL] + census.static_[LARGE],
+        match reason {
+            StopReason::MaxHeight => "max_height",
+            StopReason::Steps => "steps",
+            StopReason::Stopped => "an error",
+        }
+    );
+    Ok((summary, files, headline))
+}
+
+/// Rows every animation frame shows: the tallest the pile can get, plus a packet.
+fn frame_rows(params: &LatticeParams, stop: &LatticeStop) -> u32 {
+    let pour = u64::from(params.n1) + u64::from(params.n2);
+    let l = params.columns as u64;
+    let by_height = stop.max_height.map(|h| u64::from(h) + 2);
+    let by_steps = stop.steps.map(|s| {
+        // A pile of A grains at slope at most s + 1 is no taller than its triangle (before
+        // it reaches the wall) or its trapezoid (after).
+        let grains = s.saturating_mul(pour) as f64;
+        let slope = f64::from(params.max_slope()) + 1.0;
+        let triangle = (2.0 * grains * slope).sqrt();
+        let trapezoid = grains / l as f64 + slope * l as f64 / 2.0;
+        u64::from(params.substrate) + triangle.min(trapezoid).min(grains).ceil() as u64
+    });
+    let rows = match (by_height, by_steps) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => u64::from(params.substrate),
+    };
+    (rows + pour).min(u64::from(u32::MAX)) as u32
+}
+
+/// Progress and frames, seen after every step.
+struct RunObserver {
+    progress: Progress,
+    frames: Option<FrameRecorder>,
+    stop: LatticeStop,
+    error: Option<anyhow::Error>,
+}
+
+impl Observer<Lattice> for RunObserver {
+    fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()> {
+        let steps = lattice.steps();
+        if let Some(frames) = &mut self.frames {
+            if let Err(e) = frames.after_step(lattice) {
+                self.error = Some(e);
+                return ControlFlow::Break(());
+            }
+        }
+        if steps % 4096 == 0 {
+            let h1 = lattice.pile().heights()[0];
+            let by_height = self
+                .stop
+                .max_height
+                .map_or(0.0, |m| f64::from(h1) / f64::from(m));
+            let by_steps = self.stop.steps.map_or(0.0, |s| steps as f64 / s as f64);
+            self.progress.update(by_height.max(by_steps), || {
+                format!("step {steps}, h1 = {h1}")
+            });
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Records the pile, rolling grains included, every `every` steps.
+struct FrameRecorder {
+    frames: Frames,
+    every: u64,
+    rows: u32,
+    options: PictureOptions,
+}
+
+impl FrameRecorder {
+    fn after_step(&mut self, lattice: &Lattice) -> Result<()> {
+        if lattice.steps() % self.every != 0 || !self.frames.open() {
+            return Ok(());
+        }
+        let frame = render::render_pile(
+            lattice.pile(),
+            Some(lattice.rolling_packets()),
+            Some(self.rows),
+            &self.options,
+        );
+        self.frames
+            .add(&frame, || format!("step {}", lattice.steps()))
+    }
+}
