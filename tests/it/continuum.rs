@@ -1,0 +1,403 @@
+//! The continuum solver: conservation of grains to rounding, the advection and collision
+//! parts against exact solutions, convergence under refinement, the stratigraphic record,
+//! and the pictures of Fig. 6.
+
+use proptest::prelude::*;
+use strata_core::continuum::{
+    laid_composition, Continuum, ContinuumParams, ContinuumStop, InitialState, LARGE, SMALL,
+};
+use strata_core::flow::{Boundary, Regime};
+use strata_core::npy;
+
+fn run(params: ContinuumParams, time: f64) -> Continuum {
+    let mut model = Continuum::new(params);
+    assert!(model.run(&ContinuumStop { time }, &mut ()));
+    model
+}
+
+/// Mean absolute difference of a coarse profile and a fine one averaged onto it.
+fn l1_difference(coarse: &[f64], fine: &[f64]) -> f64 {
+    let k = fine.len() / coarse.len();
+    let total: f64 = coarse
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c - fine[i * k..(i + 1) * k].iter().sum::<f64>() / k as f64).abs())
+        .sum();
+    total / coarse.len() as f64
+}
+
+fn with_cells(params: ContinuumParams, cells: usize) -> ContinuumParams {
+    ContinuumParams {
+        cells,
+        deposit_dz: params.length / cells as f64,
+        ..params
+    }
+}
+
+#[test]
+fn fig6a_conserves_grains_to_rounding() {
+    let model = run(with_cells(ContinuumParams::fig6a(), 200), 200.0);
+    let v = model.volumes();
+    assert!(v.imbalance() < 1e-12, "imbalance {}", v.imbalance());
+    assert!((v.poured[SMALL] - 200.0).abs() < 1e-9);
+    // The pile holds what the fields say: the record is as thick as the pile is high.
+    for i in 0..200 {
+        let recorded = model.deposit().thickness(i);
+        assert!((recorded - model.h()[i]).abs() < 1e-9, "cell {i}");
+    }
+}
+
+/// Any continuum parameters, small grids and short runs.
+fn any_params() -> impl Strategy<Value = ContinuumParams> {
+    (
+        (2usize..40, 1.0f64..40.0),
+        prop_oneof![Just(Regime::Thin), Just(Regime::Thick)],
+        (0.0f64..2.0, 0.01f64..2.0, 0.0f64..1.0),
+        (0.0f64..1.5, 0.0f64..1.5, 0.0f64..1.5, 0.0f64..1.5),
+        (0.0f64..3.0, 0.0f64..3.0, 0.0f64..1.0, 0.0f64..1.0),
+        prop_oneof![Just(Boundary::Wall), Just(Boundary::Open)],
+        0.1f64..1.0,
+    )
+        .prop_map(
+            |((cells, length), regime, (r1_0, r2_0, epsilon), thetas, rates, boundary, c)| {
+                ContinuumParams {
+                    length,
+                    cells,
+                    regime,
+                    r1_0,
+                    r2_0,
+                    epsilon,
+                    v: 1.0,
+                    theta11: thetas.0,
+                    theta12: thetas.1,
+                    theta21: thetas.2,
+                    theta22: thetas.3,
+                    g11: rates.0,
+                    g22: rates.1,
+                    g12: rates.2,
+                    g21: rates.3,
+                    boundary,
+                    courant: c,
+                    deposit_dz: length / cells as f64,
+                    deposit_tolerance: 0.01,
+                }
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// For any parameters: poured = static + rolling + outflow per species to 1e-9, no
+    /// negative thickness or height, compositions in [0, 1], the record as thick as h.
+    #[test]
+    fn any_run_conserves_grains_and_stays_physical(params in any_params(), time in 1.0f64..60.0) {
+        let cells = params.cells;
+        let model = run(params, time);
+        let v = model.volumes();
+        prop_assert!(v.imbalance() < 1e-9, "imbalance {}", v.imbalance());
+        for i in 0..cells {
+            prop_assert!(model.r1()[i] >= 0.0 && model.r2()[i] >= 0.0);
+            prop_assert!(model.h()[i] >= 0.0);
+            prop_assert!((0.0..=1.0).contains(&model.phi1()[i]));
+            let recorded = model.deposit().thickness(i);
+            prop_assert!((recorded - model.h()[i]).abs() <= 1e-9 * (1.0 + model.h()[i]));
+        }
+    }
+}
+
+/// No collisions: the rolling layer is carried downhill at speed `v`, nothing else moves.
+fn advection_only(cells: usize, courant: f64) -> ContinuumParams {
+    ContinuumParams {
+        length: 10.0,
+        cells,
+        regime: Regime::Thin,
+        r1_0: 0.0,
+        r2_0: 0.0,
+        g11: 0.0,
+        g22: 0.0,
+        g12: 0.0,
+        g21: 0.0,
+        boundary: Boundary::Open,
+        courant,
+        deposit_dz: 10.0 / cells as f64,
+        ..ContinuumParams::fig6a()
+    }
+}
+
+fn pulse(x: f64) -> f64 {
+    (-((x - 2.5) / 0.5).powi(2)).exp()
+}
+
+fn advected_pulse_error(cells: usize, courant: f64, time: f64) -> f64 {
+    let params = advection_only(cells, courant);
+    let start = Continuum::new(params.clone());
+    let r1: Vec<f64> = (0..cells).map(|i| pulse(start.x(i))).collect();
+    let state = InitialState {
+        h: vec![0.0; cells],
+        phi1: vec![0.0; cells],
+        r1,
+        r2: vec![0.0; cells],
+    };
+    let mut model = Continuum::with_state(params, state);
+    assert!(model.run(&ContinuumStop { time }, &mut ()));
+    assert!(model.h().iter().all(|&h| h == 0.0));
+    (0..cells)
+        .map(|i| (model.r1()[i] - pulse(model.x(i) - time)).abs())
+        .sum::<f64>()
+        * model.dx()
+}
+
+#[test]
+fn advection_moves_a_pulse_at_speed_v() {
+    // At Courant number 1 first-order upwinding is the exact shift by one cell a step.
+    assert!(advected_pulse_error(200, 1.0, 4.0) < 1e-12);
+    // Below it, the error falls with the grid at the first order of the scheme.
+    let errors: Vec<f64> = [200, 400, 800, 1600]
+        .iter()
+        .map(|&n| advected_pulse_error(n, 0.5, 4.0))
+        .collect();
+    let orders: Vec<f64> = errors.windows(2).map(|p| (p[0] / p[1]).log2()).collect();
+    // Numerical diffusion: the order approaches 1 from below as the pulse gets resolved.
+    assert!(orders.windows(2).all(|o| o[1] > o[0]), "{orders:?}");
+    assert!(
+        (0.85..1.1).contains(&orders[2]),
+        "observed orders {orders:?}"
+    );
+}
+
+/// A rolling layer on a uniform slope `theta0 < theta11` of small grains: away from the
+/// inlet it stays uniform, the slope stays `theta0`, and it is captured at the rate
+/// `g11 (theta11 - theta0)`: `R1(t) = R1(0) exp(-g11 (theta11 - theta0) t)`.
+fn capture_decay(cells: usize) -> (f64, f64) {
+    let (theta0, r0, time) = (0.3, 0.1, 5.0);
+    let params = ContinuumParams {
+        length: 40.0,
+        cells,
+        regime: Regime::Thin,
+        r1_0: 0.0,
+        r2_0: 0.0,
+        g12: 0.0,
+        g21: 0.0,
+        boundary: Boundary::Open,
+        deposit_dz: 40.0 / cells as f64,
+        ..ContinuumParams::fig6a()
+    };
+    let dx = params.dx();
+    let state = InitialState {
+        h: (0..cells)
+            .map(|i| theta0 * (40.0 - (i as f64 + 0.5) * dx))
+            .collect(),
+        phi1: vec![1.0; cells],
+        r1: vec![r0; cells],
+        r2: vec![0.0; cells],
+    };
+    let rate = params.g11 * (params.theta11 - theta0);
+    let mut model = Continuum::with_state(params, state);
+    assert!(model.run(&ContinuumStop { time }, &mut ()));
+    let exact = r0 * (-rate * time).exp();
+    // Far from the inlet (whose front has moved to x = v t) and from the open end.
+    let middle = (cells / 2)..(cells * 3 / 4);
+    let theta = model.theta();
+    let mut worst: f64 = 0.0;
+    for i in middle {
+        assert!(
+            (theta[i] - theta0).abs() < 1e-9,
+            "slope changed at cell {i}"
+        );
+        worst = worst.max((model.r1()[i] - exact).abs());
+    }
+    (worst, exact)
+}
+
+#[test]
+fn capture_decays_exponentially_at_the_predicted_rate() {
+    let errors: Vec<f64> = [100, 200, 400]
+        .iter()
+        .map(|&n| capture_decay(n).0)
+        .collect();
+    let (_, exact) = capture_decay(100);
+    assert!(errors[0] < 0.05 * exact, "{errors:?} against {exact}");
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!(
+            (0.8..1.2).contains(&order),
+            "observed order {order} from {errors:?}"
+        );
+    }
+}
+
+#[test]
+fn composition_rule_of_eq_phi() {
+    assert_eq!(laid_composition([1.0, 3.0], 0.2), 0.25);
+    assert_eq!(laid_composition([1.0, 0.0], 0.2), 1.0);
+    assert_eq!(laid_composition([1.0, -2.0], 0.2), 1.0);
+    assert_eq!(laid_composition([-1.0, 2.0], 0.2), 0.0);
+    assert_eq!(laid_composition([-1.0, -2.0], 0.2), 0.2);
+    assert_eq!(laid_composition([0.0, 0.0], 0.7), 0.7);
+}
+
+#[test]
+fn single_species_pile_converges_at_first_order() {
+    // Only large grains: the Bouchaud-de Gennes pile of one species.
+    let params = ContinuumParams {
+        regime: Regime::Thin,
+        r1_0: 0.0,
+        r2_0: 0.5,
+        ..ContinuumParams::fig6a()
+    };
+    let h: Vec<Vec<f64>> = [100, 200, 400]
+        .iter()
+        .map(|&n| run(with_cells(params.clone(), n), 100.0).h().to_vec())
+        .collect();
+    let (e1, e2) = (l1_difference(&h[0], &h[1]), l1_difference(&h[1], &h[2]));
+    let order = (e1 / e2).log2();
+    assert!(
+        (0.8..1.2).contains(&order),
+        "observed order {order} ({e1}, {e2})"
+    );
+}
+
+#[test]
+fn fig6a_converges_under_refinement_early_on() {
+    // Before the layers form (t = 10) the two-species thick flow converges like the rest;
+    // later the stratifying instability amplifies differences (docs/numerics.md).
+    let h: Vec<Vec<f64>> = [100, 200, 400, 800]
+        .iter()
+        .map(|&n| {
+            run(with_cells(ContinuumParams::fig6a(), n), 10.0)
+                .h()
+                .to_vec()
+        })
+        .collect();
+    let e: Vec<f64> = h.windows(2).map(|w| l1_difference(&w[0], &w[1])).collect();
+    assert!(
+        e[2] < e[1] && e[1] < e[0],
+        "differences do not shrink: {e:?}"
+    );
+}
+
+/// Composition changes up the deposit at cell column `i` of a `[rows, cells]` raster: the
+/// crossings of the column's mean composition (the layers of Fig. 6a are mixtures, a
+/// sawtooth between about 0.35 and 0 in the lower part of the pile).
+fn layer_boundaries(raster: &[f32], cells: usize, i: usize) -> usize {
+    let column: Vec<f32> = raster
+        .chunks_exact(cells)
+        .map(|row| row[i])
+        .filter(|p| !p.is_nan())
+        .collect();
+    let mean = column.iter().sum::<f32>() / column.len() as f32;
+    let above: Vec<bool> = column.iter().map(|&p| p > mean).collect();
+    above.windows(2).filter(|w| w[0] != w[1]).count()
+}
+
+#[test]
+fn fig6a_stratifies_on_two_grids() {
+    for cells in [200, 400] {
+        let model = run(with_cells(ContinuumParams::fig6a(), cells), 800.0);
+        let dz = model.params().deposit_dz;
+        let rows = model.deposit().rows(dz);
+        let raster = model.deposit().raster(dz, rows);
+        // Verticals through the lower two thirds of the pile cross many layer pairs.
+        for x in [25.0, 35.0, 45.0] {
+            let i = (x / model.dx()) as usize;
+            let n = layer_boundaries(&raster, cells, i);
+            assert!(n >= 15, "{cells} cells, x = {x}: {n} layer boundaries");
+        }
+    }
+}
+
+#[test]
+fn fig6b_puts_small_grains_on_top_and_large_at_the_bottom() {
+    for cells in [200, 400] {
+        let model = run(with_cells(ContinuumParams::fig6b(), cells), 800.0);
+        let dz = model.params().deposit_dz;
+        let rows = model.deposit().rows(dz);
+        let raster = model.deposit().raster(dz, rows);
+        let mean_phi = |range: std::ops::Range<f64>| {
+            let (a, b) = (
+                (range.start / model.dx()) as usize,
+                (range.end / model.dx()) as usize,
+            );
+            let values: Vec<f32> = raster
+                .chunks_exact(cells)
+                .flat_map(|row| row[a..b].to_vec())
+                .filter(|p| !p.is_nan())
+                .collect();
+            values.iter().sum::<f32>() / values.len() as f32
+        };
+        // Upper part of the pile: small grains only; lower part: mostly large.
+        assert!(
+            mean_phi(0.0..12.0) > 0.9,
+            "{cells} cells: {}",
+            mean_phi(0.0..12.0)
+        );
+        assert!(
+            mean_phi(38.0..50.0) < 0.1,
+            "{cells} cells: {}",
+            mean_phi(38.0..50.0)
+        );
+    }
+}
+
+#[test]
+fn deposit_export_is_float32_phi_with_nan_above_the_pile() {
+    let model = run(with_cells(ContinuumParams::fig6a(), 100), 100.0);
+    let dz = 0.25;
+    let mut bytes = Vec::new();
+    model.deposit().write_npy(dz, &mut bytes).unwrap();
+    let array = npy::read(&mut bytes.as_slice()).unwrap();
+    assert_eq!(array.dtype, npy::Dtype::F32);
+    let rows = model.deposit().rows(dz);
+    assert_eq!(array.shape, vec![rows, 100]);
+    let values = array.to_f32();
+    for i in 0..100 {
+        let h = model.h()[i];
+        for row in 0..rows {
+            let v = values[row * 100 + i];
+            let middle = (row as f64 + 0.5) * dz;
+            if middle < h - dz {
+                assert!((0.0..=1.0).contains(&v), "cell {i} row {row}: {v}");
+            } else if middle > h + dz {
+                assert!(v.is_nan(), "cell {i} row {row} above h = {h}: {v}");
+            }
+        }
+    }
+    // The composition recorded adds up to the small grains in the pile.
+    let small: f64 = (0..100)
+        .map(|i| {
+            model
+                .deposit()
+                .layers(i)
+                .iter()
+                .map(|l| l.thickness * l.phi1)
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        * model.dx();
+    let v = model.volumes();
+    assert!((small - v.static_[SMALL]).abs() < 0.05 * v.static_[SMALL]);
+    assert!(v.static_[LARGE] > 0.0);
+}
+
+#[test]
+fn fig6b_without_cross_amplification_segregates_without_layers() {
+    // With g12 = g21 = 0 the lower part of the pile is large grains with no layers; with the
+    // paper's 0.1 this implementation finds thin mixed layers there (docs/numerics.md).
+    for cells in [200, 400] {
+        let params = ContinuumParams {
+            g12: 0.0,
+            g21: 0.0,
+            ..with_cells(ContinuumParams::fig6b(), cells)
+        };
+        let model = run(params, 800.0);
+        let dz = model.params().deposit_dz;
+        let rows = model.deposit().rows(dz);
+        let raster = model.deposit().raster(dz, rows);
+        for x in [35.0, 45.0] {
+            let i = (x / model.dx()) as usize;
+            let n = layer_boundaries(&raster, cells, i);
+            assert!(n <= 1, "{cells} cells, x = {x}: {n} layer boundaries");
+        }
+    }
+}
