@@ -260,8 +260,7 @@ pub struct Continuum {
     r: [Vec<f64>; 2],
     h: Vec<f64>,
     phi1: Vec<f64>,
-    /// Per cell, this step: the local angle and the exchange rates.
-    theta: Vec<f64>,
+    /// Per cell, this step: the exchange rates.
     gamma: [Vec<f64>; 2],
     deposit: Deposit,
     /// Cells at and beyond this index hold no rolling grain and do not change.
@@ -325,7 +324,6 @@ impl Continuum {
             r: [state.r1, state.r2],
             h: state.h,
             phi1: state.phi1,
-            theta: vec![0.0; n],
             gamma: [vec![0.0; n], vec![0.0; n]],
             deposit,
             front,
@@ -438,18 +436,25 @@ impl Continuum {
     /// collisions carry `h` uphill (`dh/dt = c dh/dx +` sources). The step is `courant`
     /// times the smallest of these bounds.
     fn stable_dt(&mut self) -> f64 {
-        let active = (self.front + 1).min(self.params.cells);
-        let mut rate: f64 = self.params.v / self.dx;
+        let n = self.params.cells;
+        let active = (self.front + 1).min(n);
+        let inv_dx = 1.0 / self.dx;
+        let advection = self.params.v * inv_dx;
+        let (h, phi1) = (&self.h[..n], &self.phi1[..active]);
+        let (r1, r2) = (&self.r[SMALL][..active], &self.r[LARGE][..active]);
+        let [g1, g2] = &mut self.gamma;
+        let (g1, g2) = (&mut g1[..active], &mut g2[..active]);
+        let mut rate = advection;
         for i in 0..active {
-            let theta = self.slope_at(i);
-            let e =
-                self.collisions
-                    .exchange(theta, self.phi1[i], self.r[SMALL][i], self.r[LARGE][i]);
-            self.theta[i] = theta;
-            self.gamma[SMALL][i] = e.gamma[SMALL];
-            self.gamma[LARGE][i] = e.gamma[LARGE];
-            let rolling = self.params.v / self.dx + e.collision_rate;
-            rate = rate.max(rolling).max(e.slope_coupling / self.dx);
+            // theta_i = (h_i - h_{i+1}) / dx; the last cell takes its neighbour's slope.
+            let j = i.min(n - 2);
+            let theta = (h[j] - h[j + 1]) * inv_dx;
+            let e = self.collisions.exchange(theta, phi1[i], r1[i], r2[i]);
+            g1[i] = e.gamma[SMALL];
+            g2[i] = e.gamma[LARGE];
+            rate = rate
+                .max(advection + e.collision_rate)
+                .max(e.slope_coupling * inv_dx);
         }
         self.params.courant / rate
     }
@@ -465,57 +470,64 @@ impl Continuum {
         let n = self.params.cells;
         let active = (self.front + 1).min(n);
         let (dx, v) = (self.dx, self.params.v);
-        let last = n - 1;
+        let inv_dx = 1.0 / dx;
         let wall = self.params.boundary == Boundary::Wall;
         let mut inflow = [v * self.params.r1_0, v * self.params.r2_0];
         let mut captured = [0.0; 2];
         let mut front = 0;
+        let [r1, r2] = &mut self.r;
+        let (r1, r2) = (&mut r1[..active], &mut r2[..active]);
+        let (g1, g2) = (&self.gamma[SMALL][..active], &self.gamma[LARGE][..active]);
+        let (h, phi1) = (&mut self.h[..active], &mut self.phi1[..active]);
         for i in 0..active {
-            let r = [self.r[SMALL][i], self.r[LARGE][i]];
+            let r = [r1[i], r2[i]];
             let out = [v * r[SMALL], v * r[LARGE]];
-            let mut gamma = [self.gamma[SMALL][i], self.gamma[LARGE][i]];
-            if i == last && wall {
-                // Every grain that reaches the wall is captured there.
-                gamma[SMALL] -= out[SMALL] / dx;
-                gamma[LARGE] -= out[LARGE] / dx;
+            let mut gamma = [g1[i], g2[i]];
+            let mut flux_out = out;
+            if i + 1 == n {
+                if wall {
+                    // Every grain that reaches the wall is captured there.
+                    gamma = [
+                        gamma[SMALL] - out[SMALL] * inv_dx,
+                        gamma[LARGE] - out[LARGE] * inv_dx,
+                    ];
+                    flux_out = [0.0; 2];
+                } else {
+                    self.volumes.outflow[SMALL] += dt * out[SMALL];
+                    self.volumes.outflow[LARGE] += dt * out[LARGE];
+                }
             }
             // The floor cannot be amplified: erosion is limited to the pile there is.
             let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
             let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
-            let h = self.h[i];
-            if erosion > 0.0 && h + dt * (growth - erosion) < 0.0 {
-                let k = (h / dt + growth) / erosion;
+            let height = h[i];
+            if erosion > 0.0 && height + dt * (growth - erosion) < 0.0 {
+                let k = (height / dt + growth) / erosion;
                 for g in &mut gamma {
                     if *g > 0.0 {
                         *g *= k;
                     }
                 }
             }
-            let mut flux_out = out;
-            if i == last && wall {
-                flux_out = [0.0; 2];
-            }
-            for s in [SMALL, LARGE] {
-                self.r[s][i] = r[s] + dt * ((inflow[s] - flux_out[s]) / dx + gamma[s]);
-                if i == last && !wall {
-                    self.volumes.outflow[s] += dt * out[s];
-                }
-                captured[s] -= dt * gamma[s] * dx;
-            }
+            r1[i] = r[SMALL] + dt * ((inflow[SMALL] - flux_out[SMALL]) * inv_dx + gamma[SMALL]);
+            r2[i] = r[LARGE] + dt * ((inflow[LARGE] - flux_out[LARGE]) * inv_dx + gamma[LARGE]);
+            captured[SMALL] -= gamma[SMALL];
+            captured[LARGE] -= gamma[LARGE];
             inflow = out;
             let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
-            let phi1 = laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1[i]);
-            self.phi1[i] = phi1;
-            self.h[i] = (h + dh).max(0.0);
+            let phi = laid_composition([-gamma[SMALL], -gamma[LARGE]], phi1[i]);
+            phi1[i] = phi;
+            h[i] = (height + dh).max(0.0);
             if dh > 0.0 {
-                self.deposit.lay(i, dh, phi1);
+                self.deposit.lay(i, dh, phi);
             } else if dh < 0.0 {
                 self.deposit.erode(i, -dh);
             }
-            if self.r[SMALL][i] > 0.0 || self.r[LARGE][i] > 0.0 {
+            if r1[i] > 0.0 || r2[i] > 0.0 {
                 front = i + 1;
             }
         }
+        let captured = captured.map(|c| c * dt * dx);
         for s in [SMALL, LARGE] {
             self.volumes.poured[s] += dt * [self.params.r1_0, self.params.r2_0][s] * v;
             self.volumes.static_[s] += captured[s];
