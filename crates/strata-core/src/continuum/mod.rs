@@ -497,6 +497,14 @@ impl Continuum {
                     self.volumes.outflow[LARGE] += dt * out[LARGE];
                 }
             }
+            // Thick flow captures small grains in proportion to the whole flow (R1 + R2), which
+            // can take more than R1 holds in one step: the capture stops when R1 runs out.
+            for (s, g) in gamma.iter_mut().enumerate() {
+                let left = r[s] + dt * ((inflow[s] - flux_out[s]) * inv_dx + *g);
+                if left < 0.0 {
+                    *g -= left / dt;
+                }
+            }
             // The floor cannot be amplified: erosion is limited to the pile there is.
             let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
             let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
@@ -509,8 +517,10 @@ impl Continuum {
                     }
                 }
             }
-            r1[i] = r[SMALL] + dt * ((inflow[SMALL] - flux_out[SMALL]) * inv_dx + gamma[SMALL]);
-            r2[i] = r[LARGE] + dt * ((inflow[LARGE] - flux_out[LARGE]) * inv_dx + gamma[LARGE]);
+            r1[i] = (r[SMALL] + dt * ((inflow[SMALL] - flux_out[SMALL]) * inv_dx + gamma[SMALL]))
+                .max(0.0);
+            r2[i] = (r[LARGE] + dt * ((inflow[LARGE] - flux_out[LARGE]) * inv_dx + gamma[LARGE]))
+                .max(0.0);
             captured[SMALL] -= gamma[SMALL];
             captured[LARGE] -= gamma[LARGE];
             inflow = out;

@@ -1,0 +1,183 @@
+"""Plain NumPy baseline of the continuum solver (the scheme of
+crates/strata-core/src/continuum/mod.rs, model of MODEL.md section 2).
+
+The paper's Fig. 6a on 400 cells to t = 800, deposit recorded: the case of
+benches/continuum-fig6a.toml. The field updates are vectorized over all cells
+(no skipping of idle cells beyond the rolling front); the deposit record is a
+per-cell Python loop over the cells whose height changed.
+
+    python3 benches/plain_numpy/continuum.py [--compare PROFILE.csv]
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+# Fig. 6a, thick flow, wall boundary (benches/continuum-fig6a.toml).
+L = 50.0
+N = 400
+THICK = True
+R1_0 = 1.0
+R2_0 = 1.0
+EPSILON = 0.25
+V = 1.0
+THETA11, THETA12, THETA21, THETA22 = 0.5, 0.9, 0.2, 0.6
+G11, G22, G12, G21 = 1.0, 1.0, 0.1, 0.1
+WALL = True
+COURANT = 0.9
+T_END = 800.0
+DEPOSIT_TOLERANCE = 0.01
+
+
+def exchange(theta, phi1, r1, r2):
+    """Exchange rates Gamma1, Gamma2, collision rate and slope coupling per cell."""
+    # Thin flow matrix (eq. canonical1).
+    phi2 = 1.0 - phi1
+    d1 = theta - (THETA11 * phi1 + THETA12 * phi2)
+    d2 = theta - (THETA21 * phi1 + THETA22 * phi2)
+    neg1 = d1 < 0.0
+    neg2 = d2 < 0.0
+    pos1 = d1 > 0.0
+    pos2 = d2 > 0.0
+    m11 = np.where(neg1, G11 * d1, G11 * d1 * phi1)
+    c11 = np.where(neg1, G11, G11 * phi1)
+    m22 = np.where(neg2, G22 * d2, G22 * d2 * phi2)
+    c22 = np.where(neg2, G22, G22 * phi2)
+    m12 = np.where(pos2, G12 * d2 * phi1, 0.0)
+    c12 = np.where(pos2, G12 * phi1, 0.0)
+    m21 = np.where(pos1, G21 * d1 * phi2, 0.0)
+    c21 = np.where(pos1, G21 * phi2, 0.0)
+    gamma1 = m11 * r1 + m12 * r2
+    gamma2 = m21 * r1 + m22 * r2
+    rate = np.abs(m11) + np.abs(m12) + np.abs(m21) + np.abs(m22)
+    coupling = (c11 + c21) * r1 + (c12 + c22) * r2
+    if THICK:
+        # Thick flow with percolation where R1 > epsilon.
+        thick = r1 > EPSILON
+        m = G11 * (theta - THETA11)
+        rsum = r1 + r2
+        gamma1 = np.where(thick, m * rsum, gamma1)
+        gamma2 = np.where(thick, 0.0, gamma2)
+        rate = np.where(thick, 2.0 * np.abs(m), rate)
+        coupling = np.where(thick, G11 * rsum, coupling)
+    return gamma1, gamma2, rate, coupling
+
+
+def lay(column, dz, phi):
+    if column and abs(column[-1][1] - phi) <= DEPOSIT_TOLERANCE:
+        thick, top_phi = column[-1]
+        total = thick + dz
+        column[-1] = [total, top_phi + (phi - top_phi) * (dz / total)]
+    else:
+        column.append([dz, phi])
+
+
+def erode(column, dz):
+    while column:
+        top = column[-1]
+        if top[0] > dz:
+            top[0] -= dz
+            return
+        dz -= top[0]
+        column.pop()
+
+
+def run():
+    dx = L / N
+    inv_dx = 1.0 / dx
+    advection = V * inv_dx
+    r1 = np.zeros(N)
+    r2 = np.zeros(N)
+    h = np.zeros(N)
+    phi1 = np.zeros(N)
+    theta = np.empty(N)
+    deposit = [[] for _ in range(N)]  # per cell: layers [thickness, phi1], bottom first
+    t = 0.0
+    steps = 0
+
+    start = time.perf_counter()
+    while t < T_END:
+        # 1. Local angles.
+        theta[:-1] = (h[:-1] - h[1:]) * inv_dx
+        theta[-1] = theta[-2]
+        # 2. Exchange rates.
+        g1, g2, rate, coupling = exchange(theta, phi1, r1, r2)
+        # 3. Time step.
+        stable = COURANT / max(advection, (advection + rate).max(), (coupling * inv_dx).max())
+        if t + stable >= T_END:
+            dt, landing = T_END - t, True
+        else:
+            dt, landing = stable, False
+        # 4. Wall and floor.
+        out1 = V * r1
+        out2 = V * r2
+        flux1 = out1.copy()
+        flux2 = out2.copy()
+        if WALL:
+            g1[-1] = g1[-1] - out1[-1] * inv_dx
+            g2[-1] = g2[-1] - out2[-1] * inv_dx
+            flux1[-1] = 0.0
+            flux2[-1] = 0.0
+        erosion = np.maximum(g1, 0.0) + np.maximum(g2, 0.0)
+        growth = np.maximum(-g1, 0.0) + np.maximum(-g2, 0.0)
+        limit = (erosion > 0.0) & (h + dt * (growth - erosion) < 0.0)
+        if limit.any():
+            k = np.ones(N)
+            k[limit] = (h[limit] / dt + growth[limit]) / erosion[limit]
+            g1 = np.where(g1 > 0.0, g1 * k, g1)
+            g2 = np.where(g2 > 0.0, g2 * k, g2)
+        # 5. Update with the old R.
+        in1 = np.empty(N)
+        in2 = np.empty(N)
+        in1[0] = V * R1_0
+        in2[0] = V * R2_0
+        in1[1:] = out1[:-1]
+        in2[1:] = out2[:-1]
+        r1 = r1 + dt * ((in1 - flux1) * inv_dx + g1)
+        r2 = r2 + dt * ((in2 - flux2) * inv_dx + g2)
+        dh = -dt * (g1 + g2)
+        cap1 = g1 < 0.0
+        cap2 = g2 < 0.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            both = g1 / (g1 + g2)
+        phi1 = np.where(cap1 & cap2, both,
+                        np.where(cap1, 1.0, np.where(cap2, 0.0, phi1)))
+        h = np.maximum(h + dh, 0.0)
+        # 6. Deposit record.
+        for i in np.flatnonzero(dh != 0.0):
+            d = dh[i]
+            if d > 0.0:
+                lay(deposit[i], d, phi1[i])
+            else:
+                erode(deposit[i], -d)
+        t = T_END if landing else t + dt
+        steps += 1
+    wall = time.perf_counter() - start
+    return dict(steps=steps, wall=wall, dx=dx, h=h, r1=r1, r2=r2, phi1=phi1,
+                layers=sum(len(c) for c in deposit))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--compare", metavar="PROFILE.csv",
+                        help="profile.csv of the Rust run to compare h with")
+    args = parser.parse_args()
+    res = run()
+    h = res["h"]
+    print(f"steps: {res['steps']}")
+    print(f"wall time: {res['wall']:.3f} s")
+    print(f"sum(h)*dx: {float(h.sum() * res['dx'])!r}")
+    print(f"deposit layers: {res['layers']}")
+    if args.compare:
+        prof = np.genfromtxt(args.compare, delimiter=",", names=True)
+        diff = np.abs(h - prof["h"])
+        print(f"sum(h)*dx of {args.compare}: {float(prof['h'].sum() * res['dx'])!r}")
+        print(f"max |h - h_rust|: {diff.max():.3e} (at x = {prof['x'][diff.argmax()]})")
+        for name in ("R1", "R2", "phi1"):
+            d = np.abs(res[name.lower()] - prof[name]).max()
+            print(f"max |{name} - {name}_rust|: {d:.3e}")
+
+
+if __name__ == "__main__":
+    main()
