@@ -369,7 +369,6 @@ fn deposit_export_is_float32_phi_with_nan_above_the_pile() {
             model
                 .deposit()
                 .layers(i)
-                .iter()
                 .map(|l| l.thickness * l.phi1)
                 .sum::<f64>()
         })

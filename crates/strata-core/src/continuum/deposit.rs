@@ -19,65 +19,86 @@ pub struct Layer {
 ///
 /// Consecutive deposits whose composition differs by at most `tolerance` are merged into one
 /// layer (of their thickness-weighted mean composition), so that the storage of a long run
-/// grows with the number of composition changes, not with the number of time steps.
+/// grows with the number of composition changes, not with the number of time steps. The top
+/// layer of each column is kept apart, in a flat array, so that the deposit of every step
+/// (most often merged into it) touches no list.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Deposit {
-    columns: Vec<Vec<Layer>>,
+    /// The layers of each column below its top layer, bottom first.
+    below: Vec<Vec<Layer>>,
+    /// The top layer of each column (thickness 0: an empty column).
+    top: Vec<Layer>,
     tolerance: f64,
 }
+
+const NONE: Layer = Layer {
+    thickness: 0.0,
+    phi1: 0.0,
+};
 
 impl Deposit {
     /// An empty record of `cells` columns.
     pub fn new(cells: usize, tolerance: f64) -> Self {
         Deposit {
-            columns: vec![Vec::new(); cells],
+            below: vec![Vec::new(); cells],
+            top: vec![NONE; cells],
             tolerance,
         }
     }
 
     /// The layers of column `i`, bottom first.
-    pub fn layers(&self, i: usize) -> &[Layer] {
-        &self.columns[i]
+    pub fn layers(&self, i: usize) -> impl Iterator<Item = Layer> + '_ {
+        let top = self.top[i];
+        self.below[i]
+            .iter()
+            .copied()
+            .chain((top.thickness > 0.0).then_some(top))
     }
 
     /// Number of layers stored.
     pub fn layer_count(&self) -> usize {
-        self.columns.iter().map(Vec::len).sum()
+        let tops = self.top.iter().filter(|l| l.thickness > 0.0).count();
+        self.below.iter().map(Vec::len).sum::<usize>() + tops
     }
 
     /// Thickness recorded in column `i`.
     pub fn thickness(&self, i: usize) -> f64 {
-        self.columns[i].iter().map(|l| l.thickness).sum()
+        self.layers(i).map(|l| l.thickness).sum()
     }
 
     /// Lays down `dz > 0` of composition `phi1` on column `i`.
     #[inline]
     pub fn lay(&mut self, i: usize, dz: f64, phi1: f64) {
-        let column = &mut self.columns[i];
-        match column.last_mut() {
-            Some(top) if (top.phi1 - phi1).abs() <= self.tolerance => {
-                let total = top.thickness + dz;
-                top.phi1 += (phi1 - top.phi1) * (dz / total);
-                top.thickness = total;
+        let top = &mut self.top[i];
+        if top.thickness > 0.0 && (top.phi1 - phi1).abs() <= self.tolerance {
+            let total = top.thickness + dz;
+            top.phi1 += (phi1 - top.phi1) * (dz / total);
+            top.thickness = total;
+        } else {
+            if top.thickness > 0.0 {
+                self.below[i].push(*top);
             }
-            _ => column.push(Layer {
+            *top = Layer {
                 thickness: dz,
                 phi1,
-            }),
+            };
         }
     }
 
     /// Removes `dz > 0` from the top of column `i` (at most what it holds).
     #[inline]
     pub fn erode(&mut self, i: usize, mut dz: f64) {
-        let column = &mut self.columns[i];
-        while let Some(top) = column.last_mut() {
+        loop {
+            let top = &mut self.top[i];
             if top.thickness > dz {
                 top.thickness -= dz;
                 return;
             }
             dz -= top.thickness;
-            column.pop();
+            *top = self.below[i].pop().unwrap_or(NONE);
+            if top.thickness == 0.0 {
+                return;
+            }
         }
     }
 
@@ -85,13 +106,13 @@ impl Deposit {
     /// `[rows, cells]`: each entry the mean `phi1` of the deposit over the part of its row
     /// that is deposit, NaN where less than half the row is.
     pub fn raster(&self, dz: f64, rows: usize) -> Vec<f32> {
-        let cells = self.columns.len();
+        let cells = self.top.len();
         let mut out = vec![f32::NAN; rows * cells];
-        for (i, column) in self.columns.iter().enumerate() {
+        for i in 0..cells {
             let mut base = 0.0;
             let mut row = 0;
             let (mut covered, mut sum) = (0.0, 0.0);
-            for layer in column {
+            for layer in self.layers(i) {
                 let top = base + layer.thickness;
                 while row < rows {
                     let row_top = (row + 1) as f64 * dz;
@@ -121,7 +142,7 @@ impl Deposit {
 
     /// Rows of height `dz` that cover the thickest column.
     pub fn rows(&self, dz: f64) -> usize {
-        let top = (0..self.columns.len())
+        let top = (0..self.top.len())
             .map(|i| self.thickness(i))
             .fold(0.0, f64::max);
         (top / dz).ceil() as usize
@@ -131,6 +152,6 @@ impl Deposit {
     /// the bottom, `phi1` of the deposit, NaN where there is none.
     pub fn write_npy(&self, dz: f64, out: &mut impl Write) -> io::Result<()> {
         let rows = self.rows(dz);
-        npy::write_f32(out, &[rows, self.columns.len()], &self.raster(dz, rows))
+        npy::write_f32(out, &[rows, self.top.len()], &self.raster(dz, rows))
     }
 }
