@@ -3,12 +3,16 @@
 //! [`render_pile`] works from the pile's runs, not from a raster: each column's runs are
 //! swept once, bottom up, against the output rows they overlap (a box filter with exact
 //! integer areas), and the column profiles are then resampled horizontally with
-//! fractional weights. A pile of millions of cells therefore costs about one pass over its
-//! runs plus one over the output pixels.
+//! fractional weights. The sweep only reports the output rows where a column's mean
+//! colour changes (a run that covers many rows is one step), and each picture row is the
+//! row below it, copied, with only the pixels that take from a changed column redrawn. A
+//! pile of millions of cells therefore costs about one pass over its runs, plus a copy of
+//! the picture, plus a few operations per pixel that differs from the one below it.
 
 use std::borrow::Cow;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use strata_core::lattice::{Cell, Pile};
@@ -136,39 +140,75 @@ fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
 const NO_COLOUR: Packed = u64::MAX;
 
 /// Fraction bits of the reciprocal of the output row height in the vertical means:
-/// `(sum * reciprocal) >> RECIPROCAL_BITS` with `sum` at most `255 * pixel`, so the
-/// product stays below 2^53.
+/// `(sum * reciprocal) >> RECIPROCAL_BITS` with `sum` at most `255` output rows' worth, so
+/// the product stays below 2^53.
 const RECIPROCAL_BITS: u32 = 40;
 
-/// Vertical geometry, in units of `1 / height` of a row: a row spans `unit` units (the
-/// picture height) and an output row `pixel` units (the canvas rows). Every overlap is an
-/// integer, and the sums of overlap times colour are exact (in `u64`) until the one
-/// multiplication by `reciprocal` per mixed pixel.
+/// The colours by code as [`Packed`] fields but not in fixed point: while
+/// `255 * pixel < 2^FIELD_BITS`, `overlap * CODE_RAW[code]` sums the three channels of
+/// the runs over an output row at once.
+const CODE_RAW: [Packed; 8] = {
+    let mut packed = [0; 8];
+    let mut k = 0;
+    while k < 8 {
+        let [r, g, b] = CODE_COLOURS[k];
+        packed[k] = pack([r as u64, g as u64, b as u64]);
+        k += 1;
+    }
+    packed
+};
+
+/// Vertical geometry. Heights are measured up from the bottom of the canvas, in units of
+/// `g / height` of a row, `g` the greatest common divisor of the picture height and the
+/// canvas rows: a row spans `unit = height / g` units and an output row `pixel = rows /
+/// g`. Every overlap is an integer (a multiple of `g` in units of `1 / height`), and the
+/// sums of overlap times colour are exact (in `u64`) until the one multiplication by
+/// `reciprocal` per channel of a mixed pixel.
 struct Vertical {
     /// The number of output rows.
     height: u64,
     unit: u64,
     pixel: u64,
+    /// `g * round(2^(FRACTION_BITS + RECIPROCAL_BITS) / rows)`, so that the mean of a sum
+    /// `s` in these units is `(s * reciprocal + half) >> RECIPROCAL_BITS`: exactly the
+    /// mean of the sum `g * s` in units of `1 / height` with the reciprocal of `rows`.
     reciprocal: u64,
     half: u64,
+    /// Whether the three channels of a sum over an output row fit the fields of one
+    /// [`Packed`] (`255 * pixel < 2^FIELD_BITS`).
+    packed_sums: bool,
 }
 
 impl Vertical {
     fn new(rows: u64, height: usize) -> Self {
-        let pixel = rows;
+        let mut g = (height as u64, rows);
+        while g.1 != 0 {
+            g = (g.1, g.0 % g.1);
+        }
+        let g = g.0;
+        let reciprocal = ((1u64 << (FRACTION_BITS + RECIPROCAL_BITS)) + rows / 2) / rows;
+        let pixel = rows / g;
         Vertical {
             height: height as u64,
-            unit: height as u64,
+            unit: height as u64 / g,
             pixel,
-            reciprocal: ((1u64 << (FRACTION_BITS + RECIPROCAL_BITS)) + pixel / 2) / pixel,
+            reciprocal: reciprocal * g,
             half: 1u64 << (RECIPROCAL_BITS - 1),
+            packed_sums: pixel < (1 << FIELD_BITS) / 255,
         }
+    }
+
+    /// The mean colour of a sum over an output row.
+    #[inline(always)]
+    fn mean(&self, sums: [u64; 3]) -> Packed {
+        // The mean rounds to at most 255 << FRACTION_BITS: it stays in its field.
+        pack(sums.map(|s| (s * self.reciprocal + self.half) >> RECIPROCAL_BITS))
     }
 }
 
 /// The vertical sweep of one column: its runs (colour codes and lengths, bottom up, the
-/// rolling packet last) swept against the output rows, bottom up, a band of rows at a
-/// time. Output row `j` counts from the bottom and spans units `j * pixel..(j + 1) *
+/// rolling packet last) swept against the output rows, bottom up, a band of output rows
+/// at a time. Output row `j` counts from the bottom and spans units `j * pixel..(j + 1) *
 /// pixel`; the profile of the column is the mean colour over each.
 struct ColumnSweep<I> {
     runs: I,
@@ -194,8 +234,10 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
     /// where the column's colour differs from the row below is posted to `changes[row -
     /// j0]` as `(i, colour)`. Returns the next row where the colour may change (at least
     /// `j1`): the rows up to it have the colour of the last row swept. A run that covers
-    /// many output rows costs one step, not one per row.
-    fn sweep(
+    /// many output rows costs one step, not one per row. `PACKED`: sum the channels
+    /// packed ([`Vertical::packed_sums`]).
+    #[inline(always)]
+    fn sweep<const PACKED: bool>(
         &mut self,
         i: u32,
         mut j: usize,
@@ -203,45 +245,76 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
         v: &Vertical,
         changes: &mut [Vec<(u32, Packed)>],
     ) -> usize {
-        let pixel = v.pixel;
+        let (mut code, mut end, mut last) = (self.code, self.end, self.last);
+        let runs = &mut self.runs;
+        // Moves on to the next run, which starts at `pos`.
+        let mut next_run = |pos: u64| match runs.next() {
+            Some((code, len)) => (code, pos + u64::from(len) * v.unit),
+            None => (Cell::Empty as u8, u64::MAX),
+        };
         while j < j1 {
-            let bottom = j as u64 * pixel;
-            let top = bottom + pixel;
-            let (value, next) = if self.end >= top {
+            let bottom = j as u64 * v.pixel;
+            let top = bottom + v.pixel;
+            let (value, next) = if end >= top {
                 // One run covers this output row and all those below the one its top is
                 // in.
-                let next = (self.end / pixel).min(v.height) as usize;
-                (CODE_PACKED[usize::from(self.code & 7)], next)
+                let next = (end / v.pixel).min(v.height) as usize;
+                (CODE_PACKED[usize::from(code & 7)], next)
             } else {
                 let mut pos = bottom;
-                let mut acc = [0u64; 3];
-                while self.end < top {
-                    let c = CODE_COLOURS[usize::from(self.code & 7)];
-                    let overlap = self.end - pos;
-                    acc[0] += overlap * u64::from(c[0]);
-                    acc[1] += overlap * u64::from(c[1]);
-                    acc[2] += overlap * u64::from(c[2]);
-                    pos = self.end;
-                    (self.code, self.end) = match self.runs.next() {
-                        Some((next, len)) => (next, pos + u64::from(len) * v.unit),
-                        None => (Cell::Empty as u8, u64::MAX),
+                let value = if PACKED {
+                    let mut sum: Packed = 0;
+                    while end < top {
+                        sum += (end - pos) * CODE_RAW[usize::from(code & 7)];
+                        pos = end;
+                        (code, end) = next_run(pos);
+                    }
+                    sum += (top - pos) * CODE_RAW[usize::from(code & 7)];
+                    const MASK: u64 = (1 << FIELD_BITS) - 1;
+                    v.mean([0, 1, 2].map(|c| sum >> (c * FIELD_BITS) & MASK))
+                } else {
+                    let mut sums = [0u64; 3];
+                    let add = |sums: &mut [u64; 3], overlap: u64, code: u8| {
+                        let c = CODE_COLOURS[usize::from(code & 7)];
+                        for (s, c) in sums.iter_mut().zip(c) {
+                            *s += overlap * u64::from(c);
+                        }
                     };
-                }
-                let (overlap, c) = (top - pos, CODE_COLOURS[usize::from(self.code & 7)]);
-                // The mean rounds to at most 255 << FRACTION_BITS: it stays in its field.
-                let value = pack([0, 1, 2].map(|k| {
-                    let sum = acc[k] + overlap * u64::from(c[k]);
-                    (sum * v.reciprocal + v.half) >> RECIPROCAL_BITS
-                }));
+                    while end < top {
+                        add(&mut sums, end - pos, code);
+                        pos = end;
+                        (code, end) = next_run(pos);
+                    }
+                    add(&mut sums, top - pos, code);
+                    v.mean(sums)
+                };
                 (value, j + 1)
             };
-            if value != self.last {
+            if value != last {
                 changes[j - j0].push((i, value));
-                self.last = value;
+                last = value;
             }
             j = next;
         }
+        (self.code, self.end, self.last) = (code, end, last);
         j
+    }
+}
+
+/// Sweeps every column over the band of output rows `band` (see [`ColumnSweep::sweep`]);
+/// `resume[i]`: the next row where the colour of column `i` may change.
+#[inline(never)]
+fn sweep_band<I: Iterator<Item = (u8, u32)>, const PACKED: bool>(
+    sweeps: &mut [ColumnSweep<I>],
+    resume: &mut [usize],
+    band: (usize, usize),
+    v: &Vertical,
+    changes: &mut [Vec<(u32, Packed)>],
+) {
+    for (i, (sweep, resume)) in sweeps.iter_mut().zip(resume).enumerate() {
+        if *resume < band.1 {
+            *resume = sweep.sweep::<PACKED>(i as u32, *resume, band, v, changes);
+        }
     }
 }
 
@@ -367,25 +440,28 @@ impl Taps {
         }
     }
 
+    /// The colour of a pixel of [`Taps::Two`] with taps `(i, j, a, b)`.
+    #[inline(always)]
+    fn two_colour((i, j, a, b): (u32, u32, u32, u32), cur: &[Packed]) -> [u8; 3] {
+        // The weighted sum has FRACTION_BITS + WEIGHT_BITS fraction bits: add a half in
+        // every field, then take the integer part of each.
+        const SHIFT: u32 = FRACTION_BITS + WEIGHT_BITS;
+        const HALF: Packed = pack([1 << (SHIFT - 1); 3]);
+        let (p, q) = (cur[i as usize], cur[j as usize]);
+        let v = u64::from(a) * p + u64::from(b) * q + HALF;
+        [
+            (v >> SHIFT) as u8,
+            (v >> (FIELD_BITS + SHIFT)) as u8,
+            (v >> (2 * FIELD_BITS + SHIFT)) as u8,
+        ]
+    }
+
     /// The colour of pixel (or group) `x`, `cur` holding the colour of every column in
     /// the output row.
     #[inline]
     fn colour(&self, x: usize, cur: &[Packed]) -> [u8; 3] {
         match self {
-            Taps::Two(two) => {
-                // The weighted sum has FRACTION_BITS + WEIGHT_BITS fraction bits: add a
-                // half in every field, then take the integer part of each.
-                const SHIFT: u32 = FRACTION_BITS + WEIGHT_BITS;
-                const HALF: Packed = pack([1 << (SHIFT - 1); 3]);
-                let (i, j, a, b) = two[x];
-                let (p, q) = (cur[i as usize], cur[j as usize]);
-                let v = u64::from(a) * p + u64::from(b) * q + HALF;
-                [
-                    (v >> SHIFT) as u8,
-                    (v >> (FIELD_BITS + SHIFT)) as u8,
-                    (v >> (2 * FIELD_BITS + SHIFT)) as u8,
-                ]
-            }
+            Taps::Two(two) => Taps::two_colour(two[x], cur),
             Taps::Many { start, taps } => {
                 const SHIFT: u32 = FRACTION_BITS + MANY_WEIGHT_BITS;
                 const MASK: u64 = (1 << FIELD_BITS) - 1;
@@ -408,10 +484,10 @@ struct Resampler {
     /// The taps of each group.
     taps: Taps,
     /// Group `g` covers pixels `bounds[g]..bounds[g + 1]`.
-    bounds: Vec<usize>,
+    bounds: Vec<u32>,
     /// The groups that take from column `i`: `groups_of[i].0..groups_of[i].1`; they rise
     /// with `i`.
-    groups_of: Vec<(usize, usize)>,
+    groups_of: Vec<(u32, u32)>,
 }
 
 impl Resampler {
@@ -424,11 +500,12 @@ impl Resampler {
             }
         }
         let taps = pixels.select(&firsts);
-        let mut bounds = firsts;
-        bounds.push(width);
-        let mut groups_of = vec![(usize::MAX, 0); columns];
+        let mut bounds: Vec<u32> = firsts.iter().map(|&x| x as u32).collect();
+        bounds.push(width as u32);
+        let mut groups_of = vec![(u32::MAX, 0); columns];
         for g in 0..taps.len() {
             let (first, last) = taps.columns(g);
+            let g = g as u32;
             for range in &mut groups_of[first..=last] {
                 *range = (range.0.min(g), range.1.max(g + 1));
             }
@@ -440,17 +517,70 @@ impl Resampler {
         }
     }
 
-    /// Draws group `g` into `row`, one picture row.
-    #[inline]
-    fn draw(&self, g: usize, cur: &[Packed], row: &mut [u8]) {
-        let colour = self.taps.colour(g, cur);
-        let pixels = &mut row[self.bounds[g] * 3..self.bounds[g + 1] * 3];
-        if let [r, gr, b] = pixels {
-            [*r, *gr, *b] = colour;
-        } else {
-            for px in pixels.chunks_exact_mut(3) {
-                px.copy_from_slice(&colour);
+    /// Sets the colour of the columns of `changes` (in column order) in `cur`, the colour
+    /// of every column in the row, and redraws in `row`, one picture row, the groups that
+    /// take from them.
+    #[inline(never)]
+    fn redraw(&self, changes: &[(u32, Packed)], cur: &mut [Packed], row: &mut [u8]) {
+        match &self.taps {
+            // One pixel a group: no bounds to look up.
+            Taps::Two(two) if two.len() * 3 == row.len() => {
+                self.redraw_with(changes, cur, |gs, cur| {
+                    let pixels = row[3 * gs.start..3 * gs.end].chunks_exact_mut(3);
+                    for (px, &t) in pixels.zip(&two[gs]) {
+                        let [r, g, b] = Taps::two_colour(t, cur);
+                        (px[0], px[1], px[2]) = (r, g, b);
+                    }
+                })
             }
+            Taps::Two(two) => self.redraw_with(changes, cur, |gs, cur| {
+                for g in gs {
+                    self.fill(g, Taps::two_colour(two[g], cur), row);
+                }
+            }),
+            taps => self.redraw_with(changes, cur, |gs, cur| {
+                for g in gs {
+                    self.fill(g, taps.colour(g, cur), row);
+                }
+            }),
+        }
+    }
+
+    /// Sets the colours of `changes` in `cur` and calls `draw` on the runs of consecutive
+    /// groups that take from their columns, each group once (the groups rise with the
+    /// column), after the colours it takes from are set.
+    #[inline(always)]
+    fn redraw_with(
+        &self,
+        changes: &[(u32, Packed)],
+        cur: &mut [Packed],
+        mut draw: impl FnMut(Range<usize>, &[Packed]),
+    ) {
+        let mut groups = 0..0;
+        for &(i, value) in changes {
+            cur[i as usize] = value;
+            let (lo, hi) = self.groups_of[i as usize];
+            let (lo, hi) = (lo as usize, hi as usize);
+            if lo >= hi {
+                continue;
+            }
+            if lo > groups.end {
+                // No later column feeds the groups so far.
+                draw(groups, cur);
+                groups = lo..hi;
+            } else {
+                groups.end = groups.end.max(hi);
+            }
+        }
+        draw(groups, cur);
+    }
+
+    /// Fills the pixels of group `g` in `row` with `colour`.
+    #[inline(always)]
+    fn fill(&self, g: usize, colour: [u8; 3], row: &mut [u8]) {
+        let (x0, x1) = (self.bounds[g] as usize, self.bounds[g + 1] as usize);
+        for px in row[3 * x0..3 * x1].chunks_exact_mut(3) {
+            px.copy_from_slice(&colour);
         }
     }
 }
@@ -479,6 +609,26 @@ pub fn render_pile(
     canvas_rows: Option<u32>,
     opts: &PictureOptions,
 ) -> Image {
+    render_pile_tuned(pile, rolling, canvas_rows, opts, Tuning::default())
+}
+
+/// Choices that change how [`render_pile`] works, not what it draws (tests vary them).
+#[derive(Clone, Copy, Debug, Default)]
+struct Tuning {
+    /// Output rows a band (default: [`BAND_CHANGES`] over the columns).
+    band: Option<usize>,
+    /// Sum the channels of a mixed pixel apart even where they fit one [`Packed`].
+    wide_sums: bool,
+}
+
+/// [`render_pile`], tuned.
+fn render_pile_tuned(
+    pile: &Pile,
+    rolling: Option<&[[u32; 2]]>,
+    canvas_rows: Option<u32>,
+    opts: &PictureOptions,
+    tuning: Tuning,
+) -> Image {
     assert!(
         opts.stretch.is_finite() && opts.stretch > 0.0,
         "picture stretch must be positive, not {}",
@@ -502,9 +652,8 @@ pub fn render_pile(
         None => picture_size(columns as f64 * opts.stretch, rows as f64, opts),
     };
     let (w, h) = (width as usize, height as usize);
-    let mut rgb = vec![0u8; w * h * 3];
     if columns == 0 {
-        rgb.fill(255);
+        let rgb = vec![255; w * h * 3];
         return Image { width, height, rgb };
     }
 
@@ -525,18 +674,18 @@ pub fn render_pile(
             ColumnSweep::new(runs)
         })
         .collect();
-    // The next output row where each column's colour may change.
     let mut resume = vec![0; columns];
-    let band = (BAND_CHANGES / columns).clamp(1, h);
+    let band = tuning.band.unwrap_or(BAND_CHANGES / columns).clamp(1, h);
     let mut changes: Vec<Vec<(u32, Packed)>> = vec![Vec::new(); band];
     let mut cur: Vec<Packed> = vec![0; columns];
     let stride = 3 * w;
+    let mut rgb = vec![0u8; stride * h];
     for j0 in (0..h).step_by(band) {
         let j1 = (j0 + band).min(h);
-        for (i, (sweep, resume)) in sweeps.iter_mut().zip(&mut resume).enumerate() {
-            if *resume < j1 {
-                *resume = sweep.sweep(i as u32, *resume, (j0, j1), &vertical, &mut changes);
-            }
+        if vertical.packed_sums && !tuning.wide_sums {
+            sweep_band::<_, true>(&mut sweeps, &mut resume, (j0, j1), &vertical, &mut changes);
+        } else {
+            sweep_band::<_, false>(&mut sweeps, &mut resume, (j0, j1), &vertical, &mut changes);
         }
         for (j, list) in (j0..j1).zip(&mut changes) {
             // Output row `j` from the bottom is picture row `y`; the first one changes in
@@ -545,20 +694,7 @@ pub fn render_pile(
             if j > 0 {
                 rgb.copy_within((y + 1) * stride..(y + 2) * stride, y * stride);
             }
-            let row = &mut rgb[y * stride..(y + 1) * stride];
-            for &(i, value) in list.iter() {
-                cur[i as usize] = value;
-            }
-            // Changes come in column order, so the groups they touch rise: each is drawn
-            // once.
-            let mut drawn = 0;
-            for &(i, _) in list.iter() {
-                let (lo, hi) = resampler.groups_of[i as usize];
-                for g in lo.max(drawn)..hi {
-                    resampler.draw(g, &cur, row);
-                }
-                drawn = drawn.max(hi);
-            }
+            resampler.redraw(list, &mut cur, &mut rgb[y * stride..(y + 1) * stride]);
             list.clear();
         }
     }
@@ -1076,6 +1212,83 @@ mod tests {
             }
         }
         assert!(narrow > 0 && tall > 0, "{narrow} narrow, {tall} tall cases");
+    }
+
+    /// A pile of `columns` columns of random layers (1 to `layer` grains) up to about
+    /// `height` rows, and a random rolling packet on each column.
+    fn random_pile(
+        seed: &mut u64,
+        columns: usize,
+        height: u32,
+        layer: u32,
+    ) -> (Pile, Vec<[u32; 2]>) {
+        let mut random = |n: u32| {
+            *seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((*seed >> 33) % u64::from(n)) as u32
+        };
+        let mut pile = Pile::new(columns, random(3));
+        let mut rolling = vec![[0; 2]; columns];
+        for (i, packet) in rolling.iter_mut().enumerate() {
+            let top = random(height + 1);
+            while pile.heights()[i] < top {
+                let cell = [Cell::Small, Cell::Large][random(2) as usize];
+                pile.push(i, cell, 1 + random(layer));
+            }
+            *packet = [random(4), random(4)];
+        }
+        (pile, rolling)
+    }
+
+    #[test]
+    fn bands_and_sums_do_not_change_the_picture() {
+        let mut seed = 11u64;
+        for case in 0..24 {
+            let columns = [1, 3, 17, 40][case % 4];
+            let (pile, rolling) = random_pile(&mut seed, columns, 300, [1, 6, 40][case % 3]);
+            let opts = PictureOptions {
+                stretch: [0.5, 1.0, 3.0, 8.0][case / 4 % 4],
+                max_pixels: [30, 90, 400][case % 3],
+                min_pixels: [1, 200][case / 12],
+            };
+            let canvas = [None, Some(120), Some(700)][case % 3];
+            let rolling = [None, Some(rolling.as_slice())][case / 3 % 2];
+            let image = render_pile(&pile, rolling, canvas, &opts);
+            for band in [1, 2, 3, 7] {
+                for wide_sums in [false, true] {
+                    let tuning = Tuning {
+                        band: Some(band),
+                        wide_sums,
+                    };
+                    let other = render_pile_tuned(&pile, rolling, canvas, &opts, tuning);
+                    assert!(other == image, "case {case}, band {band}, wide {wide_sums}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn tall_canvas_sums_channel_by_channel() {
+        // 9001 canvas rows over 40 output rows: an output row spans 9001 units of 1/40 row,
+        // too many for the packed sums.
+        assert!(!Vertical::new(9001, 40).packed_sums);
+        assert!(Vertical::new(9000, 40).packed_sums);
+        let mut seed = 5u64;
+        let (pile, rolling) = random_pile(&mut seed, 3, 9001, 60);
+        for stretch in [8.0, 300.0] {
+            let opts = PictureOptions {
+                stretch,
+                max_pixels: 40,
+                min_pixels: 1,
+            };
+            let image = render_pile(&pile, Some(&rolling), Some(9001), &opts);
+            assert_eq!(image.height, 40);
+            let expect = reference(&pile, &rolling, 9001, image.width, image.height);
+            for (k, (a, b)) in image.rgb.iter().zip(&expect.rgb).enumerate() {
+                assert!(a.abs_diff(*b) <= 1, "byte {k} is {a}, directly {b}");
+            }
+        }
     }
 
     #[test]
