@@ -389,6 +389,22 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// The `regime` key: `"thin"` or `"thick"` (the default).
+    fn regime(&mut self) -> Result<Regime, ConfigError> {
+        Ok(match self.choice("regime", &["thin", "thick"])? {
+            Some("thin") => Regime::Thin,
+            _ => Regime::Thick,
+        })
+    }
+
+    /// The `boundary` key: `"wall"` (the default) or `"open"`.
+    fn boundary(&mut self) -> Result<Boundary, ConfigError> {
+        Ok(match self.choice("boundary", &["wall", "open"])? {
+            Some("open") => Boundary::Open,
+            _ => Boundary::Wall,
+        })
+    }
+
     /// Fails on the first key of the table that was never read.
     fn finish(self) -> Result<(), ConfigError> {
         for key in self.table.keys() {
@@ -481,6 +497,30 @@ fn validate(
     })
 }
 
+/// Warnings for valid runs outside the paper's assumptions: `epsilon` given in thin flow
+/// (`thin_epsilon`), and each of the paper's inequalities (`where` it states them) that
+/// does not hold.
+fn warn_unmet_assumptions(
+    warnings: &mut Vec<String>,
+    table: &str,
+    thin_epsilon: bool,
+    inequalities: [(bool, &str); 2],
+    place: &str,
+) {
+    if thin_epsilon {
+        warnings.push(format!(
+            "{table}.epsilon is ignored in thin flow (it sets percolation in thick flow)"
+        ));
+    }
+    for (holds, text) in inequalities {
+        if !holds {
+            warnings.push(format!(
+                "the paper assumes {text} ({place}); this run does not"
+            ));
+        }
+    }
+}
+
 fn count(n: i64) -> u32 {
     // Validated ranges keep every count below 2^31.
     u32::try_from(n).unwrap_or(u32::MAX)
@@ -495,10 +535,7 @@ fn validate_lattice(
 ) -> Result<(LatticeParams, LatticeStop), ConfigError> {
     let mut t = Section::new(source, "lattice", table);
     let columns = t.required_int("columns", 2, MAX_COLUMNS)? as usize;
-    let regime = match t.choice("regime", &["thin", "thick"])? {
-        Some("thin") => Regime::Thin,
-        _ => Regime::Thick,
-    };
+    let regime = t.regime()?;
     let n1 = count(t.required_int("N1", 0, MAX_COUNT)?);
     let n2 = count(t.required_int("N2", 0, MAX_COUNT)?);
     let epsilon_given = t.int("epsilon", 0, MAX_COUNT)?;
@@ -507,10 +544,7 @@ fn validate_lattice(
     let s21 = count(t.required_int("s21", 0, MAX_COUNT)?);
     let s22 = count(t.required_int("s22", 0, MAX_COUNT)?);
     let substrate = count(t.int("substrate", 0, MAX_COUNT)?.unwrap_or(1));
-    let boundary = match t.choice("boundary", &["wall", "open"])? {
-        Some("open") => Boundary::Open,
-        _ => Boundary::Wall,
-    };
+    let boundary = t.boundary()?;
     t.finish()?;
     if n1 == 0 && n2 == 0 {
         return Err(source.key_error(
@@ -518,27 +552,22 @@ fn validate_lattice(
             "N1 and N2 are both 0: nothing would be poured; set at least one to 1 or more".into(),
         ));
     }
-    if regime == Regime::Thin && epsilon_given.is_some() {
-        warnings.push(
-            "lattice.epsilon is ignored in thin flow (it sets percolation in thick flow)".into(),
-        );
-    }
-    for (ok, text) in [
-        (
-            s21 < s11,
-            "s21 < s11: large grains roll more easily than small ones on small grains",
-        ),
-        (
-            s22 < s12,
-            "s22 < s12: large grains roll more easily than small ones on large grains",
-        ),
-    ] {
-        if !ok {
-            warnings.push(format!(
-                "the paper assumes {text} (eqs. t2, t3); this run does not"
-            ));
-        }
-    }
+    warn_unmet_assumptions(
+        warnings,
+        "lattice",
+        regime == Regime::Thin && epsilon_given.is_some(),
+        [
+            (
+                s21 < s11,
+                "s21 < s11: large grains roll more easily than small ones on small grains",
+            ),
+            (
+                s22 < s12,
+                "s22 < s12: large grains roll more easily than small ones on large grains",
+            ),
+        ],
+        "eqs. t2, t3",
+    );
     let params = LatticeParams {
         columns,
         regime,
@@ -670,10 +699,7 @@ fn validate_continuum(
     let mut t = Section::new(source, "continuum", table);
     let length = t.required_positive("length", MAX_TIME)?;
     let cells = t.required_int("cells", 2, 10_000_000)? as usize;
-    let regime = match t.choice("regime", &["thin", "thick"])? {
-        Some("thin") => Regime::Thin,
-        _ => Regime::Thick,
-    };
+    let regime = t.regime()?;
     let r1_0 = t.required_float("R1_0", 0.0, 1e6)?;
     let r2_0 = t.required_float("R2_0", 0.0, 1e6)?;
     let epsilon_given = t.float("epsilon", 0.0, 1e6)?;
@@ -686,10 +712,7 @@ fn validate_continuum(
     let g22 = t.required_float("g22", 0.0, 1e6)?;
     let g12 = t.required_float("g12", 0.0, 1e6)?;
     let g21 = t.required_float("g21", 0.0, 1e6)?;
-    let boundary = match t.choice("boundary", &["wall", "open"])? {
-        Some("open") => Boundary::Open,
-        _ => Boundary::Wall,
-    };
+    let boundary = t.boundary()?;
     let courant = t.float("courant", 0.01, 1.0)?.unwrap_or(0.9);
     let dx = length / cells as f64;
     let deposit_dz = t.positive("deposit_dz", MAX_TIME)?.unwrap_or(dx);
@@ -701,27 +724,22 @@ fn validate_continuum(
             "R1_0 and R2_0 are both 0: nothing would be poured; set at least one above 0".into(),
         ));
     }
-    if regime == Regime::Thin && epsilon_given.is_some() {
-        warnings.push(
-            "continuum.epsilon is ignored in thin flow (it sets percolation in thick flow)".into(),
-        );
-    }
-    for (ok, text) in [
-        (
-            theta21 < theta11,
-            "theta21 < theta11: large grains roll more easily on small grains than small ones do",
-        ),
-        (
-            theta22 < theta12,
-            "theta22 < theta12: large grains roll more easily on large grains than small ones do",
-        ),
-    ] {
-        if !ok {
-            warnings.push(format!(
-                "the paper assumes {text} (section IV.A); this run does not"
-            ));
-        }
-    }
+    warn_unmet_assumptions(
+        warnings,
+        "continuum",
+        regime == Regime::Thin && epsilon_given.is_some(),
+        [
+            (
+                theta21 < theta11,
+                "theta21 < theta11: large grains roll more easily on small grains than small ones do",
+            ),
+            (
+                theta22 < theta12,
+                "theta22 < theta12: large grains roll more easily on large grains than small ones do",
+            ),
+        ],
+        "section IV.A",
+    );
     let params = ContinuumParams {
         length,
         cells,
