@@ -170,8 +170,8 @@ pub struct Collisions {
     pub g22: f64,
     pub g12: f64,
     pub g21: f64,
-    /// Thick flow: `Some(epsilon)`.
-    pub percolation: Option<f64>,
+    /// Thick flow: percolation where `R1` exceeds this (`epsilon`; infinite in thin flow).
+    pub percolation: f64,
 }
 
 impl Collisions {
@@ -185,7 +185,11 @@ impl Collisions {
             g22: p.g22,
             g12: p.g12,
             g21: p.g21,
-            percolation: (p.regime == Regime::Thick).then_some(p.epsilon),
+            percolation: if p.regime == Regime::Thick {
+                p.epsilon
+            } else {
+                f64::INFINITY
+            },
         }
     }
 
@@ -193,46 +197,44 @@ impl Collisions {
     /// thicknesses `r1`, `r2`.
     #[inline(always)]
     pub fn exchange(&self, theta: f64, phi1: f64, r1: f64, r2: f64) -> Exchange {
-        if self.percolation.is_some_and(|epsilon| r1 > epsilon) {
-            // Thick flow (section IV.B, eq. percoUpperPart): only the small grains at the
-            // bottom of the flow meet the surface, pressed by the whole flow above them.
-            let m = self.g11 * (theta - self.theta11);
-            return Exchange {
-                gamma: [m * (r1 + r2), 0.0],
-                collision_rate: 2.0 * m.abs(),
-                slope_coupling: self.g11 * (r1 + r2),
-            };
-        }
+        // Both forms are computed and one is selected, without branches, so that a sweep
+        // over the cells vectorizes.
+        // Thick flow (section IV.B, eq. percoUpperPart): only the small grains at the bottom
+        // of the flow meet the surface, pressed by the whole flow above them.
+        let m = self.g11 * (theta - self.theta11);
+        let thick = Exchange {
+            gamma: [m * (r1 + r2), 0.0],
+            collision_rate: 2.0 * m.abs(),
+            slope_coupling: self.g11 * (r1 + r2),
+        };
         // Thin flow, eq. (canonical1): d_a = theta - theta_a(phi), repose angles linear in
-        // the surface composition (Fig. 5).
+        // the surface composition (Fig. 5). Capture (d < 0) takes the rolling grains;
+        // amplification (d > 0) takes static grains in proportion to their share.
         let phi2 = 1.0 - phi1;
         let d1 = theta - (self.theta11 * phi1 + self.theta12 * phi2);
         let d2 = theta - (self.theta21 * phi1 + self.theta22 * phi2);
-        let (m11, c11) = if d1 < 0.0 {
-            (self.g11 * d1, self.g11)
-        } else {
-            (self.g11 * d1 * phi1, self.g11 * phi1)
-        };
-        let (m22, c22) = if d2 < 0.0 {
-            (self.g22 * d2, self.g22)
-        } else {
-            (self.g22 * d2 * phi2, self.g22 * phi2)
-        };
+        let f11 = if d1 < 0.0 { 1.0 } else { phi1 };
+        let f22 = if d2 < 0.0 { 1.0 } else { phi2 };
         // Cross-amplification: static small set rolling by rolling large, and vice versa.
-        let (m12, c12) = if d2 > 0.0 {
-            (self.g12 * d2 * phi1, self.g12 * phi1)
-        } else {
-            (0.0, 0.0)
-        };
-        let (m21, c21) = if d1 > 0.0 {
-            (self.g21 * d1 * phi2, self.g21 * phi2)
-        } else {
-            (0.0, 0.0)
-        };
-        Exchange {
+        let f12 = if d2 > 0.0 { phi1 } else { 0.0 };
+        let f21 = if d1 > 0.0 { phi2 } else { 0.0 };
+        let (m11, m22) = (self.g11 * d1 * f11, self.g22 * d2 * f22);
+        let (m12, m21) = (self.g12 * d2 * f12, self.g21 * d1 * f21);
+        let (c11, c22, c12, c21) = (
+            self.g11 * f11,
+            self.g22 * f22,
+            self.g12 * f12,
+            self.g21 * f21,
+        );
+        let thin = Exchange {
             gamma: [m11 * r1 + m12 * r2, m21 * r1 + m22 * r2],
             collision_rate: m11.abs() + m12.abs() + m21.abs() + m22.abs(),
             slope_coupling: (c11 + c21) * r1 + (c12 + c22) * r2,
+        };
+        if r1 > self.percolation {
+            thick
+        } else {
+            thin
         }
     }
 }
@@ -445,16 +447,21 @@ impl Continuum {
         let [g1, g2] = &mut self.gamma;
         let (g1, g2) = (&mut g1[..active], &mut g2[..active]);
         let mut rate = advection;
-        for i in 0..active {
-            // theta_i = (h_i - h_{i+1}) / dx; the last cell takes its neighbour's slope.
-            let j = i.min(n - 2);
-            let theta = (h[j] - h[j + 1]) * inv_dx;
-            let e = self.collisions.exchange(theta, phi1[i], r1[i], r2[i]);
+        let collisions = self.collisions;
+        let mut cell = |i: usize, theta: f64| {
+            let e = collisions.exchange(theta, phi1[i], r1[i], r2[i]);
             g1[i] = e.gamma[SMALL];
             g2[i] = e.gamma[LARGE];
-            rate = rate
-                .max(advection + e.collision_rate)
-                .max(e.slope_coupling * inv_dx);
+            let bound = (advection + e.collision_rate).max(e.slope_coupling * inv_dx);
+            rate = rate.max(bound);
+        };
+        // theta_i = (h_i - h_{i+1}) / dx; the last cell takes its neighbour's slope.
+        let interior = active.min(n - 1);
+        for i in 0..interior {
+            cell(i, (h[i] - h[i + 1]) * inv_dx);
+        }
+        if active == n {
+            cell(n - 1, (h[n - 2] - h[n - 1]) * inv_dx);
         }
         self.params.courant / rate
     }
