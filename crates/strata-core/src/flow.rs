@@ -1,6 +1,11 @@
-//! Choices shared by both models: the flow regime and the right-hand boundary.
+//! What both models share: the two species, the flow regime and the right-hand boundary.
 
 use serde::Serialize;
+
+/// Index of the small species (species 1 of the paper) in per-species arrays.
+pub const SMALL: usize = 0;
+/// Index of the large species (species 2 of the paper).
+pub const LARGE: usize = 1;
 
 /// How rolling grains meet the surface (paper sections II and IV.B).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -21,24 +26,4 @@ pub enum Boundary {
     Wall,
     /// A free edge: rolling grains that pass the last column leave as outflow.
     Open,
-}
-
-impl Regime {
-    /// The configuration spelling, `"thin"` or `"thick"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Regime::Thin => "thin",
-            Regime::Thick => "thick",
-        }
-    }
-}
-
-impl Boundary {
-    /// The configuration spelling, `"wall"` or `"open"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Boundary::Wall => "wall",
-            Boundary::Open => "open",
-        }
-    }
 }

@@ -17,12 +17,9 @@ pub mod deposit;
 use serde::Serialize;
 
 use crate::flow::{Boundary, Regime};
+pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use deposit::Deposit;
-
-/// Index of the small species (1 in the paper) and of the large one (2).
-pub const SMALL: usize = 0;
-pub const LARGE: usize = 1;
 
 /// A validated description of a continuum run (the `[continuum]` table of a configuration).
 #[derive(Clone, Debug, PartialEq, Serialize)]

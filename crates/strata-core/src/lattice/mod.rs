@@ -15,6 +15,7 @@ pub mod plain;
 use serde::Serialize;
 
 use crate::flow::{Boundary, Regime};
+pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use pile::Pile;
 
@@ -39,10 +40,6 @@ impl Cell {
         }
     }
 }
-
-/// The two species; index 0 is small (species 1 of the paper), 1 is large (species 2).
-pub const SMALL: usize = 0;
-pub const LARGE: usize = 1;
 
 /// A validated description of a lattice run (the `[lattice]` table of a configuration).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
