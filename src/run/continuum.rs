@@ -150,7 +150,8 @@ pub fn run(
 }
 
 /// Rows of `dz` every animation frame shows: the mean height poured by the end, plus the
-/// steepest repose slope over the whole length, plus the inflow thickness.
+/// rise of the steepest repose slope over half the length (a pile of that slope about its
+/// mean height), plus the inflow thickness.
 fn canvas_rows(params: &ContinuumParams, stop: &ContinuumStop) -> usize {
     let poured = params.v * (params.r1_0 + params.r2_0) * stop.time;
     let steepest = params
@@ -158,7 +159,7 @@ fn canvas_rows(params: &ContinuumParams, stop: &ContinuumStop) -> usize {
         .max(params.theta12)
         .max(params.theta21)
         .max(params.theta22);
-    let top = poured / params.length + steepest * params.length + params.r1_0 + params.r2_0;
+    let top = poured / params.length + steepest * params.length / 2.0 + params.r1_0 + params.r2_0;
     (top / params.deposit_dz).ceil().max(1.0) as usize
 }
 
