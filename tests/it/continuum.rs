@@ -400,3 +400,37 @@ fn fig6b_without_cross_amplification_segregates_without_layers() {
         }
     }
 }
+
+#[test]
+fn thin_flow_segregation_reaches_the_steady_state_of_the_silo() {
+    // examples/thin-flow-segregation.toml: delta = -0.4, weak cross rates. In the steady
+    // state (paper section V.A) the profiles keep their shape and the pile rises uniformly
+    // at dh/dt = v R^0 / L.
+    let params = ContinuumParams {
+        regime: Regime::Thin,
+        r1_0: 0.5,
+        r2_0: 0.5,
+        theta11: 0.8,
+        theta22: 0.4,
+        g12: 0.02,
+        g21: 0.02,
+        ..with_cells(ContinuumParams::fig6a(), 200)
+    };
+    let rise = params.v * (params.r1_0 + params.r2_0) / params.length;
+    let mut model = Continuum::new(params);
+    assert!(model.run_until(1000.0, &mut ()));
+    let (h0, r1_0, r2_0) = (model.h().to_vec(), model.r1().to_vec(), model.r2().to_vec());
+    assert!(model.run_until(1100.0, &mut ()));
+    for i in 0..200 {
+        let dh = model.h()[i] - h0[i];
+        assert!(
+            (dh - 100.0 * rise).abs() < 0.05 * 100.0 * rise,
+            "cell {i}: rose {dh}"
+        );
+        assert!((model.r1()[i] - r1_0[i]).abs() < 0.01, "cell {i}");
+        assert!((model.r2()[i] - r2_0[i]).abs() < 0.02, "cell {i}");
+    }
+    // Segregated: small grains at the surface uphill, large downhill.
+    assert!(model.phi1()[..60].iter().all(|&p| p > 0.99));
+    assert!(model.phi1()[140..].iter().all(|&p| p < 0.01));
+}
