@@ -157,36 +157,14 @@ pub struct Exchange {
 }
 
 /// The collision terms of `MODEL.md` section 2, for one cell.
-#[derive(Clone, Copy, Debug)]
-pub struct Collisions {
-    pub theta11: f64,
-    pub theta12: f64,
-    pub theta21: f64,
-    pub theta22: f64,
-    pub g11: f64,
-    pub g22: f64,
-    pub g12: f64,
-    pub g21: f64,
-    /// Thick flow: percolation where `R1` exceeds this (`epsilon`; infinite in thin flow).
-    pub percolation: f64,
-}
-
-impl Collisions {
-    pub fn new(p: &ContinuumParams) -> Self {
-        Collisions {
-            theta11: p.theta11,
-            theta12: p.theta12,
-            theta21: p.theta21,
-            theta22: p.theta22,
-            g11: p.g11,
-            g22: p.g22,
-            g12: p.g12,
-            g21: p.g21,
-            percolation: if p.regime == Regime::Thick {
-                p.epsilon
-            } else {
-                f64::INFINITY
-            },
+impl ContinuumParams {
+    /// Thick flow: percolation where `R1` exceeds this (`epsilon`); never in thin flow.
+    #[inline(always)]
+    fn percolation(&self) -> f64 {
+        if self.regime == Regime::Thick {
+            self.epsilon
+        } else {
+            f64::INFINITY
         }
     }
 
@@ -228,7 +206,7 @@ impl Collisions {
             collision_rate: m11.abs() + m12.abs() + m21.abs() + m22.abs(),
             slope_coupling: (c11 + c21) * r1 + (c12 + c22) * r2,
         };
-        if r1 > self.percolation {
+        if r1 > self.percolation() {
             thick
         } else {
             thin
@@ -253,7 +231,6 @@ pub fn laid_composition(capture: [f64; 2], phi1: f64) -> f64 {
 #[derive(Clone, Debug)]
 pub struct Continuum {
     params: ContinuumParams,
-    collisions: Collisions,
     dx: f64,
     /// Rolling thicknesses `R1`, `R2`, pile height `h`, surface composition `phi1`.
     r: [Vec<f64>; 2],
@@ -318,7 +295,6 @@ impl Continuum {
             ..Volumes::default()
         };
         Continuum {
-            collisions: Collisions::new(&params),
             dx,
             r: [state.r1, state.r2],
             h: state.h,
@@ -444,9 +420,9 @@ impl Continuum {
         let [g1, g2] = &mut self.gamma;
         let (g1, g2) = (&mut g1[..active], &mut g2[..active]);
         let mut rate = advection;
-        let collisions = self.collisions;
+        let params = &self.params;
         let mut cell = |i: usize, theta: f64| {
-            let e = collisions.exchange(theta, phi1[i], r1[i], r2[i]);
+            let e = params.exchange(theta, phi1[i], r1[i], r2[i]);
             g1[i] = e.gamma[SMALL];
             g2[i] = e.gamma[LARGE];
             let bound = (advection + e.collision_rate).max(e.slope_coupling * inv_dx);
