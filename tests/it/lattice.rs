@@ -235,3 +235,30 @@ proptest! {
         prop_assert_eq!(census[Cell::Large as usize], c.static_[LARGE]);
     }
 }
+
+#[test]
+fn thin_flow_stratifies_or_segregates_with_the_roughness_order() {
+    // examples/thin-stratified.toml and thin-segregated.toml: as Fig. 3, in thin flow.
+    let thin = |s11, s22| LatticeParams {
+        regime: Regime::Thin,
+        n1: 4,
+        n2: 4,
+        s11,
+        s22,
+        ..LatticeParams::fig3a()
+    };
+    let (stratified, _) = run(thin(4, 5), FIG3_STOP);
+    let (segregated, _) = run(thin(5, 4), FIG3_STOP);
+    for column in [40, 80, 120] {
+        let layered = species_changes_up(stratified.pile(), column);
+        let plain = species_changes_up(segregated.pile(), column);
+        assert!(
+            layered >= 10,
+            "column {column}: {layered} boundaries in thin stratification"
+        );
+        assert!(
+            plain <= 1,
+            "column {column}: {plain} boundaries in thin segregation"
+        );
+    }
+}
