@@ -149,3 +149,16 @@ fn a_run_larger_than_memory_is_refused_up_front() {
         .to_string();
     assert!(error.contains("would need about"), "{error}");
 }
+
+#[test]
+fn a_run_whose_columns_could_overflow_is_refused_even_with_memory_to_spare() {
+    let overrides = [
+        "lattice.N1=1000000".to_string(),
+        "lattice.N2=1000000".to_string(),
+        "lattice.columns=10000".to_string(),
+    ];
+    let error = RunConfig::load(&fig3a(), &overrides, u64::MAX)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("a column's height can count"), "{error}");
+}

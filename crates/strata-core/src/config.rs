@@ -622,6 +622,14 @@ fn validate_lattice(
             memory_budget as f64 / 1e6
         )));
     }
+    if grain_bound(&params, &stop) > u64::from(u32::MAX) {
+        return Err(source.file_error(format!(
+            "this run could pour up to {} grains, more than the {} a column's height can \
+             count; lower stop.steps or stop.max_height",
+            grain_bound(&params, &stop),
+            u32::MAX
+        )));
+    }
     Ok((params, stop))
 }
 
