@@ -140,8 +140,11 @@ pub fn run(
     if let Some(count) = frame_count {
         summary["frames"] = json!({"every": frame_every, "count": count});
     }
+    let analysis = strata_core::analysis::continuum(deposit, params.cells, model.dx());
+    super::add_analysis(&mut summary, &analysis);
     let headline = format!(
-        "t = {}, {} steps, grains conserved to {:.1e}",
+        "{}, t = {}, {} steps, grains conserved to {:.1e}",
+        super::describe(&analysis),
         model.time(),
         model.steps(),
         volumes.imbalance()

@@ -87,8 +87,11 @@ pub fn run(
     if let Some(count) = frame_count {
         summary["frames"] = json!({"every": output.frames_every, "count": count});
     }
+    let analysis = strata_core::analysis::lattice(pile);
+    super::add_analysis(&mut summary, &analysis);
     let headline = format!(
-        "{} steps, {} static grains, stopped by {}",
+        "{}, {} steps, {} static grains, stopped by {}",
+        super::describe(&analysis),
         lattice.steps(),
         census.static_[SMALL] + census.static_[LARGE],
         match reason {

@@ -10,6 +10,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use serde_json::json;
+use strata_core::analysis::{Analysis, Verdict};
 use strata_core::config::{Model, OutputOptions, RunConfig};
 
 use crate::cli::RunSettings;
@@ -84,6 +85,27 @@ fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
         stretch: output.stretch,
         max_pixels: pixels,
         min_pixels: pixels.min(800),
+    }
+}
+
+/// Folds the analysis of the pile into `summary.json`: `verdict`, `wavelength` and
+/// `layer_pairs` at the top (INTERFACE.md), the details under `analysis`.
+fn add_analysis(summary: &mut serde_json::Value, analysis: &Analysis) {
+    summary["verdict"] = json!(analysis.verdict);
+    summary["wavelength"] = json!(analysis.layering.wavelength);
+    summary["layer_pairs"] = json!(analysis.layering.layer_pairs);
+    summary["analysis"] = json!(analysis);
+}
+
+/// The verdict and the wavelength, for the terminal.
+fn describe(analysis: &Analysis) -> String {
+    match analysis.verdict {
+        Verdict::Stratified => format!(
+            "stratified (wavelength {:.3})",
+            analysis.layering.wavelength
+        ),
+        Verdict::Segregated => format!("segregated (index {:.2})", analysis.segregation.index),
+        Verdict::Mixed => "mixed".to_string(),
     }
 }
 

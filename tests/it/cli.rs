@@ -115,6 +115,16 @@ fn reference_vector_through_the_command_line() {
     assert_eq!(s["grains"]["rolling"]["small"], 59);
     assert_eq!(s["grains"]["rolling"]["large"], 348);
     assert!(out.join("dynamics.gif").is_file());
+    // The analysis is folded into the summary under the keys of INTERFACE.md.
+    assert_eq!(s["verdict"], "stratified");
+    assert!(
+        s["wavelength"]
+            .as_f64()
+            .is_some_and(|w| w > 50.0 && w < 150.0),
+        "{}",
+        s["wavelength"]
+    );
+    assert!(s["layer_pairs"].as_f64().is_some_and(|n| n >= 2.0));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -258,6 +268,8 @@ fn demo_writes_both_figures() {
         }
     }
     assert_eq!(summary(&out.join("fig3a"))["steps"], 3694);
+    assert_eq!(summary(&out.join("fig3a"))["verdict"], "stratified");
+    assert_eq!(summary(&out.join("fig3b"))["verdict"], "segregated");
     let again = strata(&["demo", "--out", &out.to_string_lossy()]);
     assert!(
         !again.status.success(),

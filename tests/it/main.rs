@@ -1,5 +1,6 @@
 //! The integration tests, in one binary (one link instead of many).
 
+mod analysis;
 mod cli;
 mod config;
 mod continuum;

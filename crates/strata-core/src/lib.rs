@@ -3,6 +3,7 @@
 //!
 //! - [`lattice`]: the cellular automaton of section II;
 //! - [`continuum`]: the surface-flow equations of sections III and IV;
+//! - [`analysis`]: layers, wavelength, segregation and a verdict, for both models;
 //! - [`config`]: run files, parsed and then validated into typed run descriptions;
 //! - [`npy`]: the NumPy writer for pile exports.
 //!
@@ -10,6 +11,7 @@
 
 use std::ops::ControlFlow;
 
+pub mod analysis;
 pub mod config;
 pub mod continuum;
 pub mod flow;

@@ -1,0 +1,252 @@
+//! What the paper measures on a pile, computed the same way for both models: the layers
+//! crossed by vertical lines through the middle of the pile (their number and the layer-pair
+//! thickness, the paper's `lambda`, measured vertically), the segregation profile along
+//! the slope, and a verdict. Definitions: docs/analysis.md.
+
+use serde::Serialize;
+
+use crate::continuum::Deposit;
+use crate::lattice::{Cell, Pile};
+
+/// Layers thinner than this fraction of the mean layer-pair thickness are streaks, not
+/// layers: they are merged into the layers around them.
+pub const STREAK: f64 = 0.1;
+/// Where the verticals stand, as fractions of the pile's extent from the pouring point.
+pub const VERTICALS: [f64; 4] = [0.3, 0.4, 0.5, 0.6];
+/// A pile is stratified when the verticals cross at least this many complete layer pairs
+/// on average.
+pub const STRATIFIED_PAIRS: f64 = 2.0;
+/// A pile without layers is segregated when its segregation index is at least this.
+pub const SEGREGATED_INDEX: f64 = 0.5;
+
+/// A vertical line through the static pile, bottom first: `(small-rich, thickness)` runs.
+pub type Vertical = Vec<(bool, f64)>;
+
+/// The layers of one pile.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Layering {
+    /// Mean number of complete layer pairs (a small-rich layer and the large-rich layer on
+    /// it, neither the first nor the last run of the vertical) per vertical.
+    pub layer_pairs: f64,
+    /// Mean thickness of a layer pair, measured vertically (NaN without pairs).
+    pub wavelength: f64,
+    /// Standard deviation of the pair thicknesses.
+    pub wavelength_spread: f64,
+    /// Mean thickness of the small-rich and of the large-rich layers of the pairs.
+    pub small_thickness: f64,
+    pub large_thickness: f64,
+}
+
+/// How the two species are spread along the slope.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Segregation {
+    /// Fraction of small grains in each column of the static pile (NaN where empty).
+    #[serde(skip)]
+    pub phi1: Vec<f64>,
+    /// Centres of mass of the small and of the large static grains, in columns or units of
+    /// length from the pouring point.
+    pub small_centre: f64,
+    pub large_centre: f64,
+    /// 0 when every column holds the pile's mean composition, 1 when every column holds one
+    /// species only: `sum_x w(x) |phi1(x) - mean| / (2 mean (1 - mean))`, `w` the column's
+    /// share of the pile.
+    pub index: f64,
+}
+
+/// The verdict on a pile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    Stratified,
+    Segregated,
+    Mixed,
+}
+
+/// Everything measured on a pile.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Analysis {
+    pub verdict: Verdict,
+    #[serde(flatten)]
+    pub layering: Layering,
+    pub segregation: Segregation,
+}
+
+/// Layer statistics of some verticals.
+pub fn layering(verticals: &[Vertical]) -> Layering {
+    // The streak rule needs a scale: a first pass without it gives the pair thickness.
+    let first = pairs_of(verticals, 0.0);
+    let scale = mean(first.iter().map(|p| p.0 + p.1));
+    let pairs = pairs_of(verticals, STREAK * scale.max(0.0));
+    let thickness: Vec<f64> = pairs.iter().map(|p| p.0 + p.1).collect();
+    let wavelength = mean(thickness.iter().copied());
+    let spread = mean(thickness.iter().map(|t| (t - wavelength).powi(2))).sqrt();
+    Layering {
+        layer_pairs: pairs.len() as f64 / verticals.len().max(1) as f64,
+        wavelength,
+        wavelength_spread: spread,
+        small_thickness: mean(pairs.iter().map(|p| p.0)),
+        large_thickness: mean(pairs.iter().map(|p| p.1)),
+    }
+}
+
+/// The complete layer pairs `(small-rich thickness, large-rich thickness)` of verticals,
+/// after merging runs thinner than `streak` into the run below them.
+fn pairs_of(verticals: &[Vertical], streak: f64) -> Vec<(f64, f64)> {
+    let mut pairs = Vec::new();
+    for vertical in verticals {
+        let mut runs: Vec<(bool, f64)> = Vec::new();
+        for &(small, thickness) in vertical {
+            match runs.last_mut() {
+                Some(last) if last.0 == small || thickness < streak => last.1 += thickness,
+                _ => runs.push((small, thickness)),
+            }
+        }
+        if runs.len() < 4 {
+            continue;
+        }
+        // The first and the last run are cut by the floor and the surface.
+        let inner = &runs[1..runs.len() - 1];
+        pairs.extend(
+            inner
+                .windows(2)
+                .filter(|w| w[0].0 && !w[1].0)
+                .map(|w| (w[0].1, w[1].1)),
+        );
+    }
+    pairs
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
+/// The segregation profile from the amounts of small and large static grains per column.
+pub fn segregation(small: &[f64], large: &[f64], dx: f64) -> Segregation {
+    let total: f64 = small.iter().chain(large).sum();
+    let small_total: f64 = small.iter().sum();
+    let centre = |amounts: &[f64]| {
+        let sum: f64 = amounts.iter().sum();
+        let moment: f64 = amounts
+            .iter()
+            .enumerate()
+            .map(|(i, a)| (i as f64 + 0.5) * dx * a)
+            .sum();
+        moment / sum
+    };
+    let phi1: Vec<f64> = small
+        .iter()
+        .zip(large)
+        .map(|(s, l)| if s + l > 0.0 { s / (s + l) } else { f64::NAN })
+        .collect();
+    let mean = small_total / total;
+    let spread: f64 = phi1
+        .iter()
+        .zip(small.iter().zip(large))
+        .filter(|(p, _)| !p.is_nan())
+        .map(|(p, (s, l))| (s + l) / total * (p - mean).abs())
+        .sum();
+    let index = if mean > 0.0 && mean < 1.0 {
+        spread / (2.0 * mean * (1.0 - mean))
+    } else {
+        0.0
+    };
+    Segregation {
+        phi1,
+        small_centre: centre(small),
+        large_centre: centre(large),
+        index,
+    }
+}
+
+/// The verdict from the layers and the segregation.
+pub fn verdict(layering: &Layering, segregation: &Segregation) -> Verdict {
+    if layering.layer_pairs >= STRATIFIED_PAIRS {
+        Verdict::Stratified
+    } else if segregation.index >= SEGREGATED_INDEX {
+        Verdict::Segregated
+    } else {
+        Verdict::Mixed
+    }
+}
+
+/// The columns the verticals go through: fractions [`VERTICALS`] of the extent of the pile
+/// (the columns holding more than the lowest column does, plus one).
+fn vertical_columns(heights: impl Iterator<Item = f64> + Clone) -> Vec<usize> {
+    let floor = heights.clone().fold(f64::INFINITY, f64::min);
+    let extent = heights
+        .enumerate()
+        .filter(|(_, h)| *h > floor)
+        .map(|(i, _)| i + 1)
+        .max()
+        .unwrap_or(0);
+    VERTICALS
+        .iter()
+        .map(|f| (f * extent as f64) as usize)
+        .collect()
+}
+
+/// The analysis of a lattice pile: runs of small and large grains (substrate left out).
+pub fn lattice(pile: &Pile) -> Analysis {
+    let heights = pile.heights().iter().map(|&h| f64::from(h));
+    let verticals: Vec<Vertical> = vertical_columns(heights)
+        .into_iter()
+        .map(|i| {
+            pile.column_runs(i)
+                .filter(|(cell, _)| matches!(cell, Cell::Small | Cell::Large))
+                .map(|(cell, n)| (cell == Cell::Small, f64::from(n)))
+                .collect()
+        })
+        .collect();
+    let count = |i: usize, which: Cell| {
+        pile.column_runs(i)
+            .filter(|(cell, _)| *cell == which)
+            .map(|(_, n)| f64::from(n))
+            .sum::<f64>()
+    };
+    let columns = pile.columns();
+    let small: Vec<f64> = (0..columns).map(|i| count(i, Cell::Small)).collect();
+    let large: Vec<f64> = (0..columns).map(|i| count(i, Cell::Large)).collect();
+    finish(&verticals, segregation(&small, &large, 1.0))
+}
+
+/// The analysis of a continuum deposit on cells of width `dx`. A layer of the record is
+/// small-rich when its `phi1` is above the mean composition of its column: the layers of
+/// the model are mixtures.
+pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
+    let heights = (0..cells).map(|i| deposit.thickness(i));
+    let verticals: Vec<Vertical> = vertical_columns(heights)
+        .into_iter()
+        .map(|i| {
+            let thickness = deposit.thickness(i);
+            let small: f64 = deposit.layers(i).map(|l| l.thickness * l.phi1).sum();
+            let mean = small / thickness;
+            deposit
+                .layers(i)
+                .map(|l| (l.phi1 > mean, l.thickness))
+                .collect()
+        })
+        .collect();
+    let amount = |i: usize, small: bool| -> f64 {
+        deposit
+            .layers(i)
+            .map(|l| l.thickness * if small { l.phi1 } else { 1.0 - l.phi1 })
+            .sum()
+    };
+    let small: Vec<f64> = (0..cells).map(|i| amount(i, true)).collect();
+    let large: Vec<f64> = (0..cells).map(|i| amount(i, false)).collect();
+    finish(&verticals, segregation(&small, &large, dx))
+}
+
+fn finish(verticals: &[Vertical], segregation: Segregation) -> Analysis {
+    let layering = layering(verticals);
+    Analysis {
+        verdict: verdict(&layering, &segregation),
+        layering,
+        segregation,
+    }
+}

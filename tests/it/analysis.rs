@@ -1,0 +1,96 @@
+//! The measurements of the analysis against the physics the paper states: Fig. 3a is
+//! stratified and Fig. 3b segregated; the lattice turns from segregation to stratification
+//! as s22 - s11 turns positive; the layer-pair thickness is linear in the flux.
+
+use strata_core::analysis::{self, Verdict};
+use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use strata_core::lattice::{Lattice, LatticeParams, LatticeStop};
+
+fn lattice(params: LatticeParams, max_height: u32) -> analysis::Analysis {
+    let mut model = Lattice::new(params);
+    let stop = LatticeStop {
+        max_height: Some(max_height),
+        steps: None,
+    };
+    model.run(&stop, &mut ());
+    analysis::lattice(model.pile())
+}
+
+#[test]
+fn fig3a_is_stratified_and_fig3b_segregated() {
+    let a = lattice(LatticeParams::fig3a(), 900);
+    assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
+    let b = lattice(LatticeParams::fig3b(), 900);
+    assert_eq!(b.verdict, Verdict::Segregated, "{b:?}");
+    // Segregated: small grains uphill of large ones.
+    assert!(b.segregation.small_centre < b.segregation.large_centre);
+    assert!(b.segregation.index > a.segregation.index);
+}
+
+#[test]
+fn lattice_stratifies_exactly_when_large_grains_are_rougher() {
+    for s22 in [2, 3, 4, 5, 6] {
+        let params = LatticeParams {
+            s11: 4,
+            s12: 7,
+            s21: 1,
+            s22,
+            ..LatticeParams::fig3a()
+        };
+        let verdict = lattice(params, 900).verdict;
+        let expected = if s22 > 4 {
+            Verdict::Stratified
+        } else {
+            Verdict::Segregated
+        };
+        assert_eq!(verdict, expected, "s22 - s11 = {}", s22 as i32 - 4);
+    }
+}
+
+#[test]
+fn lattice_wavelength_is_linear_in_the_flux() {
+    let points: Vec<(f64, f64)> = (3..=20)
+        .step_by(1)
+        .map(|n| {
+            let params = LatticeParams {
+                n1: n,
+                n2: n,
+                columns: 400,
+                ..LatticeParams::fig3a()
+            };
+            (f64::from(n), lattice(params, 1800).layering.wavelength)
+        })
+        .collect();
+    let n = points.len() as f64;
+    let (mx, my) = (
+        points.iter().map(|p| p.0).sum::<f64>() / n,
+        points.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let syy: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
+    let r2 = sxy * sxy / (sxx * syy);
+    assert!(r2 >= 0.99, "R^2 = {r2} for {points:?}");
+    assert!(sxy / sxx > 0.0);
+}
+
+#[test]
+fn fig6a_is_stratified_with_the_same_wavelength_on_two_grids() {
+    let wavelengths: Vec<f64> = [200, 400]
+        .iter()
+        .map(|&cells| {
+            let params = ContinuumParams {
+                cells,
+                deposit_dz: 50.0 / cells as f64,
+                ..ContinuumParams::fig6a()
+            };
+            let mut model = Continuum::new(params);
+            model.run(&ContinuumStop { time: 800.0 }, &mut ());
+            let a = analysis::continuum(model.deposit(), cells, model.dx());
+            assert_eq!(a.verdict, Verdict::Stratified, "{cells} cells: {a:?}");
+            a.layering.wavelength
+        })
+        .collect();
+    let change = (wavelengths[0] - wavelengths[1]).abs() / wavelengths[1];
+    assert!(change < 0.05, "{wavelengths:?}");
+}
