@@ -62,6 +62,9 @@ pub fn run(
     let mut observer = ProgressObserver {
         progress: Progress::new(label),
         end: stop.time,
+        threshold: 0.5 * (params.r1_0 + params.r2_0),
+        times: Vec::new(),
+        fronts: Vec::new(),
     };
     let start = Instant::now();
     // The run goes from one recording time to the next, landing on each exactly; times
@@ -140,8 +143,20 @@ pub fn run(
     if let Some(count) = frame_count {
         summary["frames"] = json!({"every": frame_every, "count": count});
     }
+    write_file(&dir.file("series.csv"), |out| {
+        writeln!(out, "t,front")?;
+        for (t, f) in observer.times.iter().zip(&observer.fronts) {
+            writeln!(out, "{t},{f}")?;
+        }
+        Ok(())
+    })?;
+    files.push("series.csv".into());
+    let extent = strata_core::analysis::extent(model.h().iter().copied()) as f64 * model.dx();
+    let flux = params.r1_0 + params.r2_0;
+    let kink =
+        strata_core::analysis::kink(&observer.times, &observer.fronts, extent, flux, params.v);
     let analysis = strata_core::analysis::continuum(deposit, params.cells, model.dx());
-    super::add_analysis(&mut summary, &analysis);
+    super::add_analysis(&mut summary, &analysis, &kink);
     let headline = format!(
         "{}, t = {}, {} steps, grains conserved to {:.1e}",
         super::describe(&analysis),
@@ -188,14 +203,26 @@ fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io:
     Ok(())
 }
 
-/// Progress by simulated time.
+/// Progress by simulated time, and the position of the kink.
 struct ProgressObserver {
     progress: Progress,
     end: f64,
+    /// The rolling stream ends where `R1 + R2` falls below this.
+    threshold: f64,
+    /// Per step, the time and the downstream end of the rolling stream.
+    times: Vec<f64>,
+    fronts: Vec<f64>,
 }
 
 impl Observer<Continuum> for ProgressObserver {
     fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+        let (r1, r2) = (model.r1(), model.r2());
+        let front = (0..r1.len())
+            .rev()
+            .find(|&i| r1[i] + r2[i] > self.threshold);
+        self.times.push(model.time());
+        self.fronts
+            .push(front.map_or(0.0, |i| (i + 1) as f64 * model.dx()));
         if model.steps() % 256 == 0 {
             let t = model.time();
             self.progress

@@ -3,6 +3,8 @@
 use std::ops::ControlFlow;
 use std::time::Instant;
 
+use std::io::Write;
+
 use anyhow::Result;
 use serde_json::json;
 use strata_core::config::{Every, OutputOptions};
@@ -42,6 +44,7 @@ pub fn run(
         frames,
         stop: *stop,
         error: None,
+        fronts: Vec::new(),
     };
     let mut lattice = Lattice::new(params.clone());
     let start = Instant::now();
@@ -87,8 +90,28 @@ pub fn run(
     if let Some(count) = frame_count {
         summary["frames"] = json!({"every": output.frames_every, "count": count});
     }
+    // The kink: the downstream end of the rolling stream, every step.
+    let times: Vec<f64> = (1..=observer.fronts.len()).map(|k| k as f64).collect();
+    let fronts: Vec<f64> = observer.fronts.iter().map(|&f| f64::from(f)).collect();
+    write_file(&dir.file("series.csv"), |out| {
+        // Millions of rows of two integers: formatted by hand, a few times faster than
+        // through `write!`.
+        let mut text = Vec::with_capacity(observer.fronts.len() * 12 + 16);
+        text.extend_from_slice(b"step,front\n");
+        for (step, &front) in observer.fronts.iter().enumerate() {
+            push_decimal(&mut text, step as u64 + 1);
+            text.push(b',');
+            push_decimal(&mut text, u64::from(front));
+            text.push(b'\n');
+        }
+        out.write_all(&text)
+    })?;
+    files.push("series.csv".into());
+    let extent = strata_core::analysis::extent(pile.heights().iter().map(|&h| f64::from(h)));
+    let flux = f64::from(params.n1) + f64::from(params.n2);
+    let kink = strata_core::analysis::kink(&times, &fronts, extent as f64, flux, 1.0);
     let analysis = strata_core::analysis::lattice(pile);
-    super::add_analysis(&mut summary, &analysis);
+    super::add_analysis(&mut summary, &analysis, &kink);
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&analysis),
@@ -101,6 +124,21 @@ pub fn run(
         }
     );
     Ok((summary, files, headline))
+}
+
+/// Appends the decimal digits of `n`.
+fn push_decimal(out: &mut Vec<u8>, mut n: u64) {
+    let mut digits = [0u8; 20];
+    let mut k = digits.len();
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&digits[k..]);
 }
 
 /// Rows every animation frame shows: the tallest the pile can get, plus a packet.
@@ -125,17 +163,22 @@ fn frame_rows(params: &LatticeParams, stop: &LatticeStop) -> u32 {
     (rows + pour).min(u64::from(u32::MAX)) as u32
 }
 
-/// Progress and frames, seen after every step.
+/// Progress, frames and the position of the kink, seen after every step.
 struct RunObserver {
     progress: Progress,
     frames: Option<FrameRecorder>,
     stop: LatticeStop,
     error: Option<anyhow::Error>,
+    /// Per step, the column (from 1) of the downstream end of the rolling stream; 0 when
+    /// nothing rolls.
+    fronts: Vec<u32>,
 }
 
 impl Observer<Lattice> for RunObserver {
     fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()> {
         let steps = lattice.steps();
+        self.fronts
+            .push(lattice.front().map_or(0, |i| i as u32 + 1));
         if let Some(frames) = &mut self.frames {
             if let Err(e) = frames.after_step(lattice) {
                 self.error = Some(e);
@@ -178,5 +221,18 @@ impl FrameRecorder {
         );
         self.frames
             .add(&frame, || format!("step {}", lattice.steps()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn decimals() {
+        let mut out = Vec::new();
+        for n in [0, 7, 10, 1234567890, u64::MAX] {
+            super::push_decimal(&mut out, n);
+            out.push(b' ');
+        }
+        assert_eq!(out, b"0 7 10 1234567890 18446744073709551615 ");
     }
 }

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use serde_json::json;
-use strata_core::analysis::{Analysis, Verdict};
+use strata_core::analysis::{Analysis, Kink, Verdict};
 use strata_core::config::{Model, OutputOptions, RunConfig};
 
 use crate::cli::RunSettings;
@@ -88,13 +88,16 @@ fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
     }
 }
 
-/// Folds the analysis of the pile into `summary.json`: `verdict`, `wavelength` and
-/// `layer_pairs` at the top (INTERFACE.md), the details under `analysis`.
-fn add_analysis(summary: &mut serde_json::Value, analysis: &Analysis) {
+/// Folds the analysis of the pile and of its kink into `summary.json`: `verdict`,
+/// `wavelength`, `layer_pairs` and `kink_speed` at the top (INTERFACE.md), the details
+/// under `analysis`.
+fn add_analysis(summary: &mut serde_json::Value, analysis: &Analysis, kink: &Kink) {
     summary["verdict"] = json!(analysis.verdict);
     summary["wavelength"] = json!(analysis.layering.wavelength);
     summary["layer_pairs"] = json!(analysis.layering.layer_pairs);
+    summary["kink_speed"] = json!(kink.kink_speed);
     summary["analysis"] = json!(analysis);
+    summary["analysis"]["kink"] = json!(kink);
 }
 
 /// The verdict and the wavelength, for the terminal.

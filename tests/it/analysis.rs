@@ -86,6 +86,62 @@ fn fig6a_is_stratified_on_two_grids() {
         model.run(&ContinuumStop { time: 800.0 }, &mut ());
         let a = analysis::continuum(model.deposit(), cells, model.dx());
         assert_eq!(a.verdict, Verdict::Stratified, "{cells} cells: {a:?}");
-        assert!(a.layering.wavelength > 0.5 && a.layering.wavelength < 5.0, "{a:?}");
+        assert!(
+            a.layering.wavelength > 0.5 && a.layering.wavelength < 5.0,
+            "{a:?}"
+        );
+    }
+}
+
+/// Records the column (from 1) of the downstream end of the rolling stream every step.
+struct Fronts(Vec<f64>);
+
+impl strata_core::Observer<Lattice> for Fronts {
+    fn after_step(&mut self, lattice: &Lattice) -> std::ops::ControlFlow<()> {
+        self.0.push(lattice.front().map_or(0.0, |i| i as f64 + 1.0));
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+#[test]
+fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
+    for n in [4, 10] {
+        let params = LatticeParams {
+            n1: n,
+            n2: n,
+            columns: 400,
+            ..LatticeParams::fig3a()
+        };
+        let mut model = Lattice::new(params);
+        let mut fronts = Fronts(Vec::new());
+        let stop = LatticeStop {
+            max_height: Some(1800),
+            steps: None,
+        };
+        model.run(&stop, &mut fronts);
+        let times: Vec<f64> = (1..=fronts.0.len()).map(|k| k as f64).collect();
+        let heights = model.pile().heights().iter().map(|&h| f64::from(h));
+        let extent = analysis::extent(heights) as f64;
+        let kink = analysis::kink(&times, &fronts.0, extent, 2.0 * f64::from(n), 1.0);
+        // Constant in time: the later climbs share one speed.
+        let later = &kink.climbs[kink.climbs.len() / 2..];
+        assert!(later.len() >= 2, "N = {n}: {kink:?}");
+        for climb in later {
+            let off = (climb.speed - kink.kink_speed).abs() / kink.kink_speed;
+            assert!(
+                off < 0.1,
+                "N = {n}: climb at {} vs {}",
+                climb.speed,
+                kink.kink_speed
+            );
+        }
+        // The conservation law lambda = (N1 + N2)(v + v_up)/v_up against the layers.
+        let measured = analysis::lattice(model.pile()).layering.wavelength;
+        let off = (kink.predicted_wavelength - measured).abs() / measured;
+        assert!(
+            off < 0.1,
+            "N = {n}: predicted {} measured {measured}",
+            kink.predicted_wavelength
+        );
     }
 }

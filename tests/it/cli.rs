@@ -125,6 +125,12 @@ fn reference_vector_through_the_command_line() {
         s["wavelength"]
     );
     assert!(s["layer_pairs"].as_f64().is_some_and(|n| n >= 2.0));
+    // The kink climbs at about a quarter of a column per step (v = 1).
+    let v_up = s["kink_speed"].as_f64().unwrap();
+    assert!(v_up > 0.15 && v_up < 0.4, "kink_speed {v_up}");
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    assert!(series.starts_with("step,front\n"));
+    assert_eq!(series.lines().count(), 3694 + 1);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

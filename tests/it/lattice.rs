@@ -216,6 +216,8 @@ proptest! {
         for _ in 0..steps {
             fast.step();
             plain.step();
+            let front = fast.rolling_packets().iter().rposition(|p| *p != [0, 0]);
+            prop_assert_eq!(fast.front(), front);
             let c = fast.census();
             for s in [SMALL, LARGE] {
                 prop_assert_eq!(c.poured[s], c.static_[s] + c.rolling[s] + c.outflow[s]);

@@ -177,13 +177,7 @@ pub fn verdict(layering: &Layering, segregation: &Segregation) -> Verdict {
 /// The columns the verticals go through: fractions [`VERTICALS`] of the extent of the pile
 /// (the columns holding more than the lowest column does, plus one).
 fn vertical_columns(heights: impl Iterator<Item = f64> + Clone) -> Vec<usize> {
-    let floor = heights.clone().fold(f64::INFINITY, f64::min);
-    let extent = heights
-        .enumerate()
-        .filter(|(_, h)| *h > floor)
-        .map(|(i, _)| i + 1)
-        .max()
-        .unwrap_or(0);
+    let extent = extent(heights);
     VERTICALS
         .iter()
         .map(|f| (f * extent as f64) as usize)
@@ -249,4 +243,124 @@ fn finish(verticals: &[Vertical], segregation: Segregation) -> Analysis {
         layering,
         segregation,
     }
+}
+
+/// One climb of the kink: the downstream end of the rolling stream moving uphill.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Climb {
+    /// Start and end, in steps (lattice) or time (continuum).
+    pub start: f64,
+    pub end: f64,
+    /// Uphill speed, columns per step or length per time.
+    pub speed: f64,
+}
+
+/// The kink dynamics read off the position of the downstream end of the rolling stream.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Kink {
+    pub climbs: Vec<Climb>,
+    /// `v_up`: the median speed of the later half of the climbs (the earlier ones belong
+    /// to the growth of the heap before the layering sets in); NaN without climbs.
+    pub kink_speed: f64,
+    /// Mean time between the starts of those climbs (NaN with fewer than two).
+    pub period: f64,
+    /// The layer-pair thickness the paper's conservation law predicts from `v_up`:
+    /// `lambda = R^0 (v + v_up) / v_up` (eq. conser, `mu_fluid = mu_bulk`).
+    pub predicted_wavelength: f64,
+}
+
+/// A climb must take the front up at least this fraction of the pile's extent.
+pub const CLIMB: f64 = 0.2;
+
+/// The kink from the front positions `front[k]` at times `times[k]`, on a pile of extent
+/// `extent`, under an inflow `flux` (`N1 + N2`, or `R1^0 + R2^0`) rolling at speed `v`.
+///
+/// The front, smoothed over 11 samples, falls while the kink climbs and rises at about `v`
+/// in the avalanche that follows. Each falling stretch that covers at least [`CLIMB`] of
+/// the extent is a climb; its speed is the least-squares slope of the front over its middle
+/// 60% (its ends mix with the avalanches).
+pub fn kink(times: &[f64], front: &[f64], extent: f64, flux: f64, v: f64) -> Kink {
+    let n = front.len().min(times.len());
+    // Running means over the samples i - 5 ..= i + 5 (fewer at the ends), from prefix sums.
+    let mut prefix = Vec::with_capacity(n + 1);
+    prefix.push(0.0);
+    for f in &front[..n] {
+        prefix.push(prefix[prefix.len() - 1] + f);
+    }
+    let smooth: Vec<f64> = (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(5), (i + 6).min(n));
+            (prefix[b] - prefix[a]) / (b - a) as f64
+        })
+        .collect();
+    let lag = 10;
+    let mut stretches = Vec::new();
+    let mut start = None;
+    for k in 0..n.saturating_sub(lag) {
+        let falling = smooth[k + lag] < smooth[k];
+        match (falling, start) {
+            (true, None) => start = Some(k),
+            (false, Some(a)) => {
+                stretches.push((a, k + lag));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(a) = start {
+        stretches.push((a, n - 1));
+    }
+    let climbs: Vec<Climb> = stretches
+        .into_iter()
+        .filter(|&(a, b)| smooth[a] - smooth[b] >= CLIMB * extent)
+        .filter_map(|(a, b)| {
+            let cut = (b - a) / 5;
+            let (a, b) = (a + cut, b - cut);
+            let slope = slope(&times[a..=b], &front[a..=b])?;
+            Some(Climb {
+                start: times[a],
+                end: times[b],
+                speed: -slope,
+            })
+        })
+        .collect();
+    let steady = &climbs[climbs.len() / 2..];
+    let mut speeds: Vec<f64> = steady.iter().map(|c| c.speed).collect();
+    speeds.sort_by(f64::total_cmp);
+    let kink_speed = match speeds.len() {
+        0 => f64::NAN,
+        m if m % 2 == 1 => speeds[m / 2],
+        m => 0.5 * (speeds[m / 2 - 1] + speeds[m / 2]),
+    };
+    let period = if steady.len() >= 2 {
+        (steady[steady.len() - 1].start - steady[0].start) / (steady.len() - 1) as f64
+    } else {
+        f64::NAN
+    };
+    Kink {
+        climbs,
+        kink_speed,
+        period,
+        predicted_wavelength: flux * (v + kink_speed) / kink_speed,
+    }
+}
+
+/// Least-squares slope of `y` against `x` (None for fewer than two distinct points).
+fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// The extent of a pile from its column heights: one past the last column above the lowest.
+pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
+    let floor = heights.clone().fold(f64::INFINITY, f64::min);
+    heights
+        .enumerate()
+        .filter(|(_, h)| *h > floor)
+        .map(|(i, _)| i + 1)
+        .max()
+        .unwrap_or(0)
 }

@@ -332,6 +332,15 @@ impl Lattice {
         self.packets.window()
     }
 
+    /// The last column (index from 0) holding rolling grains: the downstream end of the
+    /// rolling stream, where the kink is. Read off the packet sets, a word at a time.
+    pub fn front(&self) -> Option<usize> {
+        (0..self.active_words).rev().find_map(|w| {
+            let bits = self.has_small.words[w] | self.has_large.words[w];
+            (bits != 0).then(|| w * 64 + 63 - bits.leading_zeros() as usize)
+        })
+    }
+
     /// Exact grain counts per species.
     pub fn census(&self) -> Census {
         let mut rolling = [0u64; 2];
