@@ -41,6 +41,12 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Analyses a saved pile (a run folder, or a pile.npy or deposit.npy file) and prints
+    /// the result as JSON: verdict, wavelength, layers, segregation, kink.
+    Analyze {
+        /// The run folder or the .npy file.
+        path: PathBuf,
+    },
     /// Validates a configuration file without running it.
     Check {
         config: PathBuf,

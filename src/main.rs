@@ -1,6 +1,7 @@
 //! `strata`: the command line of the strata toolkit. The models live in `strata-core`;
 //! this binary reads arguments, draws pictures, shows progress and writes output folders.
 
+mod analyze;
 mod cli;
 mod deposit_picture;
 mod output;
@@ -52,6 +53,11 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
             let finished = run::run(&settings, &label, command)?;
             report(&label, &finished);
+            Ok(())
+        }
+        Some(Command::Analyze { path }) => {
+            let result = analyze::analyze(&path)?;
+            println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
         Some(Command::Check { config, overrides }) => {

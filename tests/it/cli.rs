@@ -285,3 +285,54 @@ fn demo_writes_both_figures() {
     assert!(forced.status.success(), "{}", text(&forced.stderr));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn analyze_reads_saved_piles() {
+    let dir = scratch("analyze");
+    let out = dir.join("fig3a");
+    assert!(
+        strata(&["run", &example("fig3a"), "--out", &out.to_string_lossy()])
+            .status
+            .success()
+    );
+    let s = summary(&out);
+    let analyze = |path: &Path| -> Value {
+        let result = strata(&["analyze", &path.to_string_lossy()]);
+        assert!(result.status.success(), "{}", text(&result.stderr));
+        serde_json::from_slice(&result.stdout).unwrap()
+    };
+    // A run folder: the same numbers as the run's own summary, the kink from series.csv.
+    let folder = analyze(&out);
+    for key in ["verdict", "wavelength", "layer_pairs", "kink_speed"] {
+        assert_eq!(folder[key], s[key], "{key}");
+    }
+    // The pile alone.
+    let pile = analyze(&out.join("pile.npy"));
+    assert_eq!(pile["verdict"], "stratified");
+    assert_eq!(pile["wavelength"], s["wavelength"]);
+    // Nothing was written.
+    let files = std::fs::read_dir(&out).unwrap().count();
+    assert_eq!(
+        files,
+        s["files"].as_array().unwrap().len() + 2,
+        "summary and config only"
+    );
+    // A continuum deposit.
+    let deposit = dir.join("fig6a");
+    let args = [
+        "run",
+        "benches/continuum-fig6a.toml",
+        "--out",
+        &deposit.to_string_lossy(),
+    ];
+    assert!(strata(&args).status.success());
+    assert_eq!(analyze(&deposit)["verdict"], "stratified");
+    assert_eq!(analyze(&deposit)["model"], "continuum");
+    // Not a pile.
+    let bad = strata(&["analyze", &dir.join("nothing-here").to_string_lossy()]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(text(&bad.stderr).contains("no such file or folder"));
+    let not_a_run = strata(&["analyze", &dir.to_string_lossy()]);
+    assert!(text(&not_a_run.stderr).contains("neither pile.npy nor deposit.npy"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

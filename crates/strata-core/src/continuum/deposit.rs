@@ -46,6 +46,23 @@ impl Deposit {
         }
     }
 
+    /// The record of a raster laid out as `deposit.npy` is (row-major `[rows, cells]`, row 0
+    /// the bottom, `phi1` per row of height `dz`, NaN where there is no deposit); each column
+    /// is read up to its first NaN.
+    pub fn from_raster(rows: usize, cells: usize, phi1: &[f32], dz: f64, tolerance: f64) -> Self {
+        let mut deposit = Deposit::new(cells, tolerance);
+        for i in 0..cells {
+            for z in 0..rows {
+                let p = phi1[z * cells + i];
+                if p.is_nan() {
+                    break;
+                }
+                deposit.lay(i, dz, f64::from(p));
+            }
+        }
+        deposit
+    }
+
     /// The layers of column `i`, bottom first.
     pub fn layers(&self, i: usize) -> impl Iterator<Item = Layer> + '_ {
         let top = self.top[i];

@@ -46,6 +46,21 @@ impl Pile {
         pile
     }
 
+    /// The pile of a raster laid out as `pile.npy` is (row-major `[rows, columns]`, row 0
+    /// the bottom, codes of [`Cell`]); each column is read up to its first empty cell.
+    pub fn from_raster(rows: usize, columns: usize, cells: &[u8]) -> Self {
+        let mut pile = Pile::new(columns, 0);
+        for i in 0..columns {
+            for z in 0..rows {
+                match Cell::from_code(cells[z * columns + i]) {
+                    Cell::Empty => break,
+                    cell => pile.push(i, cell, 1),
+                }
+            }
+        }
+        pile
+    }
+
     /// Number of columns.
     pub fn columns(&self) -> usize {
         self.runs.len()
