@@ -22,9 +22,22 @@ fn fig3a_is_stratified_and_fig3b_segregated() {
     assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
     let b = lattice(LatticeParams::fig3b(), 900);
     assert_eq!(b.verdict, Verdict::Segregated, "{b:?}");
-    // Segregated: small grains uphill of large ones.
+    // Segregated: small grains uphill of large ones, a sharp boundary between them.
     assert!(b.segregation.small_centre < b.segregation.large_centre);
     assert!(b.segregation.index > a.segregation.index);
+    assert!(b.segregation.mixed_width <= 2.0, "{:?}", b.segregation);
+    // Each part of the surface stands at its own repose slope: a grain stops where the
+    // slope is at most s_aa, and raises it by one (s11 = 5, s22 = 4).
+    assert!(
+        (5.0..=6.0).contains(&b.repose.small_surface),
+        "{:?}",
+        b.repose
+    );
+    assert!(
+        (4.0..=5.0).contains(&b.repose.large_surface),
+        "{:?}",
+        b.repose
+    );
 }
 
 #[test]

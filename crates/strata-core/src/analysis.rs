@@ -51,6 +51,22 @@ pub struct Segregation {
     /// species only: `sum_x w(x) |phi1(x) - mean| / (2 mean (1 - mean))`, `w` the column's
     /// share of the pile.
     pub index: f64,
+    /// The width of the mixed region of the surface: the length along the slope of the
+    /// columns from the first whose surface is large-rich (`phi1 < 0.5`) to the last whose
+    /// surface is small-rich, and of those whose surface is a mixture (`0.1 < phi1 < 0.9`).
+    /// About one cell for a cleanly segregated pile; most of the pile for a stratified one.
+    pub mixed_width: f64,
+}
+
+/// Slopes of the surface (cells per column, or tangents), to compare with the repose
+/// slopes `s_ab` or angles `theta_ab` of the run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Repose {
+    /// Mean slope over the middle of the pile (10% to 90% of its extent).
+    pub mean: f64,
+    /// Mean slope where the surface is small grains, and where it is large grains.
+    pub small_surface: f64,
+    pub large_surface: f64,
 }
 
 /// The verdict on a pile.
@@ -69,6 +85,29 @@ pub struct Analysis {
     #[serde(flatten)]
     pub layering: Layering,
     pub segregation: Segregation,
+    pub repose: Repose,
+}
+
+/// The slopes of a surface of heights `h` (cells of width `dx`) and composition `surface`
+/// (small-rich where `phi1 >= 0.5`).
+pub fn repose(h: &[f64], surface: &[f64], dx: f64) -> Repose {
+    let extent = extent(h.iter().copied());
+    let (a, b) = (
+        extent / 10,
+        (extent * 9 / 10).min(h.len().saturating_sub(1)),
+    );
+    let slopes = |want: Option<bool>| {
+        mean(
+            (a..b)
+                .filter(|&i| want.is_none_or(|w| (surface[i] >= 0.5) == w))
+                .map(|i| (h[i] - h[i + 1]) / dx),
+        )
+    };
+    Repose {
+        mean: slopes(None),
+        small_surface: slopes(Some(true)),
+        large_surface: slopes(Some(false)),
+    }
 }
 
 /// Layer statistics of some verticals.
@@ -125,8 +164,9 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// The segregation profile from the amounts of small and large static grains per column.
-pub fn segregation(small: &[f64], large: &[f64], dx: f64) -> Segregation {
+/// The segregation profile from the amounts of small and large static grains per column
+/// and the composition of each column's surface.
+pub fn segregation(small: &[f64], large: &[f64], surface: &[f64], dx: f64) -> Segregation {
     let total: f64 = small.iter().chain(large).sum();
     let small_total: f64 = small.iter().sum();
     let centre = |amounts: &[f64]| {
@@ -155,11 +195,23 @@ pub fn segregation(small: &[f64], large: &[f64], dx: f64) -> Segregation {
     } else {
         0.0
     };
+    let extent = extent(small.iter().zip(large).map(|(s, l)| s + l));
+    let surface = &surface[..extent.min(surface.len())];
+    let first_large = surface.iter().position(|&p| p < 0.5);
+    let last_small = surface.iter().rposition(|&p| p >= 0.5);
+    let interleaved = match (first_large, last_small) {
+        (Some(a), Some(b)) if b >= a => a..b + 1,
+        _ => 0..0,
+    };
+    let mixed = (0..surface.len())
+        .filter(|i| interleaved.contains(i) || (surface[*i] > 0.1 && surface[*i] < 0.9))
+        .count();
     Segregation {
         phi1,
         small_centre: centre(small),
         large_centre: centre(large),
         index,
+        mixed_width: mixed as f64 * dx,
     }
 }
 
@@ -205,7 +257,15 @@ pub fn lattice(pile: &Pile) -> Analysis {
     let columns = pile.columns();
     let small: Vec<f64> = (0..columns).map(|i| count(i, Cell::Small)).collect();
     let large: Vec<f64> = (0..columns).map(|i| count(i, Cell::Large)).collect();
-    finish(&verticals, segregation(&small, &large, 1.0))
+    let h: Vec<f64> = pile.heights().iter().map(|&h| f64::from(h)).collect();
+    let surface: Vec<f64> = (0..columns)
+        .map(|i| f64::from(u8::from(pile.top(i) == Cell::Small)))
+        .collect();
+    finish(
+        &verticals,
+        segregation(&small, &large, &surface, 1.0),
+        repose(&h, &surface, 1.0),
+    )
 }
 
 /// The analysis of a continuum deposit on cells of width `dx`. A layer of the record is
@@ -233,15 +293,24 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
     };
     let small: Vec<f64> = (0..cells).map(|i| amount(i, true)).collect();
     let large: Vec<f64> = (0..cells).map(|i| amount(i, false)).collect();
-    finish(&verticals, segregation(&small, &large, dx))
+    let h: Vec<f64> = (0..cells).map(|i| deposit.thickness(i)).collect();
+    let surface: Vec<f64> = (0..cells)
+        .map(|i| deposit.layers(i).last().map_or(f64::NAN, |l| l.phi1))
+        .collect();
+    finish(
+        &verticals,
+        segregation(&small, &large, &surface, dx),
+        repose(&h, &surface, dx),
+    )
 }
 
-fn finish(verticals: &[Vertical], segregation: Segregation) -> Analysis {
+fn finish(verticals: &[Vertical], segregation: Segregation, repose: Repose) -> Analysis {
     let layering = layering(verticals);
     Analysis {
         verdict: verdict(&layering, &segregation),
         layering,
         segregation,
+        repose,
     }
 }
 
