@@ -5,6 +5,7 @@ mod analyze;
 mod cli;
 mod deposit_picture;
 mod output;
+mod plots;
 mod progress;
 mod render;
 mod run;

@@ -157,6 +157,14 @@ pub fn run(
         strata_core::analysis::kink(&observer.times, &observer.fronts, extent, flux, params.v);
     let analysis = strata_core::analysis::continuum(deposit, params.cells, model.dx());
     super::add_analysis(&mut summary, &analysis, &kink);
+    super::write_plots(
+        dir,
+        &analysis,
+        model.dx(),
+        (&observer.times, &observer.fronts),
+        ("x", "t"),
+        &mut files,
+    )?;
     let headline = format!(
         "{}, t = {}, {} steps, grains conserved to {:.1e}",
         super::describe(&analysis),

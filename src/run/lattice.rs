@@ -112,6 +112,14 @@ pub fn run(
     let kink = strata_core::analysis::kink(&times, &fronts, extent as f64, flux, 1.0);
     let analysis = strata_core::analysis::lattice(pile);
     super::add_analysis(&mut summary, &analysis, &kink);
+    super::write_plots(
+        dir,
+        &analysis,
+        1.0,
+        (&times, &fronts),
+        ("column", "step"),
+        &mut files,
+    )?;
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&analysis),

@@ -100,6 +100,42 @@ fn add_analysis(summary: &mut serde_json::Value, analysis: &Analysis, kink: &Kin
     summary["analysis"]["kink"] = json!(kink);
 }
 
+/// Writes `phi1.svg` (the segregation profile against `x`) and `kink.svg` (the downstream
+/// end of the rolling stream against time); adds their names to `files`.
+fn write_plots(
+    dir: &OutputDir,
+    analysis: &Analysis,
+    dx: f64,
+    (times, fronts): (&[f64], &[f64]),
+    (x_unit, time_unit): (&str, &str),
+    files: &mut Vec<String>,
+) -> Result<()> {
+    let profile: Vec<(f64, f64)> = analysis
+        .segregation
+        .phi1
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| ((i as f64 + 0.5) * dx, p))
+        .collect();
+    crate::plots::line_plot(
+        &dir.file("phi1.svg"),
+        "Fraction of small grains in the pile along the slope",
+        x_unit,
+        "phi1",
+        &profile,
+    )?;
+    let series: Vec<(f64, f64)> = times.iter().copied().zip(fronts.iter().copied()).collect();
+    crate::plots::line_plot(
+        &dir.file("kink.svg"),
+        "Downstream end of the rolling stream (the kink)",
+        time_unit,
+        x_unit,
+        &series,
+    )?;
+    files.extend(["phi1.svg".to_string(), "kink.svg".to_string()]);
+    Ok(())
+}
+
 /// The verdict and the wavelength, for the terminal.
 fn describe(analysis: &Analysis) -> String {
     match analysis.verdict {
