@@ -20,6 +20,16 @@ fn lattice(params: LatticeParams, max_height: u32) -> analysis::Analysis {
 fn fig3a_is_stratified_and_fig3b_segregated() {
     let a = lattice(LatticeParams::fig3a(), 900);
     assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
+    // Layers parallel to the surface: across them they are thinner by cos(angle).
+    let m = a.repose.mean;
+    let expected = a.layering.wavelength / (1.0 + m * m).sqrt();
+    let off = (a.perpendicular.wavelength - expected).abs() / expected;
+    assert!(
+        off < 0.15,
+        "perpendicular {:?}, vertical {}",
+        a.perpendicular,
+        a.layering.wavelength
+    );
     let b = lattice(LatticeParams::fig3b(), 900);
     assert_eq!(b.verdict, Verdict::Segregated, "{b:?}");
     // Segregated: small grains uphill of large ones, a sharp boundary between them.

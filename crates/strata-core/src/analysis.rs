@@ -84,6 +84,9 @@ pub struct Analysis {
     pub verdict: Verdict,
     #[serde(flatten)]
     pub layering: Layering,
+    /// The same along lines perpendicular to the mean surface, from the surface at the
+    /// verticals' positions into the pile: thicknesses perpendicular to the layers.
+    pub perpendicular: Layering,
     pub segregation: Segregation,
     pub repose: Repose,
 }
@@ -261,10 +264,22 @@ pub fn lattice(pile: &Pile) -> Analysis {
     let surface: Vec<f64> = (0..columns)
         .map(|i| f64::from(u8::from(pile.top(i) == Cell::Small)))
         .collect();
+    let repose = repose(&h, &surface, 1.0);
+    let across = perpendiculars(&h, 1.0, &repose, 0.5, |x, z| {
+        if x < 0.0 || z < 0.0 || x >= columns as f64 {
+            return None;
+        }
+        match pile.cell(x as usize, z as u32) {
+            Cell::Small => Some(true),
+            Cell::Large => Some(false),
+            Cell::Empty | Cell::Substrate => None,
+        }
+    });
     finish(
         &verticals,
+        &across,
         segregation(&small, &large, &surface, 1.0),
-        repose(&h, &surface, 1.0),
+        repose,
     )
 }
 
@@ -297,18 +312,81 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
     let surface: Vec<f64> = (0..cells)
         .map(|i| deposit.layers(i).last().map_or(f64::NAN, |l| l.phi1))
         .collect();
+    let repose = repose(&h, &surface, dx);
+    let means: Vec<f64> = (0..cells)
+        .map(|i| amount(i, true) / deposit.thickness(i))
+        .collect();
+    let across = perpendiculars(&h, dx, &repose, 0.5 * dx, |x, z| {
+        let i = (x / dx).floor();
+        if i < 0.0 || z < 0.0 || i >= cells as f64 {
+            return None;
+        }
+        let i = i as usize;
+        let mut base = 0.0;
+        for layer in deposit.layers(i) {
+            if z < base + layer.thickness {
+                return Some(layer.phi1 > means[i]);
+            }
+            base += layer.thickness;
+        }
+        None
+    });
     finish(
         &verticals,
+        &across,
         segregation(&small, &large, &surface, dx),
-        repose(&h, &surface, dx),
+        repose,
     )
 }
 
-fn finish(verticals: &[Vertical], segregation: Segregation, repose: Repose) -> Analysis {
+/// Lines from the surface into the pile, perpendicular to its mean slope `repose.mean`,
+/// starting above the verticals' columns; `sample(x, z)` says whether the pile at `(x, z)`
+/// is small-rich (`None` outside the pile). Steps of `step` along the line.
+fn perpendiculars(
+    h: &[f64],
+    dx: f64,
+    repose: &Repose,
+    step: f64,
+    sample: impl Fn(f64, f64) -> Option<bool>,
+) -> Vec<Vertical> {
+    let m = if repose.mean.is_finite() {
+        repose.mean
+    } else {
+        0.0
+    };
+    let norm = (1.0 + m * m).sqrt();
+    let (ux, uz) = (-m / norm, -1.0 / norm);
+    vertical_columns(h.iter().copied())
+        .into_iter()
+        .map(|i| {
+            let (x0, z0) = ((i as f64 + 0.5) * dx, h[i]);
+            let mut line: Vertical = Vec::new();
+            for k in 1.. {
+                let t = k as f64 * step;
+                let Some(small) = sample(x0 + t * ux, z0 + t * uz) else {
+                    break;
+                };
+                match line.last_mut() {
+                    Some(last) if last.0 == small => last.1 += step,
+                    _ => line.push((small, step)),
+                }
+            }
+            line
+        })
+        .collect()
+}
+
+fn finish(
+    verticals: &[Vertical],
+    perpendicular: &[Vertical],
+    segregation: Segregation,
+    repose: Repose,
+) -> Analysis {
     let layering = layering(verticals);
     Analysis {
         verdict: verdict(&layering, &segregation),
         layering,
+        perpendicular: self::layering(perpendicular),
         segregation,
         repose,
     }
