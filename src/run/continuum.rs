@@ -151,19 +151,23 @@ pub fn run(
         Ok(())
     })?;
     files.push("series.csv".into());
-    let extent = strata_core::analysis::extent(model.h().iter().copied()) as f64 * model.dx();
-    let flux = params.r1_0 + params.r2_0;
-    let kink =
-        strata_core::analysis::kink(&observer.times, &observer.fronts, extent, flux, params.v);
     let analysis = strata_core::analysis::continuum(deposit, params.cells, model.dx());
-    super::add_analysis(&mut summary, &analysis, &kink);
-    super::write_plots(
+    let front = super::FrontSeries {
+        times: &observer.times,
+        fronts: &observer.fronts,
+        extent: strata_core::analysis::extent(model.h().iter().copied()) as f64 * model.dx(),
+        flux: params.r1_0 + params.r2_0,
+        v: params.v,
+    };
+    let units = ("x", "t");
+    super::finish_analysis(
         dir,
-        &analysis,
-        model.dx(),
-        (&observer.times, &observer.fronts),
-        ("x", "t"),
+        &mut summary,
         &mut files,
+        &analysis,
+        front,
+        model.dx(),
+        units,
     )?;
     let headline = format!(
         "{}, t = {}, {} steps, grains conserved to {:.1e}",

@@ -107,19 +107,16 @@ pub fn run(
         out.write_all(&text)
     })?;
     files.push("series.csv".into());
-    let extent = strata_core::analysis::extent(pile.heights().iter().map(|&h| f64::from(h)));
-    let flux = f64::from(params.n1) + f64::from(params.n2);
-    let kink = strata_core::analysis::kink(&times, &fronts, extent as f64, flux, 1.0);
     let analysis = strata_core::analysis::lattice(pile);
-    super::add_analysis(&mut summary, &analysis, &kink);
-    super::write_plots(
-        dir,
-        &analysis,
-        1.0,
-        (&times, &fronts),
-        ("column", "step"),
-        &mut files,
-    )?;
+    let front = super::FrontSeries {
+        times: &times,
+        fronts: &fronts,
+        extent: strata_core::analysis::extent(pile.heights().iter().map(|&h| f64::from(h))) as f64,
+        flux: f64::from(params.n1) + f64::from(params.n2),
+        v: 1.0,
+    };
+    let units = ("column", "step");
+    super::finish_analysis(dir, &mut summary, &mut files, &analysis, front, 1.0, units)?;
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&analysis),

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use serde_json::json;
-use strata_core::analysis::{Analysis, Kink, Verdict};
+use strata_core::analysis::{Analysis, Verdict};
 use strata_core::config::{Model, OutputOptions, RunConfig};
 
 use crate::cli::RunSettings;
@@ -88,28 +88,39 @@ fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
     }
 }
 
-/// Folds the analysis of the pile and of its kink into `summary.json`: `verdict`,
-/// `wavelength`, `layer_pairs` and `kink_speed` at the top (INTERFACE.md), the details
-/// under `analysis`.
-fn add_analysis(summary: &mut serde_json::Value, analysis: &Analysis, kink: &Kink) {
+/// The downstream end of the rolling stream over a run, and what the kink law needs.
+struct FrontSeries<'a> {
+    times: &'a [f64],
+    fronts: &'a [f64],
+    /// Extent of the pile, inflow (`N1 + N2` or `R1^0 + R2^0`), rolling speed.
+    extent: f64,
+    flux: f64,
+    v: f64,
+}
+
+/// What every run ends with: the kink read off `front`, folded with the analysis of the pile
+/// into `summary.json` (`verdict`, `wavelength`, `layer_pairs` and `kink_speed` at the top,
+/// as INTERFACE.md names them, the details under `analysis`), and the two plots,
+/// `phi1.svg` (the segregation profile against `x`, cells of width `dx`) and `kink.svg`
+/// (the front against time), added to `files`.
+fn finish_analysis(
+    dir: &OutputDir,
+    summary: &mut serde_json::Value,
+    files: &mut Vec<String>,
+    analysis: &Analysis,
+    front: FrontSeries,
+    dx: f64,
+    (x_unit, time_unit): (&str, &str),
+) -> Result<()> {
+    let kink =
+        strata_core::analysis::kink(front.times, front.fronts, front.extent, front.flux, front.v);
     summary["verdict"] = json!(analysis.verdict);
     summary["wavelength"] = json!(analysis.layering.wavelength);
     summary["layer_pairs"] = json!(analysis.layering.layer_pairs);
     summary["kink_speed"] = json!(kink.kink_speed);
     summary["analysis"] = json!(analysis);
     summary["analysis"]["kink"] = json!(kink);
-}
 
-/// Writes `phi1.svg` (the segregation profile against `x`) and `kink.svg` (the downstream
-/// end of the rolling stream against time); adds their names to `files`.
-fn write_plots(
-    dir: &OutputDir,
-    analysis: &Analysis,
-    dx: f64,
-    (times, fronts): (&[f64], &[f64]),
-    (x_unit, time_unit): (&str, &str),
-    files: &mut Vec<String>,
-) -> Result<()> {
     let profile: Vec<(f64, f64)> = analysis
         .segregation
         .phi1
@@ -124,7 +135,12 @@ fn write_plots(
         "phi1",
         &profile,
     )?;
-    let series: Vec<(f64, f64)> = times.iter().copied().zip(fronts.iter().copied()).collect();
+    let series: Vec<(f64, f64)> = front
+        .times
+        .iter()
+        .copied()
+        .zip(front.fronts.iter().copied())
+        .collect();
     crate::plots::line_plot(
         &dir.file("kink.svg"),
         "Downstream end of the rolling stream (the kink)",

@@ -313,9 +313,7 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
         .map(|i| deposit.layers(i).last().map_or(f64::NAN, |l| l.phi1))
         .collect();
     let repose = repose(&h, &surface, dx);
-    let means: Vec<f64> = (0..cells)
-        .map(|i| amount(i, true) / deposit.thickness(i))
-        .collect();
+    let means: Vec<f64> = small.iter().zip(&h).map(|(s, h)| s / h).collect();
     let across = perpendiculars(&h, dx, &repose, 0.5 * dx, |x, z| {
         let i = (x / dx).floor();
         if i < 0.0 || z < 0.0 || i >= cells as f64 {
