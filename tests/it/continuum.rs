@@ -434,3 +434,81 @@ fn thin_flow_segregation_reaches_the_steady_state_of_the_silo() {
     assert!(model.phi1()[..60].iter().all(|&p| p > 0.99));
     assert!(model.phi1()[140..].iter().all(|&p| p < 0.01));
 }
+
+/// The tables of docs/numerics.md and docs/performance.md, printed (not checked):
+/// `cargo test --release --test it -- --ignored --nocapture numerics_tables`.
+#[test]
+#[ignore]
+fn numerics_tables() {
+    let grids = [100, 200, 400, 800];
+    println!("Fig. 6a: mean |h difference| between successive grids {grids:?}");
+    for time in [10.0, 100.0, 200.0, 800.0] {
+        let h: Vec<Vec<f64>> = grids
+            .iter()
+            .map(|&n| {
+                run(with_cells(ContinuumParams::fig6a(), n), time)
+                    .h()
+                    .to_vec()
+            })
+            .collect();
+        let e: Vec<String> = h
+            .windows(2)
+            .map(|w| format!("{:.4}", l1_difference(&w[0], &w[1])))
+            .collect();
+        println!("  t = {time}: {}", e.join(", "));
+    }
+    println!("Fig. 6a, 200 cells: the same between courant 0.9, 0.45, 0.225, 0.1125");
+    for time in [10.0, 50.0] {
+        let h: Vec<Vec<f64>> = [0.9, 0.45, 0.225, 0.1125]
+            .iter()
+            .map(|&courant| {
+                let params = ContinuumParams {
+                    courant,
+                    ..with_cells(ContinuumParams::fig6a(), 200)
+                };
+                run(params, time).h().to_vec()
+            })
+            .collect();
+        let e: Vec<String> = h
+            .windows(2)
+            .map(|w| format!("{:.4}", l1_difference(&w[0], &w[1])))
+            .collect();
+        println!("  t = {time}: {}", e.join(", "));
+    }
+    println!("Fig. 6a at t = 800: layer-pair thickness (docs/analysis.md) on {grids:?}");
+    for &n in &grids {
+        let model = run(with_cells(ContinuumParams::fig6a(), n), 800.0);
+        let a = strata_core::analysis::continuum(model.deposit(), n, model.dx());
+        println!(
+            "  {n} cells: {:.3} ({:.2} pairs)",
+            a.layering.wavelength, a.layering.layer_pairs
+        );
+    }
+    // What bounds the time step: the collision term of the rolling layers, or the uphill
+    // advection of h; and in which cells.
+    let params = ContinuumParams::fig6a();
+    let mut model = Continuum::new(params.clone());
+    let inv_dx = 1.0 / model.dx();
+    let (mut steps, mut by_collision, mut near_wall) = (0, 0, 0);
+    while model.time() < 800.0 {
+        let theta = model.theta();
+        let mut worst = (inv_dx, 0, false);
+        for (i, &slope) in theta.iter().enumerate() {
+            let e = params.exchange(slope, model.phi1()[i], model.r1()[i], model.r2()[i]);
+            let (collision, coupling) = (inv_dx + e.collision_rate, e.slope_coupling * inv_dx);
+            let bound = collision.max(coupling);
+            if bound > worst.0 {
+                worst = (bound, i, collision >= coupling);
+            }
+        }
+        steps += 1;
+        by_collision += usize::from(worst.2);
+        near_wall += usize::from(worst.1 >= params.cells * 9 / 10);
+        model.step_towards(800.0);
+    }
+    println!(
+        "Fig. 6a, 400 cells: {steps} steps, mean dt {:.4}; bound by the collision term in \
+         {by_collision}, by a cell of the last tenth next to the wall in {near_wall}",
+        800.0 / steps as f64
+    );
+}
