@@ -94,7 +94,10 @@ fn lattice_wavelength_is_linear_in_the_flux() {
     let syy: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
     let r2 = sxy * sxy / (sxx * syy);
     let slope = sxy / sxx;
-    println!("lambda = {slope:.2} N + {:.1}, R^2 = {r2:.4}", my - slope * mx);
+    println!(
+        "lambda = {slope:.2} N + {:.1}, R^2 = {r2:.4}",
+        my - slope * mx
+    );
     assert!(r2 >= 0.99, "R^2 = {r2} for {points:?}");
     assert!(sxy / sxx > 0.0);
 }
