@@ -97,12 +97,15 @@ pub fn analyze(path: &Path) -> Result<Value> {
             let deposit = Deposit::from_raster(rows, columns, &array.to_f32(), dz, 0.01);
             let flux = run.config("continuum", "R1_0").unwrap_or(0.0)
                 + run.config("continuum", "R2_0").unwrap_or(0.0);
+            // The inflow is the streak rule's length scale; without the run's summary, the
+            // raster's row is.
+            let scale = if flux > 0.0 { flux } else { dz };
             let v = run.config("continuum", "v").unwrap_or(1.0);
             let extent = analysis::extent((0..columns).map(|i| deposit.thickness(i))) as f64;
             let kink = kink_of(&run, extent * dx, flux, v)?;
             (
                 "continuum",
-                analysis::continuum(&deposit, columns, dx),
+                analysis::continuum(&deposit, columns, dx, scale),
                 kink,
             )
         }

@@ -151,7 +151,12 @@ pub fn run(
         Ok(())
     })?;
     files.push("series.csv".into());
-    let analysis = strata_core::analysis::continuum(deposit, params.cells, model.dx());
+    let analysis = strata_core::analysis::continuum(
+        deposit,
+        params.cells,
+        model.dx(),
+        params.r1_0 + params.r2_0,
+    );
     let front = super::FrontSeries {
         times: &observer.times,
         fronts: &observer.fronts,

@@ -3,7 +3,8 @@
 //! as s22 - s11 turns positive; the layer-pair thickness is linear in the flux.
 
 use strata_core::analysis::{self, Verdict};
-use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use strata_core::config::{Model, RunConfig};
+use strata_core::continuum::Continuum;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop};
 
 fn lattice(params: LatticeParams, max_height: u32) -> analysis::Analysis {
@@ -102,23 +103,61 @@ fn lattice_wavelength_is_linear_in_the_flux() {
     assert!(sxy / sxx > 0.0);
 }
 
+fn continuum(example: &str, cells: usize) -> analysis::Analysis {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(example);
+    let overrides = [format!("continuum.cells={cells}")];
+    let config = RunConfig::load(&path, &overrides, 1 << 32).unwrap();
+    let Model::Continuum { params, stop } = config.model else {
+        panic!("{example} is not a continuum run");
+    };
+    let mut model = Continuum::new(params.clone());
+    model.run(&stop, &mut ());
+    let flux = params.r1_0 + params.r2_0;
+    analysis::continuum(model.deposit(), cells, model.dx(), flux)
+}
+
 #[test]
-fn fig6a_is_stratified_on_two_grids() {
-    for cells in [200, 400] {
-        let params = ContinuumParams {
-            cells,
-            deposit_dz: 50.0 / cells as f64,
-            ..ContinuumParams::fig6a()
-        };
-        let mut model = Continuum::new(params);
-        model.run(&ContinuumStop { time: 800.0 }, &mut ());
-        let a = analysis::continuum(model.deposit(), cells, model.dx());
-        assert_eq!(a.verdict, Verdict::Stratified, "{cells} cells: {a:?}");
-        assert!(
-            a.layering.wavelength > 0.5 && a.layering.wavelength < 5.0,
-            "{a:?}"
-        );
+fn fig6a_is_stratified_on_two_grids_with_one_wavelength() {
+    let [coarse, fine] = [200, 400].map(|cells| continuum("examples/fig6a.toml", cells));
+    for a in [&coarse, &fine] {
+        assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
     }
+    // The layers are told apart at one resolution, so their thickness does not follow the
+    // grid (it did, 2.96 to 1.64 from 100 to 800 cells, when every laid film counted).
+    let (a, b) = (coarse.layering.wavelength, fine.layering.wavelength);
+    assert!((a - b).abs() / b < 0.1, "200 cells {a}, 400 cells {b}");
+}
+
+#[test]
+fn a_segregated_thin_flow_silo_is_not_read_as_layers() {
+    // The steady state of eq. steady-up/down lays films whose phi1 wobbles by about 0.1
+    // over a few thousandths of a unit: no layers, whatever the grid.
+    for cells in [200, 400] {
+        let a = continuum("examples/thin-flow-segregation.toml", cells);
+        assert_eq!(a.verdict, Verdict::Segregated, "{cells} cells: {a:?}");
+    }
+}
+
+#[test]
+fn a_layer_broken_by_thin_dips_is_one_layer() {
+    // Small-rich layers of thickness 1 laid as films of 0.09 with dips of 0.01 between
+    // them, between large-rich layers of thickness 1: two complete pairs of thickness 2.
+    let broken = || {
+        let mut films: Vec<(bool, f64)> = Vec::new();
+        for _ in 0..10 {
+            films.extend([(true, 0.09), (false, 0.01)]);
+        }
+        films
+    };
+    let mut vertical = vec![(false, 2.0)];
+    for _ in 0..3 {
+        vertical.extend(broken());
+        vertical.push((false, 1.0));
+    }
+    vertical.push((false, 1.0));
+    let layering = analysis::layering(&[vertical], 1.0);
+    assert_eq!(layering.layer_pairs, 2.0, "{layering:?}");
+    assert!((layering.wavelength - 2.0).abs() < 1e-9, "{layering:?}");
 }
 
 /// Records the column (from 1) of the downstream end of the rolling stream every step.

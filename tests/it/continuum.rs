@@ -478,7 +478,7 @@ fn numerics_tables() {
     println!("Fig. 6a at t = 800: layer-pair thickness (docs/analysis.md) on {grids:?}");
     for &n in &grids {
         let model = run(with_cells(ContinuumParams::fig6a(), n), 800.0);
-        let a = strata_core::analysis::continuum(model.deposit(), n, model.dx());
+        let a = strata_core::analysis::continuum(model.deposit(), n, model.dx(), 2.0);
         println!(
             "  {n} cells: {:.3} ({:.2} pairs)",
             a.layering.wavelength, a.layering.layer_pairs

@@ -5,11 +5,12 @@
 
 use serde::Serialize;
 
-use crate::continuum::Deposit;
+use crate::continuum::deposit::{Deposit, Layer};
 use crate::lattice::{Cell, Pile};
 
-/// Layers thinner than this fraction of the mean layer-pair thickness are streaks, not
-/// layers: they are merged into the layers around them.
+/// Layers thinner than this fraction of the mean layer-pair thickness, or of the pile's
+/// length scale if that is larger, are streaks, not layers: they are merged into the layers
+/// around them.
 pub const STREAK: f64 = 0.1;
 /// Where the verticals stand, as fractions of the pile's extent from the pouring point.
 pub const VERTICALS: [f64; 4] = [0.3, 0.4, 0.5, 0.6];
@@ -18,6 +19,10 @@ pub const VERTICALS: [f64; 4] = [0.3, 0.4, 0.5, 0.6];
 pub const STRATIFIED_PAIRS: f64 = 2.0;
 /// A pile without layers is segregated when its segregation index is at least this.
 pub const SEGREGATED_INDEX: f64 = 0.5;
+/// A continuum layer changes from small-rich to large-rich (or back) only where its `phi1`
+/// crosses the column's mean composition by more than this: smaller swings are
+/// fluctuations of one layer, not new layers.
+pub const CONTRAST: f64 = 0.1;
 
 /// A vertical line through the static pile, bottom first: `(small-rich, thickness)` runs.
 pub type Vertical = Vec<(bool, f64)>;
@@ -113,12 +118,14 @@ pub fn repose(h: &[f64], surface: &[f64], dx: f64) -> Repose {
     }
 }
 
-/// Layer statistics of some verticals.
-pub fn layering(verticals: &[Vertical]) -> Layering {
-    // The streak rule needs a scale: a first pass without it gives the pair thickness.
+/// Layer statistics of some verticals through a pile of length scale `scale` (a grain for
+/// the lattice; the inflow thickness `R^0` for the continuum model, below which eq. conser,
+/// `lambda = R^0 (v + v_up)/v_up`, allows no layer pair).
+pub fn layering(verticals: &[Vertical], scale: f64) -> Layering {
+    // The streak rule needs the pair thickness: a first pass without it gives that.
     let first = pairs_of(verticals, 0.0);
-    let scale = mean(first.iter().map(|p| p.0 + p.1));
-    let pairs = pairs_of(verticals, STREAK * scale.max(0.0));
+    let pair = mean(first.iter().map(|p| p.0 + p.1));
+    let pairs = pairs_of(verticals, STREAK * pair.max(scale).max(0.0));
     let thickness: Vec<f64> = pairs.iter().map(|p| p.0 + p.1).collect();
     let wavelength = mean(thickness.iter().copied());
     let spread = mean(thickness.iter().map(|t| (t - wavelength).powi(2))).sqrt();
@@ -132,17 +139,11 @@ pub fn layering(verticals: &[Vertical]) -> Layering {
 }
 
 /// The complete layer pairs `(small-rich thickness, large-rich thickness)` of verticals,
-/// after merging runs thinner than `streak` into the run below them.
+/// after removing the streaks thinner than `streak`.
 fn pairs_of(verticals: &[Vertical], streak: f64) -> Vec<(f64, f64)> {
     let mut pairs = Vec::new();
     for vertical in verticals {
-        let mut runs: Vec<(bool, f64)> = Vec::new();
-        for &(small, thickness) in vertical {
-            match runs.last_mut() {
-                Some(last) if last.0 == small || thickness < streak => last.1 += thickness,
-                _ => runs.push((small, thickness)),
-            }
-        }
+        let runs = without_streaks(vertical, streak);
         if runs.len() < 4 {
             continue;
         }
@@ -156,6 +157,39 @@ fn pairs_of(verticals: &[Vertical], streak: f64) -> Vec<(f64, f64)> {
         );
     }
     pairs
+}
+
+/// The runs of one kind of a vertical, with the streaks removed: the thinnest run under
+/// `streak` thickness joins the runs on both sides of it (which are of the other kind), and
+/// so on until no run is that thin. A layer broken by thin dips stays one layer.
+fn without_streaks(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
+    let mut runs: Vec<(bool, f64)> = Vec::new();
+    for &(small, thickness) in vertical {
+        match runs.last_mut() {
+            Some(last) if last.0 == small => last.1 += thickness,
+            _ => runs.push((small, thickness)),
+        }
+    }
+    while runs.len() > 1 {
+        let Some((i, _)) = runs
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.1 < streak)
+            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+        else {
+            break;
+        };
+        let (_, thickness) = runs.remove(i);
+        if i == 0 {
+            runs[0].1 += thickness;
+        } else if i == runs.len() {
+            runs[i - 1].1 += thickness;
+        } else {
+            let next = runs.remove(i);
+            runs[i - 1].1 += thickness + next.1;
+        }
+    }
+    runs
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -270,8 +304,8 @@ pub fn lattice(pile: &Pile) -> Analysis {
             return None;
         }
         match pile.cell(x as usize, z as u32) {
-            Cell::Small => Some(true),
-            Cell::Large => Some(false),
+            Cell::Small => Some((1.0, 0.5)),
+            Cell::Large => Some((0.0, 0.5)),
             Cell::Empty | Cell::Substrate => None,
         }
     });
@@ -280,13 +314,15 @@ pub fn lattice(pile: &Pile) -> Analysis {
         &across,
         segregation(&small, &large, &surface, 1.0),
         repose,
+        1.0,
     )
 }
 
-/// The analysis of a continuum deposit on cells of width `dx`. A layer of the record is
-/// small-rich when its `phi1` is above the mean composition of its column: the layers of
-/// the model are mixtures.
-pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
+/// The analysis of a continuum deposit on cells of width `dx`, poured with an inflow of
+/// thickness `flux` (`R1^0 + R2^0`; the streak rule's length scale). A layer of the record
+/// is small-rich when its `phi1` is above the mean composition of its column (the layers of
+/// the model are mixtures), with the dead band of [`CONTRAST`].
+pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysis {
     let heights = (0..cells).map(|i| deposit.thickness(i));
     let verticals: Vec<Vertical> = vertical_columns(heights)
         .into_iter()
@@ -294,9 +330,14 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
             let thickness = deposit.thickness(i);
             let small: f64 = deposit.layers(i).map(|l| l.thickness * l.phi1).sum();
             let mean = small / thickness;
-            deposit
-                .layers(i)
-                .map(|l| (l.phi1 > mean, l.thickness))
+            let mut below = None;
+            binned(deposit.layers(i), STREAK * flux)
+                .into_iter()
+                .map(|l| {
+                    let small = small_rich(l.phi1, mean, below);
+                    below = Some(small);
+                    (small, l.thickness)
+                })
                 .collect()
         })
         .collect();
@@ -323,7 +364,7 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
         let mut base = 0.0;
         for layer in deposit.layers(i) {
             if z < base + layer.thickness {
-                return Some(layer.phi1 > means[i]);
+                return Some((layer.phi1, means[i]));
             }
             base += layer.thickness;
         }
@@ -334,18 +375,20 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64) -> Analysis {
         &across,
         segregation(&small, &large, &surface, dx),
         repose,
+        flux,
     )
 }
 
 /// Lines from the surface into the pile, perpendicular to its mean slope `repose.mean`,
-/// starting above the verticals' columns; `sample(x, z)` says whether the pile at `(x, z)`
-/// is small-rich (`None` outside the pile). Steps of `step` along the line.
+/// starting above the verticals' columns; `sample(x, z)` gives the composition `phi1` of
+/// the pile at `(x, z)` and the mean composition of its column (`None` outside the pile),
+/// classified as in [`small_rich`]. Steps of `step` along the line.
 fn perpendiculars(
     h: &[f64],
     dx: f64,
     repose: &Repose,
     step: f64,
-    sample: impl Fn(f64, f64) -> Option<bool>,
+    sample: impl Fn(f64, f64) -> Option<(f64, f64)>,
 ) -> Vec<Vertical> {
     let m = if repose.mean.is_finite() {
         repose.mean
@@ -359,11 +402,14 @@ fn perpendiculars(
         .map(|i| {
             let (x0, z0) = ((i as f64 + 0.5) * dx, h[i]);
             let mut line: Vertical = Vec::new();
+            let mut below = None;
             for k in 1.. {
                 let t = k as f64 * step;
-                let Some(small) = sample(x0 + t * ux, z0 + t * uz) else {
+                let Some((phi1, mean)) = sample(x0 + t * ux, z0 + t * uz) else {
                     break;
                 };
+                let small = small_rich(phi1, mean, below);
+                below = Some(small);
                 match line.last_mut() {
                     Some(last) if last.0 == small => last.1 += step,
                     _ => line.push((small, step)),
@@ -374,17 +420,57 @@ fn perpendiculars(
         .collect()
 }
 
+/// A column's record, bottom first, averaged over slices of thickness `bin` (the last one
+/// thinner), so that layers are told apart at one resolution whatever the grid laid them
+/// down at. Each slice carries the thickness-weighted mean composition of what it holds.
+fn binned(layers: impl Iterator<Item = Layer>, bin: f64) -> Vec<Layer> {
+    let mut slices = Vec::new();
+    let (mut filled, mut small) = (0.0, 0.0);
+    for mut layer in layers {
+        while filled + layer.thickness >= bin && bin > 0.0 {
+            let part = bin - filled;
+            small += part * layer.phi1;
+            slices.push(Layer {
+                thickness: bin,
+                phi1: small / bin,
+            });
+            layer.thickness -= part;
+            (filled, small) = (0.0, 0.0);
+        }
+        filled += layer.thickness;
+        small += layer.thickness * layer.phi1;
+    }
+    if filled > 0.0 {
+        slices.push(Layer {
+            thickness: filled,
+            phi1: small / filled,
+        });
+    }
+    slices
+}
+
+/// Whether a layer of composition `phi1` is small-rich in a column of composition `mean`,
+/// the layer below it having been `below`: inside the dead band of [`CONTRAST`] about the
+/// mean a layer belongs to the run below it (the first layer of a column has no band).
+fn small_rich(phi1: f64, mean: f64, below: Option<bool>) -> bool {
+    match below {
+        Some(below) if (phi1 - mean).abs() <= CONTRAST => below,
+        _ => phi1 > mean,
+    }
+}
+
 fn finish(
     verticals: &[Vertical],
     perpendicular: &[Vertical],
     segregation: Segregation,
     repose: Repose,
+    scale: f64,
 ) -> Analysis {
-    let layering = layering(verticals);
+    let layering = layering(verticals, scale);
     Analysis {
         verdict: verdict(&layering, &segregation),
         layering,
-        perpendicular: self::layering(perpendicular),
+        perpendicular: self::layering(perpendicular, scale),
         segregation,
         repose,
     }
