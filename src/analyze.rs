@@ -110,6 +110,10 @@ pub fn analyze(path: &Path) -> Result<Value> {
             )
         }
     };
+    let mut result = result;
+    if let Some(kink) = &kink {
+        result.confirm_with(kink);
+    }
     let mut out = json!({
         "model": model,
         "source": file.display().to_string(),

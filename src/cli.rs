@@ -47,6 +47,13 @@ pub enum Command {
         /// The run folder or the .npy file.
         path: PathBuf,
     },
+    /// Runs the validation cases (the paper figure by figure, and its analytical results)
+    /// and writes validation.md with its figures (validation/), replacing earlier ones.
+    Validate {
+        /// Folder for the report and its figures.
+        #[arg(long, default_value = "docs")]
+        out: PathBuf,
+    },
     /// Validates a configuration file without running it.
     Check {
         config: PathBuf,

@@ -9,6 +9,7 @@ mod plots;
 mod progress;
 mod render;
 mod run;
+mod validate;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -59,6 +60,14 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
         Some(Command::Analyze { path }) => {
             let result = analyze::analyze(&path)?;
             println!("{}", serde_json::to_string_pretty(&result)?);
+            Ok(())
+        }
+        Some(Command::Validate { out }) => {
+            let (passed, checks) = validate::validate(&out, command)?;
+            println!(
+                "validation: {passed} of {checks} checks pass -> {}",
+                out.join("validation.md").display()
+            );
             Ok(())
         }
         Some(Command::Check { config, overrides }) => {

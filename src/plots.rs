@@ -1,5 +1,5 @@
-//! SVG plots of a run's measurements: the segregation profile `phi1(x)` and the position of
-//! the kink against time.
+//! SVG plots: of a run's measurements (the segregation profile `phi1(x)`, the position of
+//! the kink against time) and of the validation report's comparisons.
 
 use std::path::Path;
 
@@ -17,18 +17,91 @@ pub fn line_plot(
     y_label: &str,
     points: &[(f64, f64)],
 ) -> Result<()> {
-    let stride = points.len().div_ceil(MAX_POINTS).max(1);
-    let shown: Vec<(f64, f64)> = points
+    chart(
+        path,
+        title,
+        (x_label, y_label),
+        &[Series::line("", points.to_vec())],
+    )
+}
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mark {
+    Line,
+    Dashed,
+    Dots,
+}
+
+/// One series of a chart: a name for the legend (none if empty), its points, its mark.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub mark: Mark,
+}
+
+impl Series {
+    pub fn line(name: &str, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            name: name.into(),
+            points,
+            mark: Mark::Line,
+        }
+    }
+
+    pub fn dashed(name: &str, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            mark: Mark::Dashed,
+            ..Series::line(name, points)
+        }
+    }
+
+    pub fn dots(name: &str, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            mark: Mark::Dots,
+            ..Series::line(name, points)
+        }
+    }
+}
+
+/// Colours of the series, in order.
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(90, 90, 90),
+];
+
+/// A chart of several series into an SVG file, with a legend where they are named.
+/// Long series are thinned evenly to [`MAX_POINTS`]; non-finite points are left out.
+pub fn chart(
+    path: &Path,
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    series: &[Series],
+) -> Result<()> {
+    let shown: Vec<Vec<(f64, f64)>> = series
         .iter()
-        .step_by(stride)
-        .copied()
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|s| {
+            let stride = s.points.len().div_ceil(MAX_POINTS).max(1);
+            s.points
+                .iter()
+                .step_by(stride)
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect()
+        })
         .collect();
+    let all = || shown.iter().flatten();
     let range = |pick: fn(&(f64, f64)) -> f64| {
-        let lo = shown.iter().map(pick).fold(f64::INFINITY, f64::min);
-        let hi = shown.iter().map(pick).fold(f64::NEG_INFINITY, f64::max);
+        let lo = all().map(pick).fold(f64::INFINITY, f64::min);
+        let hi = all().map(pick).fold(f64::NEG_INFINITY, f64::max);
         if lo.is_finite() && hi > lo {
-            lo..hi
+            let pad = 0.03 * (hi - lo);
+            lo - pad..hi + pad
         } else if lo.is_finite() {
             lo - 0.5..lo + 0.5
         } else {
@@ -52,9 +125,34 @@ pub fn line_plot(
         .y_desc(y_label)
         .draw()
         .map_err(|e| failed(&e))?;
-    chart
-        .draw_series(LineSeries::new(shown, &BLUE))
+    for (k, (s, points)) in series.iter().zip(shown).enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        let drawn = match s.mark {
+            Mark::Line => chart.draw_series(LineSeries::new(points, colour.stroke_width(2))),
+            Mark::Dashed => {
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))
+            }
+            Mark::Dots => chart.draw_series(
+                points
+                    .into_iter()
+                    .map(|p| Circle::new(p, 4, colour.filled())),
+            ),
+        }
         .map_err(|e| failed(&e))?;
+        if !s.name.is_empty() {
+            drawn.label(s.name.as_str()).legend(move |(x, y)| {
+                Rectangle::new([(x, y - 4), (x + 16, y + 4)], colour.filled())
+            });
+        }
+    }
+    if series.iter().any(|s| !s.name.is_empty()) {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| failed(&e))?;
+    }
     root.present().map_err(|e| failed(&e))?;
     Ok(())
 }

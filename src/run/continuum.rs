@@ -62,7 +62,6 @@ pub fn run(
     let mut observer = ProgressObserver {
         progress: Progress::new(label),
         end: stop.time,
-        threshold: 0.5 * (params.r1_0 + params.r2_0),
         times: Vec::new(),
         fronts: Vec::new(),
     };
@@ -151,7 +150,7 @@ pub fn run(
         Ok(())
     })?;
     files.push("series.csv".into());
-    let analysis = strata_core::analysis::continuum(
+    let mut analysis = strata_core::analysis::continuum(
         deposit,
         params.cells,
         model.dx(),
@@ -169,7 +168,7 @@ pub fn run(
         dir,
         &mut summary,
         &mut files,
-        &analysis,
+        &mut analysis,
         front,
         model.dx(),
         units,
@@ -224,8 +223,6 @@ fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io:
 struct ProgressObserver {
     progress: Progress,
     end: f64,
-    /// The rolling stream ends where `R1 + R2` falls below this.
-    threshold: f64,
     /// Per step, the time and the downstream end of the rolling stream.
     times: Vec<f64>,
     fronts: Vec<f64>,
@@ -233,13 +230,8 @@ struct ProgressObserver {
 
 impl Observer<Continuum> for ProgressObserver {
     fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
-        let (r1, r2) = (model.r1(), model.r2());
-        let front = (0..r1.len())
-            .rev()
-            .find(|&i| r1[i] + r2[i] > self.threshold);
         self.times.push(model.time());
-        self.fronts
-            .push(front.map_or(0.0, |i| (i + 1) as f64 * model.dx()));
+        self.fronts.push(model.front_position());
         if model.steps() % 256 == 0 {
             let t = model.time();
             self.progress

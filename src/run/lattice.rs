@@ -107,7 +107,7 @@ pub fn run(
         out.write_all(&text)
     })?;
     files.push("series.csv".into());
-    let analysis = strata_core::analysis::lattice(pile);
+    let mut analysis = strata_core::analysis::lattice(pile);
     let front = super::FrontSeries {
         times: &times,
         fronts: &fronts,
@@ -116,7 +116,15 @@ pub fn run(
         v: 1.0,
     };
     let units = ("column", "step");
-    super::finish_analysis(dir, &mut summary, &mut files, &analysis, front, 1.0, units)?;
+    super::finish_analysis(
+        dir,
+        &mut summary,
+        &mut files,
+        &mut analysis,
+        front,
+        1.0,
+        units,
+    )?;
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&analysis),

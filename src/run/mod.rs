@@ -99,7 +99,7 @@ struct FrontSeries<'a> {
 }
 
 /// What every run ends with: the kink read off `front`, folded with the analysis of the pile
-/// into `summary.json` (`verdict`, `wavelength`, `layer_pairs` and `kink_speed` at the top,
+/// into `summary.json` (the verdict confirmed by the kink: `verdict`, `wavelength`, `layer_pairs` and `kink_speed` at the top,
 /// as INTERFACE.md names them, the details under `analysis`), and the two plots,
 /// `phi1.svg` (the segregation profile against `x`, cells of width `dx`) and `kink.svg`
 /// (the front against time), added to `files`.
@@ -107,13 +107,14 @@ fn finish_analysis(
     dir: &OutputDir,
     summary: &mut serde_json::Value,
     files: &mut Vec<String>,
-    analysis: &Analysis,
+    analysis: &mut Analysis,
     front: FrontSeries,
     dx: f64,
     (x_unit, time_unit): (&str, &str),
 ) -> Result<()> {
     let kink =
         strata_core::analysis::kink(front.times, front.fronts, front.extent, front.flux, front.v);
+    analysis.confirm_with(&kink);
     summary["verdict"] = json!(analysis.verdict);
     summary["wavelength"] = json!(analysis.layering.wavelength);
     summary["layer_pairs"] = json!(analysis.layering.layer_pairs);

@@ -17,6 +17,8 @@ pub const VERTICALS: [f64; 4] = [0.3, 0.4, 0.5, 0.6];
 /// A pile is stratified when the verticals cross at least this many complete layer pairs
 /// on average.
 pub const STRATIFIED_PAIRS: f64 = 2.0;
+/// A stratified pile's run shows at least this many climbs of the kink.
+pub const STRATIFIED_CLIMBS: usize = 2;
 /// A pile without layers is segregated when its segregation index is at least this.
 pub const SEGREGATED_INDEX: f64 = 0.5;
 /// A continuum layer changes from small-rich to large-rich (or back) only where its `phi1`
@@ -94,6 +96,13 @@ pub struct Analysis {
     pub perpendicular: Layering,
     pub segregation: Segregation,
     pub repose: Repose,
+}
+
+impl Analysis {
+    /// The verdict once the kink of the pile's run is known (see [`verdict`]).
+    pub fn confirm_with(&mut self, kink: &Kink) {
+        self.verdict = verdict(&self.layering, &self.segregation, Some(kink.climbs.len()));
+    }
 }
 
 /// The slopes of a surface of heights `h` (cells of width `dx`) and composition `surface`
@@ -252,9 +261,13 @@ pub fn segregation(small: &[f64], large: &[f64], surface: &[f64], dx: f64) -> Se
     }
 }
 
-/// The verdict from the layers and the segregation.
-pub fn verdict(layering: &Layering, segregation: &Segregation) -> Verdict {
-    if layering.layer_pairs >= STRATIFIED_PAIRS {
+/// The verdict from the layers and the segregation, and, where the run's front was
+/// recorded, the number of climbs of its kink: stratified when the verticals cross at least
+/// [`STRATIFIED_PAIRS`] layer pairs, laid by a kink that climbed at least
+/// [`STRATIFIED_CLIMBS`] times (section II.B, Fig. 4: the layers of stratification are laid
+/// by the kink; without one, stripes are the texture of a mixed region).
+pub fn verdict(layering: &Layering, segregation: &Segregation, climbs: Option<usize>) -> Verdict {
+    if layering.layer_pairs >= STRATIFIED_PAIRS && climbs.is_none_or(|n| n >= STRATIFIED_CLIMBS) {
         Verdict::Stratified
     } else if segregation.index >= SEGREGATED_INDEX {
         Verdict::Segregated
@@ -468,7 +481,7 @@ fn finish(
 ) -> Analysis {
     let layering = layering(verticals, scale);
     Analysis {
-        verdict: verdict(&layering, &segregation),
+        verdict: verdict(&layering, &segregation, None),
         layering,
         perpendicular: self::layering(perpendicular, scale),
         segregation,

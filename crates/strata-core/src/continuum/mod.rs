@@ -377,6 +377,17 @@ impl Continuum {
         (self.h[j] - self.h[j + 1]) / self.dx
     }
 
+    /// The downstream end of the rolling stream, where the kink is: the right edge of the
+    /// last cell whose rolling thickness `R1 + R2` is above half the inflow (the rolling
+    /// layer never vanishes exactly); 0 when nothing rolls there.
+    pub fn front_position(&self) -> f64 {
+        let threshold = 0.5 * (self.params.r1_0 + self.params.r2_0);
+        (0..self.params.cells)
+            .rev()
+            .find(|&i| self.r[SMALL][i] + self.r[LARGE][i] > threshold)
+            .map_or(0.0, |i| (i + 1) as f64 * self.dx)
+    }
+
     /// Volumes per species.
     pub fn volumes(&self) -> Volumes {
         let mut v = self.volumes;

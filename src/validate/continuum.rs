@@ -1,0 +1,379 @@
+//! The continuum model's cases: the generalized repose angles (Fig. 5), thick-flow
+//! stratification and segregation (Fig. 6a, 6b) on two grids, and the thin-flow transition
+//! between them, shifted to `delta_c < 0` by the cross rates.
+
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+
+use strata_core::analysis::{self, Analysis, Kink, Verdict};
+use strata_core::config::{Model, RunConfig};
+use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use strata_core::Observer;
+
+use super::{num, Case, Check, Figure, Workspace};
+use crate::plots::{chart, Series};
+
+pub const FIG6A: &str = include_str!("../../examples/fig6a.toml");
+pub const FIG6B: &str = include_str!("../../examples/fig6b.toml");
+pub const THIN: &str = include_str!("../../examples/thin-flow-stratification.toml");
+
+/// The continuum parameters and stop of a built-in file with overrides.
+pub fn params(file: &str, text: &str, overrides: &[String]) -> Result<(ContinuumParams, f64)> {
+    match RunConfig::parse(file, text, overrides, crate::cli::memory_budget())?.model {
+        Model::Continuum { params, stop } => Ok((params, stop.time)),
+        Model::Lattice { .. } => bail!("{file}: not a continuum run"),
+    }
+}
+
+/// Records the time and the downstream end of the rolling stream after every step.
+#[derive(Default)]
+pub struct Fronts {
+    pub times: Vec<f64>,
+    pub fronts: Vec<f64>,
+}
+
+impl Observer<Continuum> for Fronts {
+    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+        self.times.push(model.time());
+        self.fronts.push(model.front_position());
+        ControlFlow::Continue(())
+    }
+}
+
+/// Runs a continuum model to `time`; analyses its deposit and its kink (which confirms the
+/// verdict, as in `strata run`).
+pub fn analysed(params: ContinuumParams, time: f64) -> (Continuum, Analysis, Kink) {
+    let (flux, v) = (params.r1_0 + params.r2_0, params.v);
+    let mut model = Continuum::new(params);
+    let mut fronts = Fronts::default();
+    model.run(&ContinuumStop { time }, &mut fronts);
+    let mut a = analysis::continuum(model.deposit(), model.params().cells, model.dx(), flux);
+    let extent = analysis::extent(model.h().iter().copied()) as f64 * model.dx();
+    let kink = analysis::kink(&fronts.times, &fronts.fronts, extent, flux, v);
+    a.confirm_with(&kink);
+    (model, a, kink)
+}
+
+fn verdict_text(a: &Analysis) -> String {
+    format!(
+        "{} ({} pairs, wavelength {}, index {})",
+        verdict_name(a.verdict),
+        num(a.layering.layer_pairs, 2),
+        num(a.layering.wavelength, 2),
+        num(a.segregation.index, 2)
+    )
+}
+
+fn verdict_name(v: Verdict) -> &'static str {
+    match v {
+        Verdict::Stratified => "stratified",
+        Verdict::Segregated => "segregated",
+        Verdict::Mixed => "mixed",
+    }
+}
+
+/// Fig. 6a and 6b on two grids, and Fig. 5 with the slopes the runs stand at.
+pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
+    let (a_dir, _) = work.run("fig6a", "examples/fig6a.toml", FIG6A, &[])?;
+    let (b_dir, _) = work.run("fig6b", "examples/fig6b.toml", FIG6B, &[])?;
+    let grids = [200, 400];
+    let runs: Vec<(usize, bool, Analysis)> = grids
+        .iter()
+        .flat_map(|&cells| [(cells, true), (cells, false)])
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|(cells, a)| {
+            let (file, text) = if a {
+                ("examples/fig6a.toml", FIG6A)
+            } else {
+                ("examples/fig6b.toml", FIG6B)
+            };
+            let (p, time) = params(file, text, &[format!("continuum.cells={cells}")])?;
+            Ok((cells, a, analysed(p, time).1))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut checks = Vec::new();
+    for (cells, a, analysis) in &runs {
+        let (name, want) = if *a {
+            ("Fig. 6a", Verdict::Stratified)
+        } else {
+            ("Fig. 6b", Verdict::Segregated)
+        };
+        checks.push(Check::new(
+            &format!("{name}, {cells} cells"),
+            verdict_text(analysis),
+            verdict_name(want).into(),
+            analysis.verdict == want,
+        ));
+    }
+    let fig6 = Case {
+        title: "Fig. 6: continuum thick flow, stratification and segregation".into(),
+        claim: "Section IV.B: with percolation, the pile stratifies when the large grains \
+                are the rougher (Fig. 6a, theta22 = 0.6 > theta11 = 0.5) and segregates, \
+                small grains on top, when the small grains are (Fig. 6b, theta11 = 0.7 > \
+                theta22 = 0.5)."
+            .into(),
+        setup: "examples/fig6a.toml: L = 50, thick flow, R1_0 = R2_0 = 1, epsilon = 0.25, v = 1, \
+                theta11 = 0.5, theta12 = 0.9, theta21 = 0.2, theta22 = 0.6, g11 = g22 = 1, \
+                g12 = g21 = 0.1, wall, t = 800; examples/fig6b.toml the same with \
+                theta11 = 0.7, theta22 = 0.5. Pictures on 400 cells; verdicts on 200 and 400."
+            .into(),
+        figures: vec![
+            Figure {
+                caption: "Fig. 6a, 400 cells: the deposit, phi1 from black (large) to light \
+                          (small)"
+                    .into(),
+                ..work.keep(&a_dir.join("deposit.png"), "fig6a.png")?
+            },
+            Figure {
+                caption: "Fig. 6b, 400 cells".into(),
+                ..work.keep(&b_dir.join("deposit.png"), "fig6b.png")?
+            },
+        ],
+        checks,
+        notes: vec![
+            "Fig. 6b: this implementation puts small grains on top and large grains at the \
+             bottom but lays layers in the middle of the pile and faint ones below it; with \
+             g12 = g21 = 0 it segregates cleanly (docs/numerics.md). The paper shows Fig. 6b \
+             cleanly segregated; the difference is open (issue 3)."
+                .into(),
+        ],
+    };
+
+    // Fig. 5: the angles of MODEL.md, and where the runs' surfaces stand.
+    let lines = |p: &ContinuumParams| {
+        let at = |a: f64, b: f64| vec![(0.0, a), (1.0, b)];
+        (at(p.theta11, p.theta12), at(p.theta21, p.theta22))
+    };
+    let mut figures = Vec::new();
+    let mut checks = Vec::new();
+    let mut notes = Vec::new();
+    for (name, file, text, stratifies) in [
+        ("fig5-6a.svg", "examples/fig6a.toml", FIG6A, true),
+        ("fig5-6b.svg", "examples/fig6b.toml", FIG6B, false),
+    ] {
+        let (p, _) = params(file, text, &[])?;
+        let repose = &runs
+            .iter()
+            .find(|r| r.0 == 400 && r.1 == stratifies)
+            .expect("every run was made")
+            .2
+            .repose;
+        let (theta1, theta2) = lines(&p);
+        chart(
+            &work.figure(name),
+            &format!(
+                "Generalized repose angles, theta11 = {}, theta22 = {}",
+                p.theta11, p.theta22
+            ),
+            (
+                "phi2 (fraction of large grains on the surface)",
+                "angle (tangent)",
+            ),
+            &[
+                Series::line("theta_1(phi2): small grains rolling", theta1),
+                Series::line("theta_2(phi2): large grains rolling", theta2),
+                Series::dots(
+                    "slopes of the run's small-rich and large-rich surface",
+                    vec![(0.0, repose.small_surface), (1.0, repose.large_surface)],
+                ),
+            ],
+        )?;
+        figures.push(Figure {
+            file: name.into(),
+            caption: format!(
+                "{}: theta_1 and theta_2 against phi2 ({}), with the mean slopes of the \
+                 run's surface where it is small-rich (at phi2 = 0) and large-rich (at \
+                 phi2 = 1), 400 cells",
+                file,
+                if stratifies {
+                    "theta11 < theta22"
+                } else {
+                    "theta11 > theta22"
+                }
+            ),
+        });
+        let order = |a: f64, b: f64| if a > b { ">" } else { "<" };
+        let same_order = (repose.small_surface > repose.large_surface) == (p.theta11 > p.theta22);
+        let text = format!(
+            "small-rich {} {} large-rich {}",
+            num(repose.small_surface, 3),
+            order(repose.small_surface, repose.large_surface),
+            num(repose.large_surface, 3)
+        );
+        if stratifies {
+            notes.push(format!(
+                "{file}: the surface is small-rich and large-rich in turn as the layers are \
+                 laid; {text} (theta11 = {}, theta22 = {}).",
+                p.theta11, p.theta22
+            ));
+        } else {
+            checks.push(Check::new(
+                &format!("{file}: the segregated parts stand in the order of theta11, theta22"),
+                text,
+                format!("small-rich {} large-rich", order(p.theta11, p.theta22)),
+                same_order,
+            ));
+            for (what, slope, angle) in [
+                (
+                    "small-rich part near theta11",
+                    repose.small_surface,
+                    p.theta11,
+                ),
+                (
+                    "large-rich part near theta22",
+                    repose.large_surface,
+                    p.theta22,
+                ),
+            ] {
+                checks.push(Check::new(
+                    &format!("{file}: {what}"),
+                    num(slope, 3),
+                    format!("{angle} +- 0.1"),
+                    (slope - angle).abs() <= 0.1,
+                ));
+            }
+        }
+    }
+    let fig5 = Case {
+        title: "Fig. 5: generalized angles of repose".into(),
+        claim: "Section IV.A: the angle at which a rolling grain of species a stops depends \
+                on the composition of the surface, theta_a(phi2), linearly between theta_a1 \
+                and theta_a2 (MODEL.md), with theta21 < theta11 and theta22 < theta12; the \
+                two orderings of theta11 and theta22 give stratification or segregation."
+            .into(),
+        setup: "The angles of Fig. 6a and Fig. 6b; the slopes measured on the runs of the \
+                Fig. 6 case (400 cells) between 10% and 90% of the pile's extent."
+            .into(),
+        figures,
+        checks,
+        notes,
+    };
+    Ok(vec![fig5, fig6])
+}
+
+/// Thin flow: stratification for `delta > 0`, and the transition's shift to `delta_c < 0`
+/// with the cross rates.
+pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
+    let rates = [0.0, 0.01, 0.02, 0.05, 0.1];
+    let deltas: Vec<f64> = (0..=14).map(|k| -0.5 + 0.05 * f64::from(k)).collect();
+    let points: Vec<(f64, f64)> = rates
+        .iter()
+        .flat_map(|&g| deltas.iter().map(move |&d| (g, d)))
+        .collect();
+    let verdicts: Vec<Verdict> = points
+        .par_iter()
+        .map(|&(g, delta)| {
+            let overrides = [
+                "continuum.cells=200".to_string(),
+                format!("continuum.theta11={}", 0.6 - delta / 2.0),
+                format!("continuum.theta22={}", 0.6 + delta / 2.0),
+                format!("continuum.g12={g}"),
+                format!("continuum.g21={g}"),
+            ];
+            let (p, time) = params("examples/thin-flow-stratification.toml", THIN, &overrides)?;
+            Ok(analysed(p, time).1.verdict)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let step = 0.05;
+    let mut delta_c = Vec::new();
+    let mut contradicting = Vec::new();
+    let mut positive_stratified = true;
+    for (k, &g) in rates.iter().enumerate() {
+        let row = &verdicts[k * deltas.len()..(k + 1) * deltas.len()];
+        // The boundary between two deltas of the scan that the fewest runs contradict
+        // (stratified below it, or not stratified above it); of equals, the highest.
+        let wrong = |j: usize| {
+            (0..deltas.len())
+                .filter(|&i| (i < j) == (row[i] == Verdict::Stratified))
+                .count()
+        };
+        let j = (0..=deltas.len())
+            .rev()
+            .min_by_key(|&j| wrong(j))
+            .unwrap_or(0);
+        delta_c.push((g, deltas[0] + step * (j as f64 - 0.5)));
+        contradicting.push(wrong(j));
+        positive_stratified &= deltas
+            .iter()
+            .zip(row)
+            .all(|(&d, &v)| d <= 1e-9 || v == Verdict::Stratified);
+    }
+    let of = |want: Verdict| -> Vec<(f64, f64)> {
+        points
+            .iter()
+            .zip(&verdicts)
+            .filter(|(_, &v)| v == want)
+            .map(|(&(g, d), _)| (g, d))
+            .collect()
+    };
+    chart(
+        &work.figure("thin-transition.svg"),
+        "Thin flow: verdict against delta and the cross rates g12 = g21",
+        ("g12 = g21", "delta = theta22 - theta11"),
+        &[
+            Series::dots("stratified", of(Verdict::Stratified)),
+            Series::dots("segregated", of(Verdict::Segregated)),
+            Series::dots("mixed", of(Verdict::Mixed)),
+            Series::line("delta_c", delta_c.clone()),
+        ],
+    )?;
+    let text = |c: &[(f64, f64)]| {
+        c.iter()
+            .map(|(g, d)| format!("g = {g}: {}", num(*d, 3)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let shifted = delta_c.iter().skip(1).all(|c| c.1 < 0.0);
+    let to_zero = delta_c[0].1.abs() <= step;
+    let monotone = delta_c.windows(2).all(|w| w[1].1 <= w[0].1);
+    Ok(vec![Case {
+        title: "Thin flow: the stratification-segregation transition".into(),
+        claim: "Sections IV.C and V.A: in thin flow the pile stratifies for delta = theta22 - \
+                theta11 > 0; cross-amplification (g12, g21 > 0) shifts the transition to \
+                segregation from delta = 0 to delta_c < 0; the shift disappears without \
+                the cross rates."
+            .into(),
+        setup: format!(
+            "examples/thin-flow-stratification.toml on 200 cells (L = 50, thin flow, \
+             R1_0 = R2_0 = 0.5, v = 1, theta12 = 0.9, theta21 = 0.2, g11 = g22 = 1, \
+             t = 1200) with theta11 = 0.6 - delta/2, theta22 = 0.6 + delta/2 for delta from \
+             -0.5 to 0.2 in steps of {step}, and g12 = g21 = {rates:?}. delta_c: the boundary \
+             between two deltas of the scan that the fewest runs contradict."
+        ),
+        figures: vec![Figure {
+            file: "thin-transition.svg".into(),
+            caption: "Verdict of each run, and delta_c against the cross rate".into(),
+        }],
+        checks: vec![
+            Check::new(
+                "stratified for every delta > 0 and every cross rate",
+                if positive_stratified { "yes" } else { "no" }.into(),
+                "yes".into(),
+                positive_stratified,
+            ),
+            Check::new(
+                "delta_c < 0 with cross rates",
+                text(&delta_c[1..]),
+                "all < 0".into(),
+                shifted,
+            ),
+            Check::new(
+                "delta_c moves away from 0 as the cross rates grow",
+                text(&delta_c),
+                "non-increasing in g".into(),
+                monotone,
+            ),
+            Check::new(
+                "delta_c -> 0 without cross rates",
+                num(delta_c[0].1, 3),
+                format!("within {step} of 0"),
+                to_zero,
+            ),
+        ],
+        notes: vec![format!(
+            "Runs on the wrong side of delta_c, per cross rate: {contradicting:?}."
+        )],
+    }])
+}
