@@ -47,6 +47,9 @@ pub enum Command {
         /// The run folder or the .npy file.
         path: PathBuf,
     },
+    /// Prints the analytical predictions of paper section V for a run file (steady state,
+    /// kink, wavelength), or with --experiment for the experiment of section V.C.
+    Theory(crate::theory::TheoryArgs),
     /// Validates a configuration file without running it.
     Check {
         config: PathBuf,
