@@ -9,6 +9,7 @@ mod plots;
 mod progress;
 mod render;
 mod run;
+mod theory;
 mod validate;
 
 use std::path::Path;
@@ -62,6 +63,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
+        Some(Command::Theory(args)) => theory::run(&args),
         Some(Command::Validate { out }) => {
             let (passed, checks) = validate::validate(&out, command)?;
             println!(
