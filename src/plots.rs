@@ -25,6 +25,9 @@ pub fn line_plot(
     )
 }
 
+/// The points of a curve, `(x, y)`.
+pub type Points = Vec<(f64, f64)>;
+
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Mark {
@@ -37,12 +40,12 @@ pub enum Mark {
 #[derive(Clone, Debug)]
 pub struct Series {
     pub name: String,
-    pub points: Vec<(f64, f64)>,
+    pub points: Points,
     pub mark: Mark,
 }
 
 impl Series {
-    pub fn line(name: &str, points: Vec<(f64, f64)>) -> Series {
+    pub fn line(name: &str, points: Points) -> Series {
         Series {
             name: name.into(),
             points,
@@ -50,14 +53,14 @@ impl Series {
         }
     }
 
-    pub fn dashed(name: &str, points: Vec<(f64, f64)>) -> Series {
+    pub fn dashed(name: &str, points: Points) -> Series {
         Series {
             mark: Mark::Dashed,
             ..Series::line(name, points)
         }
     }
 
-    pub fn dots(name: &str, points: Vec<(f64, f64)>) -> Series {
+    pub fn dots(name: &str, points: Points) -> Series {
         Series {
             mark: Mark::Dots,
             ..Series::line(name, points)
@@ -148,6 +151,7 @@ pub fn chart(
     if series.iter().any(|s| !s.name.is_empty()) {
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()

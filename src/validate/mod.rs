@@ -5,6 +5,7 @@
 
 mod continuum;
 mod lattice;
+mod theory;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -129,6 +130,10 @@ pub fn validate(out: &Path, command: &[String]) -> Result<(usize, usize)> {
         lattice::fig3_and_fig4,
         continuum::fig5_and_fig6,
         continuum::thin_flow_transition,
+        theory::steady_state,
+        theory::stability,
+        theory::kink,
+        theory::wavelength_against_flux,
         lattice::wavelength_against_flux,
     ];
     let done: Vec<Result<Vec<Case>>> = cases.par_iter().map(|case| case(&work)).collect();

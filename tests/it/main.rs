@@ -6,3 +6,4 @@ mod config;
 mod continuum;
 mod lattice;
 mod theory;
+mod validate;
