@@ -66,32 +66,33 @@ pub fn run(
         fronts: Vec::new(),
     };
     let start = Instant::now();
-    // The run goes from one recording time to the next, landing on each exactly; times
-    // are k * interval, so they do not drift.
+    // Frames and profiles are taken after the first step at or past each of their times
+    // (k * interval, so they do not drift), without shortening any step: what a run
+    // computes does not depend on what it records. Only the last step lands on the stop.
     let (mut frame_k, mut profile_k) = (1u64, 1u64);
     let at = |k: u64, every: Option<f64>| every.map_or(f64::INFINITY, |e| k as f64 * e);
-    loop {
-        let next_frame = at(frame_k, frame_every);
-        let next_profile = at(profile_k, output.profile_every);
-        let target = stop.time.min(next_frame).min(next_profile);
-        if !model.run_until(target, &mut observer) {
+    while model.time() < stop.time {
+        model.step_towards(stop.time);
+        if observer.after_step(&model).is_break() {
             bail!("the run was stopped at t = {}", model.time());
         }
-        if target == next_frame {
+        let t = model.time();
+        if t >= at(frame_k, frame_every) {
             if let Some(frames) = frames.as_mut().filter(|f| f.open()) {
                 let frame = render_deposit(&model, dz, true, Some(frame_rows), &frame_options);
-                frames.add(&frame, || format!("t = {target}"))?;
+                frames.add(&frame, || format!("t = {t}"))?;
             }
-            frame_k += 1;
+            while t >= at(frame_k, frame_every) {
+                frame_k += 1;
+            }
         }
-        if target == next_profile {
+        if t >= at(profile_k, output.profile_every) {
             if let Some((out, _)) = profiles.as_mut() {
-                write_profile(out, &model, Some(target))?;
+                write_profile(out, &model, Some(t))?;
             }
-            profile_k += 1;
-        }
-        if target >= stop.time {
-            break;
+            while t >= at(profile_k, output.profile_every) {
+                profile_k += 1;
+            }
         }
     }
     let simulated = start.elapsed();

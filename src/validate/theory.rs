@@ -560,14 +560,29 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
                 format!("{} +- 30%", num(s0, 3)),
                 off(start_slope, s0) <= 0.3,
             ));
-            notes.push(format!(
-                "The lower part of eq. kinkComplete ends at u = {}, f = {} (large grains start \
-                 to be captured); the upper part then approaches lambda = {} over a length {}.",
-                num(end.0, 2),
-                num(end.1, 3),
-                num(lambda, 3),
-                num(length, 2)
-            ));
+            notes.push(if profile.points.len() > 1 {
+                format!(
+                    "The lower part of eq. kinkComplete ends at u = {}, f = {} (large grains \
+                     start to be captured); the upper part then approaches lambda = {} over a \
+                     length {}.",
+                    num(end.0, 2),
+                    num(end.1, 3),
+                    num(lambda, 3),
+                    num(length, 2)
+                )
+            } else {
+                format!(
+                    "With the measured theta0 and v_up the lower part of eq. kinkComplete is \
+                     empty: its slope at u = 0 (eq. startKink, {}) is already above -delta21 = \
+                     {}, so large grains are captured from the foot on (docs/theory.md); the \
+                     upper part approaches lambda = {} from there over a length {}, longer than \
+                     the distance to the wall allows to see whole.",
+                    num(s0, 3),
+                    num(-k.delta21(), 3),
+                    num(lambda, 3),
+                    num(length, 2)
+                )
+            });
         }
         Err(e) => {
             checks.push(Check::new(

@@ -336,3 +336,46 @@ fn analyze_reads_saved_piles() {
     assert!(text(&not_a_run.stderr).contains("neither pile.npy nor deposit.npy"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn recording_frames_and_profiles_does_not_change_a_continuum_run() {
+    let dir = scratch("recording");
+    let plain = dir.join("plain");
+    let recorded = dir.join("recorded");
+    let file = example("thin-flow-stratification");
+    let base = [
+        "run",
+        &file,
+        "--set",
+        "stop.time=150",
+        "--set",
+        "continuum.cells=100",
+    ];
+    let out = strata(&[&base[..], &["--out", plain.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let extra = [
+        "--set",
+        "output.frames_every=7.0",
+        "--set",
+        "output.profile_every=13.0",
+        "--out",
+        recorded.to_str().unwrap(),
+    ];
+    let out = strata(&[&base[..], &extra[..]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for file in ["deposit.npy", "profile.csv", "series.csv"] {
+        assert!(
+            std::fs::read(plain.join(file)).unwrap() == std::fs::read(recorded.join(file)).unwrap(),
+            "{file} differs"
+        );
+    }
+    assert_eq!(summary(&plain)["steps"], summary(&recorded)["steps"]);
+    let profiles = std::fs::read_to_string(recorded.join("profiles.csv")).unwrap();
+    let times: std::collections::BTreeSet<&str> = profiles
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(times.len(), 11, "{times:?}"); // t = 13, 26, ..., 143
+    std::fs::remove_dir_all(&dir).unwrap();
+}
