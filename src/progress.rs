@@ -14,6 +14,8 @@ const LINE_EVERY: Duration = Duration::from_secs(10);
 pub struct Progress {
     label: String,
     start: Instant,
+    /// False for a progress that shows nothing ([`Progress::hidden`]).
+    shown: bool,
     terminal: bool,
     bar: Option<ProgressBar>,
     last_line: Option<Instant>,
@@ -24,16 +26,25 @@ impl Progress {
         Progress {
             label: label.to_string(),
             start: Instant::now(),
+            shown: true,
             terminal: std::io::stderr().is_terminal(),
             bar: None,
             last_line: None,
         }
     }
 
+    /// A progress that shows nothing, for runs whose caller reports progress itself.
+    pub fn hidden() -> Progress {
+        Progress {
+            shown: false,
+            ..Progress::new("")
+        }
+    }
+
     /// Reports that `fraction` (0 to 1) of the run is done; `detail` says where it is.
     pub fn update(&mut self, fraction: f64, detail: impl FnOnce() -> String) {
         let elapsed = self.start.elapsed();
-        if elapsed < QUIET_FOR {
+        if !self.shown || elapsed < QUIET_FOR {
             return;
         }
         let permille = (fraction.clamp(0.0, 1.0) * 1000.0) as u64;

@@ -24,18 +24,14 @@ pub fn run(
     params: &ContinuumParams,
     stop: &ContinuumStop,
     output: &OutputOptions,
-    label: &str,
+    progress: Progress,
 ) -> Result<Outcome> {
-    let mut files = vec![
-        "deposit.npy".to_string(),
-        "deposit.png".to_string(),
-        "profile.csv".to_string(),
-    ];
+    let mut files = vec!["deposit.npy".to_string(), "profile.csv".to_string()];
     let dz = params.deposit_dz;
     let mut model = Continuum::new(params.clone());
 
     let frame_every = match output.frames_every {
-        Some(Every::Time(t)) => Some(t),
+        Some(Every::Time(t)) if output.pictures => Some(t),
         _ => None,
     };
     let frame_options = picture_options(output, output.frame_pixels);
@@ -60,7 +56,7 @@ pub fn run(
     };
 
     let mut observer = ProgressObserver {
-        progress: Progress::new(label),
+        progress,
         end: stop.time,
         threshold: 0.5 * (params.r1_0 + params.r2_0),
         times: Vec::new(),
@@ -111,9 +107,15 @@ pub fn run(
     write_file(&dir.file("profile.csv"), |out| {
         write_profile(out, &model, None)
     })?;
-    let options = picture_options(output, output.picture_pixels);
-    let picture = render_deposit(&model, dz, false, None, &options);
-    crate::render::write_png(&dir.file("deposit.png"), &picture)?;
+    let picture = if output.pictures {
+        let options = picture_options(output, output.picture_pixels);
+        let picture = render_deposit(&model, dz, false, None, &options);
+        crate::render::write_png(&dir.file("deposit.png"), &picture)?;
+        files.insert(1, "deposit.png".to_string());
+        Some(picture)
+    } else {
+        None
+    };
 
     let volumes = model.volumes();
     let species = |v: [f64; 2]| json!({"small": v[SMALL], "large": v[LARGE]});
@@ -137,9 +139,11 @@ pub fn run(
         },
         "dt": {"min": dt_min, "max": dt_max},
         "cell_updates": model.cell_updates(),
-        "picture": {"width": picture.width, "height": picture.height},
         "simulation_time": simulated.as_secs_f64(),
     });
+    if let Some(picture) = picture {
+        summary["picture"] = json!({"width": picture.width, "height": picture.height});
+    }
     if let Some(count) = frame_count {
         summary["frames"] = json!({"every": frame_every, "count": count});
     }
@@ -167,7 +171,7 @@ pub fn run(
         &analysis,
         front,
         model.dx(),
-        units,
+        output.pictures.then_some(units),
     )?;
     let headline = format!(
         "{}, t = {}, {} steps, grains conserved to {:.1e}",

@@ -21,11 +21,11 @@ pub fn run(
     params: &LatticeParams,
     stop: &LatticeStop,
     output: &OutputOptions,
-    label: &str,
+    progress: Progress,
 ) -> Result<Outcome> {
-    let mut files = vec!["pile.npy".to_string(), "pile.png".to_string()];
+    let mut files = vec!["pile.npy".to_string()];
     let frames = match output.frames_every {
-        Some(Every::Steps(every)) => {
+        Some(Every::Steps(every)) if output.pictures => {
             let options = picture_options(output, output.frame_pixels);
             let rows = frame_rows(params, stop);
             let size = render::canvas_size(params.columns, rows, &options);
@@ -40,7 +40,7 @@ pub fn run(
         _ => None,
     };
     let mut observer = RunObserver {
-        progress: Progress::new(label),
+        progress,
         frames,
         stop: *stop,
         error: None,
@@ -61,9 +61,15 @@ pub fn run(
 
     let pile = lattice.pile();
     write_file(&dir.file("pile.npy"), |out| pile.write_npy(out))?;
-    let options = picture_options(output, output.picture_pixels);
-    let picture = render::render_pile(pile, None, None, &options);
-    render::write_png(&dir.file("pile.png"), &picture)?;
+    let picture = if output.pictures {
+        let options = picture_options(output, output.picture_pixels);
+        let picture = render::render_pile(pile, None, None, &options);
+        render::write_png(&dir.file("pile.png"), &picture)?;
+        files.insert(1, "pile.png".to_string());
+        Some(picture)
+    } else {
+        None
+    };
 
     let census = lattice.census();
     let species = |n: [u64; 2]| json!({"small": n[SMALL], "large": n[LARGE]});
@@ -84,9 +90,11 @@ pub fn run(
             "height_at_column_1": pile.heights()[0],
             "runs": pile.run_count(),
         },
-        "picture": {"width": picture.width, "height": picture.height},
         "simulation_time": simulated.as_secs_f64(),
     });
+    if let Some(picture) = picture {
+        summary["picture"] = json!({"width": picture.width, "height": picture.height});
+    }
     if let Some(count) = frame_count {
         summary["frames"] = json!({"every": output.frames_every, "count": count});
     }
@@ -116,7 +124,15 @@ pub fn run(
         v: 1.0,
     };
     let units = ("column", "step");
-    super::finish_analysis(dir, &mut summary, &mut files, &analysis, front, 1.0, units)?;
+    super::finish_analysis(
+        dir,
+        &mut summary,
+        &mut files,
+        &analysis,
+        front,
+        1.0,
+        output.pictures.then_some(units),
+    )?;
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&analysis),

@@ -15,6 +15,7 @@ use strata_core::config::{Model, OutputOptions, RunConfig};
 
 use crate::cli::RunSettings;
 use crate::output::{OutputDir, SUMMARY};
+use crate::progress::Progress;
 use crate::render::{self, GifWriter, Image, PictureOptions};
 
 /// What a finished run reports to the person who started it.
@@ -26,20 +27,29 @@ pub struct Finished {
 
 /// Runs one configuration and writes its output folder.
 pub fn run(settings: &RunSettings, label: &str, command: &[String]) -> Result<Finished> {
-    let config = &settings.config;
-    for warning in &config.warnings {
+    for warning in &settings.config.warnings {
         eprintln!(
             "strata: warning: {}: {warning}",
             settings.config_file.display()
         );
     }
+    run_with(settings, Progress::new(label), command)
+}
+
+/// As [`run`], silent on the terminal: no warnings, no progress. For the runs of a sweep,
+/// which shows its own progress over the points and its warnings once.
+pub fn run_quietly(settings: &RunSettings, command: &[String]) -> Result<Finished> {
+    run_with(settings, Progress::hidden(), command)
+}
+
+fn run_with(settings: &RunSettings, progress: Progress, command: &[String]) -> Result<Finished> {
+    let config = &settings.config;
     let dir = OutputDir::prepare(&settings.out, settings.force)?;
     let start = Instant::now();
+    let output = &config.output;
     let (mut summary, files, headline) = match &config.model {
-        Model::Lattice { params, stop } => lattice::run(&dir, params, stop, &config.output, label)?,
-        Model::Continuum { params, stop } => {
-            continuum::run(&dir, params, stop, &config.output, label)?
-        }
+        Model::Lattice { params, stop } => lattice::run(&dir, params, stop, output, progress)?,
+        Model::Continuum { params, stop } => continuum::run(&dir, params, stop, output, progress)?,
     };
     summary["version"] = json!(env!("CARGO_PKG_VERSION"));
     summary["command"] = json!(command);
@@ -100,9 +110,10 @@ struct FrontSeries<'a> {
 
 /// What every run ends with: the kink read off `front`, folded with the analysis of the pile
 /// into `summary.json` (`verdict`, `wavelength`, `layer_pairs` and `kink_speed` at the top,
-/// as INTERFACE.md names them, the details under `analysis`), and the two plots,
-/// `phi1.svg` (the segregation profile against `x`, cells of width `dx`) and `kink.svg`
-/// (the front against time), added to `files`.
+/// as INTERFACE.md names them, the details under `analysis`), and, given the units of `x`
+/// and of time (`None` when the run draws no pictures), the two plots, `phi1.svg` (the
+/// segregation profile against `x`, cells of width `dx`) and `kink.svg` (the front against
+/// time), added to `files`.
 fn finish_analysis(
     dir: &OutputDir,
     summary: &mut serde_json::Value,
@@ -110,7 +121,7 @@ fn finish_analysis(
     analysis: &Analysis,
     front: FrontSeries,
     dx: f64,
-    (x_unit, time_unit): (&str, &str),
+    units: Option<(&str, &str)>,
 ) -> Result<()> {
     let kink =
         strata_core::analysis::kink(front.times, front.fronts, front.extent, front.flux, front.v);
@@ -120,6 +131,9 @@ fn finish_analysis(
     summary["kink_speed"] = json!(kink.kink_speed);
     summary["analysis"] = json!(analysis);
     summary["analysis"]["kink"] = json!(kink);
+    let Some((x_unit, time_unit)) = units else {
+        return Ok(());
+    };
 
     let profile: Vec<(f64, f64)> = analysis
         .segregation

@@ -96,6 +96,9 @@ pub struct OutputOptions {
     /// Continuum: write the profile every this many time units into `profiles.csv`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub profile_every: Option<f64>,
+    /// Draw the pictures, plots and animation; `false` writes only the data files and the
+    /// summary (sweeps of many runs save the space).
+    pub pictures: bool,
 }
 
 impl OutputOptions {
@@ -111,6 +114,7 @@ impl OutputOptions {
             frame_delay: 5,
             frame_pngs: false,
             profile_every: None,
+            pictures: true,
         }
     }
 }
@@ -689,6 +693,7 @@ fn validate_output(
         } else {
             t.positive("profile_every", MAX_TIME)?
         },
+        pictures: t.boolean("pictures")?.unwrap_or(d.pictures),
     };
     t.finish()?;
     Ok(options)
