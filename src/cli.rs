@@ -47,6 +47,10 @@ pub enum Command {
         /// The run folder or the .npy file.
         path: PathBuf,
     },
+    /// Runs the points of a parameter sweep in parallel, each into its run folder, and
+    /// gathers them into sweep.csv and plots; resumes an interrupted sweep
+    /// (docs/sweeps.md).
+    Sweep(crate::sweep::SweepArgs),
     /// Validates a configuration file without running it.
     Check {
         config: PathBuf,

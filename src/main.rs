@@ -9,6 +9,7 @@ mod plots;
 mod progress;
 mod render;
 mod run;
+mod sweep;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -61,6 +62,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
+        Some(Command::Sweep(args)) => sweep::main(args, command),
         Some(Command::Check { config, overrides }) => {
             let checked = RunConfig::load(&config, &overrides, cli::memory_budget())?;
             for warning in &checked.warnings {

@@ -5,7 +5,8 @@
 //! - [`continuum`]: the surface-flow equations of sections III and IV;
 //! - [`analysis`]: layers, wavelength, segregation and a verdict, for both models;
 //! - [`config`]: run files, parsed and then validated into typed run descriptions;
-//! - [`npy`]: the NumPy writer for pile exports.
+//! - [`npy`]: the NumPy writer for pile exports;
+//! - [`sweep`]: parameter sweeps, expanded into validated runs.
 //!
 //! Nothing here draws, prints or parses command lines; the `strata` binary does that.
 
@@ -17,6 +18,7 @@ pub mod continuum;
 pub mod flow;
 pub mod lattice;
 pub mod npy;
+pub mod sweep;
 
 /// Something that looks at a model after every step: progress, frames, measurements.
 pub trait Observer<Model> {

@@ -1,0 +1,235 @@
+//! The folder of a sweep: `sweep.toml` (the resolved sweep), `points/NNNN/` (one run folder
+//! per point, committed atomically by `run`), `points/NNNN.failed.json` (a point that
+//! failed), then `sweep.csv` and the plots. A point is done when its run folder exists: the
+//! folder appears, whole, only once the run has written everything.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde_json::{json, Value};
+use strata_core::sweep::Sweep;
+
+use crate::output::SUMMARY;
+
+/// The resolved sweep in every sweep folder.
+pub const SWEEP_FILE: &str = "sweep.toml";
+/// The table of results.
+pub const CSV: &str = "sweep.csv";
+
+/// The points of one sweep folder.
+pub struct Folder {
+    pub root: PathBuf,
+    /// Digits of the point numbers in folder names.
+    width: usize,
+}
+
+/// What a sweep folder holds for one point.
+pub enum Record {
+    /// Its run's `summary.json`.
+    Done(Value),
+    /// Its error, and the time it took to fail.
+    Failed { error: String, wall_time: f64 },
+    /// Nothing yet.
+    Missing,
+}
+
+impl Folder {
+    /// The folder `root` of a sweep of `points` points.
+    pub fn new(root: &Path, points: usize) -> Folder {
+        let digits = points.saturating_sub(1).to_string().len();
+        Folder {
+            root: root.to_path_buf(),
+            width: digits.max(4),
+        }
+    }
+
+    pub fn points(&self) -> PathBuf {
+        self.root.join("points")
+    }
+
+    fn name(&self, i: usize) -> String {
+        format!("{i:0width$}", width = self.width)
+    }
+
+    /// The run folder of point `i`.
+    pub fn point(&self, i: usize) -> PathBuf {
+        self.points().join(self.name(i))
+    }
+
+    fn failure(&self, i: usize) -> PathBuf {
+        self.points().join(format!("{}.failed.json", self.name(i)))
+    }
+
+    /// Whether point `i` is done.
+    pub fn done(&self, i: usize) -> bool {
+        self.point(i).join(SUMMARY).is_file()
+    }
+
+    /// What the folder holds for point `i`.
+    pub fn record(&self, i: usize) -> Result<Record> {
+        let summary = self.point(i).join(SUMMARY);
+        if summary.is_file() {
+            let text = fs::read_to_string(&summary)
+                .with_context(|| format!("cannot read {}", summary.display()))?;
+            let value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not valid JSON", summary.display()))?;
+            return Ok(Record::Done(value));
+        }
+        let failure = self.failure(i);
+        if failure.is_file() {
+            let text = fs::read_to_string(&failure)
+                .with_context(|| format!("cannot read {}", failure.display()))?;
+            let value: Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not valid JSON", failure.display()))?;
+            return Ok(Record::Failed {
+                error: value["error"].as_str().unwrap_or_default().to_string(),
+                wall_time: value["wall_time"].as_f64().unwrap_or(f64::NAN),
+            });
+        }
+        Ok(Record::Missing)
+    }
+
+    /// Records that point `i` failed with `error` after `wall_time` seconds.
+    pub fn record_failure(&self, i: usize, error: &str, wall_time: f64) -> Result<()> {
+        let record = json!({"point": i, "error": error, "wall_time": wall_time});
+        write_atomically(&self.failure(i), format!("{record:#}\n").as_bytes())
+    }
+
+    /// Forgets an earlier failure of point `i`, before it runs again.
+    pub fn clear_failure(&self, i: usize) -> Result<()> {
+        let path = self.failure(i);
+        match fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(e).with_context(|| format!("cannot remove {}", path.display()))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Removes what interrupted processes left of the points `mine` says are this
+    /// process's: hidden staging folders `.NNNN.partial-PID` and temporary files. Other
+    /// points' are left alone: another shard may be writing them.
+    pub fn clean_leftovers(&self, mine: impl Fn(usize) -> bool) -> Result<usize> {
+        let points = self.points();
+        let mut removed = 0;
+        for entry in
+            fs::read_dir(&points).with_context(|| format!("cannot read {}", points.display()))?
+        {
+            let entry = entry.with_context(|| format!("cannot read {}", points.display()))?;
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let Some(rest) = name.strip_prefix('.') else {
+                continue;
+            };
+            let number = rest.split('.').next().and_then(|n| n.parse::<usize>().ok());
+            let leftover = rest.contains(".partial-") || rest.contains(".tmp-");
+            if let (Some(i), true) = (number, leftover) {
+                if mine(i) {
+                    let path = entry.path();
+                    if path.is_dir() {
+                        fs::remove_dir_all(&path)
+                    } else {
+                        fs::remove_file(&path)
+                    }
+                    .with_context(|| format!("cannot remove {}", path.display()))?;
+                    removed += 1;
+                }
+            }
+        }
+        Ok(removed)
+    }
+}
+
+/// How a sweep folder was found.
+pub enum Opened {
+    Fresh,
+    /// It holds this sweep already: finished points are kept.
+    Resumed,
+}
+
+/// Prepares `root` for `sweep`: a new or empty folder starts fresh; a folder of the same
+/// sweep resumes (with `force`, starts afresh); a folder of another sweep is refused unless
+/// `force`; anything else is refused. Writes the resolved `sweep.toml` and `points/`.
+pub fn open(root: &Path, sweep: &Sweep, force: bool) -> Result<Opened> {
+    let opened = match fs::metadata(root) {
+        Err(_) => Opened::Fresh,
+        Ok(meta) if !meta.is_dir() => bail!(
+            "{}: exists and is not a folder; choose another folder with --out",
+            root.display()
+        ),
+        Ok(_) => {
+            // Another shard starting at the same moment may be writing its sweep.toml.
+            let empty = fs::read_dir(root)
+                .with_context(|| format!("cannot read {}", root.display()))?
+                .filter_map(|e| e.ok())
+                .all(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    name.starts_with(&format!(".{SWEEP_FILE}.tmp-"))
+                });
+            let stored = root.join(SWEEP_FILE);
+            if empty {
+                Opened::Fresh
+            } else if !stored.is_file() {
+                bail!(
+                    "{}: not empty and holds no {SWEEP_FILE}, so it is not a strata sweep \
+                     folder; choose another folder with --out",
+                    root.display()
+                );
+            } else if force {
+                fs::remove_dir_all(root)
+                    .with_context(|| format!("cannot remove {}", root.display()))?;
+                Opened::Fresh
+            } else {
+                let earlier = Sweep::load(&stored, u64::MAX).with_context(|| {
+                    format!(
+                        "{}: its {SWEEP_FILE} cannot be read back; pass --force to start afresh",
+                        root.display()
+                    )
+                })?;
+                if let Some(difference) = sweep.difference(&earlier) {
+                    bail!(
+                        "{}: holds a different sweep ({difference}); pass --force to start \
+                         afresh (its results are deleted), or choose another folder with --out",
+                        root.display()
+                    );
+                }
+                Opened::Resumed
+            }
+        }
+    };
+    fs::create_dir_all(root).with_context(|| format!("cannot create {}", root.display()))?;
+    write_resolved(root, sweep)?;
+    let points = root.join("points");
+    fs::create_dir_all(&points).with_context(|| format!("cannot create {}", points.display()))?;
+    Ok(opened)
+}
+
+/// Writes the resolved sweep as `root/sweep.toml`.
+pub fn write_resolved(root: &Path, sweep: &Sweep) -> Result<()> {
+    let text = format!(
+        "# Resolved sweep written by strata {} from {}: every point and plot of it, the base\n\
+         # run inline. `strata sweep` on this file runs the same points.\n{}",
+        env!("CARGO_PKG_VERSION"),
+        sweep.file,
+        sweep.to_toml_string()
+    );
+    write_atomically(&root.join(SWEEP_FILE), text.as_bytes())
+}
+
+/// Writes `path` through a temporary file beside it renamed into place, so that readers
+/// (and other shards) see the old file or the new, never half of one.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let temporary = temporary(path);
+    fs::write(&temporary, bytes)
+        .with_context(|| format!("cannot write {}", temporary.display()))?;
+    fs::rename(&temporary, path).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A hidden temporary name beside `path`, private to this process.
+pub fn temporary(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}

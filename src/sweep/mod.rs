@@ -1,0 +1,388 @@
+//! `strata sweep`: the points of a sweep file run in parallel, each into a run folder of its
+//! own; resumed after an interruption; split into shards for a cluster and merged; gathered
+//! into `sweep.csv` and plots (docs/sweeps.md, docs/cluster.md).
+
+mod folder;
+mod plots;
+mod progress;
+mod raster;
+mod table;
+
+use std::panic::{self, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use strata_core::sweep::Sweep;
+
+use crate::cli::{memory_budget, RunSettings};
+use folder::{Folder, Opened, Record, CSV, SWEEP_FILE};
+use progress::PointProgress;
+use table::Outcome;
+
+/// `strata sweep SWEEP.toml` and `strata sweep merge DIR...`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// The sweep file (TOML: a base run and [[axis]] or [[point]] tables).
+    #[arg(required = true)]
+    pub file: Option<PathBuf>,
+    /// Output folder [default: runs/<sweep file stem>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Start afresh, deleting the results of an earlier sweep in the output folder (without
+    /// it, an interrupted sweep resumes).
+    #[arg(long)]
+    pub force: bool,
+    /// Runs at once [default: one per core].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Run only shard K of N (from 0): the points i with i % N == K. No sweep.csv is written;
+    /// `strata sweep merge` gathers the shards.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Gathers the points of sweep folders (the shards of one sweep, or one shared folder)
+    /// into one sweep.csv and its plots.
+    Merge {
+        /// The sweep folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write sweep.csv and the plots [default: the first folder].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Runs the command.
+pub fn main(args: SweepArgs, command: &[String]) -> Result<()> {
+    match (args.command, args.file) {
+        (Some(SweepCommand::Merge { dirs, out }), _) => merge(&dirs, out),
+        (None, Some(file)) => {
+            let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+            let threads = match args.threads {
+                Some(0) => bail!("--threads 0: give at least 1"),
+                Some(n) => n,
+                None => rayon::current_num_threads(),
+            };
+            let out = match args.out {
+                Some(out) if out.as_os_str().is_empty() => {
+                    bail!("--out: the output folder must not be empty")
+                }
+                Some(out) => out,
+                None => {
+                    let stem = file
+                        .file_stem()
+                        .with_context(|| format!("{}: has no file name", file.display()))?;
+                    Path::new("runs").join(stem)
+                }
+            };
+            sweep(&file, &out, args.force, threads, shard, command)
+        }
+        // clap requires the file when there is no subcommand.
+        (None, None) => bail!("give a sweep file, or `merge` and sweep folders"),
+    }
+}
+
+/// `K/N` with `K < N`.
+fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let parsed = text.split_once('/').and_then(|(k, n)| {
+        Some((
+            k.trim().parse::<usize>().ok()?,
+            n.trim().parse::<usize>().ok()?,
+        ))
+    });
+    match parsed {
+        Some((k, n)) if n > 0 && k < n => Ok((k, n)),
+        Some((k, n)) => bail!(
+            "--shard {text}: shard {k} of {n} does not exist: shards are numbered 0 to N - 1, \
+             with N at least 1"
+        ),
+        None => {
+            bail!("--shard {text}: expected K/N, such as 0/4 (shard K of N, K from 0 to N - 1)")
+        }
+    }
+}
+
+/// Runs the points of `file` (of shard `K/N` only, if given) into `out`.
+fn sweep(
+    file: &Path,
+    out: &Path,
+    force: bool,
+    threads: usize,
+    shard: Option<(usize, usize)>,
+    command: &[String],
+) -> Result<()> {
+    // Points run side by side: each may use its share of the memory.
+    let sweep = Sweep::load(file, memory_budget() / threads as u64)?;
+    report_warnings(&sweep);
+    let opened = folder::open(out, &sweep, force)?;
+    let folder = Folder::new(out, sweep.points.len());
+    let mine = |i: usize| shard.is_none_or(|(k, n)| i % n == k);
+    folder.clean_leftovers(mine)?;
+    let owned: Vec<usize> = (0..sweep.points.len()).filter(|&i| mine(i)).collect();
+    let pending: Vec<usize> = owned.iter().copied().filter(|&i| !folder.done(i)).collect();
+    let whose = match shard {
+        Some((k, n)) => format!("shard {k}/{n}'s {} points", owned.len()),
+        None => format!("{} points", owned.len()),
+    };
+    if let Opened::Resumed = opened {
+        eprintln!(
+            "strata: resuming the sweep in {}: {} of {whose} already done (--force starts \
+             afresh)",
+            out.display(),
+            owned.len() - pending.len()
+        );
+    }
+
+    let label = file
+        .file_stem()
+        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    let progress = Mutex::new(PointProgress::new(&label, pending.len()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the threads")?;
+    let results: Vec<Result<()>> = pool.install(|| {
+        use rayon::prelude::*;
+        pending
+            .par_iter()
+            .map(|&i| {
+                let failed = run_point(&sweep, &folder, i, file, command)?;
+                if let Ok(mut progress) = progress.lock() {
+                    progress.point_done(failed);
+                }
+                Ok(())
+            })
+            .collect()
+    });
+    if let Ok(mut progress) = progress.lock() {
+        progress.finish();
+    }
+    results.into_iter().collect::<Result<()>>()?;
+
+    match shard {
+        Some((k, n)) => {
+            let failed = owned
+                .iter()
+                .filter(|&&i| matches!(folder.record(i), Ok(Record::Failed { .. })))
+                .count();
+            println!(
+                "{label}: shard {k}/{n}: {} points done in {}; `strata sweep merge` gathers the \
+                 shards into {CSV}",
+                owned.len() - failed,
+                folder.points().display()
+            );
+            check_failures(
+                failed,
+                owned.len(),
+                "their errors are in points/*.failed.json",
+            )
+        }
+        None => {
+            let records = (0..sweep.points.len())
+                .map(|i| folder.record(i))
+                .collect::<Result<Vec<_>>>()?;
+            write_results(&sweep, &records, out, &label)
+        }
+    }
+}
+
+/// Prints the runs' warnings once each, with the number of points they concern.
+fn report_warnings(sweep: &Sweep) {
+    let mut counts: Vec<(&str, usize)> = Vec::new();
+    for point in &sweep.points {
+        for warning in &point.config.warnings {
+            match counts.iter_mut().find(|(w, _)| w == warning) {
+                Some((_, n)) => *n += 1,
+                None => counts.push((warning, 1)),
+            }
+        }
+    }
+    for (warning, n) in counts {
+        eprintln!(
+            "strata: warning: {}: {n} of {} points: {warning}",
+            sweep.file,
+            sweep.points.len()
+        );
+    }
+}
+
+/// Runs point `i` into its folder; records its error if it fails. Returns whether it failed;
+/// an error only when the failure cannot be recorded.
+fn run_point(
+    sweep: &Sweep,
+    folder: &Folder,
+    i: usize,
+    file: &Path,
+    command: &[String],
+) -> Result<bool> {
+    folder.clear_failure(i)?;
+    let settings = RunSettings {
+        config: sweep.points[i].config.clone(),
+        config_file: file.to_path_buf(),
+        out: folder.point(i),
+        force: false,
+    };
+    let start = Instant::now();
+    let result = panic::catch_unwind(AssertUnwindSafe(|| {
+        crate::run::run_quietly(&settings, command)
+    }));
+    let error = match result {
+        Ok(Ok(_)) => return Ok(false),
+        Ok(Err(error)) => format!("{error:#}"),
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            format!("the run panicked: {message}")
+        }
+    };
+    folder.record_failure(i, &error, start.elapsed().as_secs_f64())?;
+    Ok(true)
+}
+
+/// Writes `sweep.csv` and the plots into `out` from the records of every point.
+fn write_results(sweep: &Sweep, records: &[Record], out: &Path, label: &str) -> Result<()> {
+    let outcomes: Vec<Outcome> = records.iter().filter_map(Outcome::of).collect();
+    if outcomes.len() != records.len() {
+        let missing: Vec<String> = records
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| matches!(r, Record::Missing))
+            .map(|(i, _)| i.to_string())
+            .collect();
+        let shown = missing
+            .iter()
+            .take(20)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", ");
+        let more = if missing.len() > 20 {
+            format!(" and {} more", missing.len() - 20)
+        } else {
+            String::new()
+        };
+        bail!(
+            "{} of {} points have no result yet (points {shown}{more}): run the shards that \
+             hold them (they resume) and merge again",
+            missing.len(),
+            records.len()
+        );
+    }
+    folder::write_atomically(&out.join(CSV), table::csv(sweep, &outcomes).as_bytes())?;
+    let drawn = plots::draw_all(sweep, &outcomes, out)?;
+    let mut verdicts: Vec<(String, usize)> = Vec::new();
+    for outcome in &outcomes {
+        let name = match (&outcome.error, &outcome.verdict) {
+            (Some(_), _) => "failed".to_string(),
+            (None, Some(v)) => v.clone(),
+            (None, None) => "no verdict".to_string(),
+        };
+        match verdicts.iter_mut().find(|(v, _)| *v == name) {
+            Some((_, n)) => *n += 1,
+            None => verdicts.push((name, 1)),
+        }
+    }
+    let counts: Vec<String> = verdicts.iter().map(|(v, n)| format!("{n} {v}")).collect();
+    let mut files = vec![CSV.to_string()];
+    files.extend(drawn.iter().map(|d| d.file.clone()));
+    println!(
+        "{label}: {} points ({}) -> {}/ ({})",
+        outcomes.len(),
+        counts.join(", "),
+        out.display(),
+        files.join(", ")
+    );
+    for note in drawn
+        .iter()
+        .filter_map(|d| d.note.as_ref().map(|n| (&d.file, n)))
+    {
+        println!("{label}: {}: fit {}", note.0, note.1);
+    }
+    let failed = outcomes.iter().filter(|o| o.error.is_some()).count();
+    check_failures(
+        failed,
+        outcomes.len(),
+        &format!(
+            "their errors are in the error column of {}",
+            out.join(CSV).display()
+        ),
+    )
+}
+
+/// An error when points failed: the sweep went on, but its caller should know.
+fn check_failures(failed: usize, total: usize, where_: &str) -> Result<()> {
+    if failed > 0 {
+        bail!("{failed} of {total} points failed; {where_}; running the sweep again retries them");
+    }
+    Ok(())
+}
+
+/// `strata sweep merge`: the points of the folders `dirs`, all of one sweep, into one
+/// `sweep.csv` and its plots in `out` (default: the first folder).
+fn merge(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<()> {
+    let sweeps = dirs
+        .iter()
+        .map(|dir| {
+            let path = dir.join(SWEEP_FILE);
+            if !path.is_file() {
+                bail!(
+                    "{}: holds no {SWEEP_FILE}: not a sweep folder",
+                    dir.display()
+                );
+            }
+            Ok(Sweep::load(&path, u64::MAX)?)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let first = &sweeps[0];
+    for (dir, other) in dirs.iter().zip(&sweeps).skip(1) {
+        if let Some(difference) = first.difference(other) {
+            bail!(
+                "{} and {} hold different sweeps ({difference}): merge only the shards of one \
+                 sweep",
+                dirs[0].display(),
+                dir.display()
+            );
+        }
+    }
+    let folders: Vec<Folder> = dirs
+        .iter()
+        .map(|d| Folder::new(d, first.points.len()))
+        .collect();
+    let mut records = Vec::with_capacity(first.points.len());
+    for i in 0..first.points.len() {
+        // A point done anywhere counts; else a failure recorded anywhere.
+        let mut found = Record::Missing;
+        for folder in &folders {
+            match folder.record(i)? {
+                done @ Record::Done(_) => {
+                    found = done;
+                    break;
+                }
+                failed @ Record::Failed { .. } if matches!(found, Record::Missing) => {
+                    found = failed
+                }
+                _ => {}
+            }
+        }
+        records.push(found);
+    }
+    let out = out.unwrap_or_else(|| dirs[0].clone());
+    if !dirs.contains(&out) {
+        folder::open(&out, first, false)?;
+    }
+    let label = out
+        .file_name()
+        .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+    write_results(first, &records, &out, &label)
+}
