@@ -111,36 +111,31 @@ fn coordinate(sweep: &Sweep, i: usize, name: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// The cells of one axis of a phase diagram: the distinct values, each cell reaching halfway
-/// to its neighbours (the end cells as far out as in).
-fn cell_edges(values: &[f64]) -> Vec<(f64, f64, f64)> {
+/// The distinct values of one axis of a phase diagram, in increasing order: cell `k` is
+/// centred on `k`, whatever the spacing of the values, and labelled with its value.
+fn distinct(values: &[f64]) -> Vec<f64> {
     let mut distinct: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
-    let n = distinct.len();
-    (0..n)
-        .map(|k| {
-            let v = distinct[k];
-            let below = if k > 0 { Some(distinct[k - 1]) } else { None };
-            let above = distinct.get(k + 1).copied();
-            let half = |other: Option<f64>, fallback: Option<f64>| match (other, fallback) {
-                (Some(o), _) => (v - o).abs() / 2.0,
-                (None, Some(f)) => (f - v).abs() / 2.0,
-                (None, None) => 0.5,
-            };
-            (v, v - half(below, above), v + half(above, below))
-        })
-        .collect()
+    distinct
 }
 
-/// The cell of `v` among `edges`.
-fn cell_of(edges: &[(f64, f64, f64)], v: f64) -> Option<(f64, f64)> {
-    edges.iter().find(|e| e.0 == v).map(|e| (e.1, e.2))
+/// The label of a tick at `position` on an axis of cells of `values`: the value of the cell
+/// centred there, none between cells.
+fn cell_label(values: &[f64], position: f64) -> String {
+    let k = position.round();
+    if (position - k).abs() > 1e-6 || k < 0.0 {
+        return String::new();
+    }
+    values
+        .get(k as usize)
+        .map_or(String::new(), |v| v.to_string())
 }
 
+/// A cell of a phase diagram, by position along each axis.
 struct Cell {
-    x: (f64, f64),
-    y: (f64, f64),
+    x: usize,
+    y: usize,
     colour: RGBColor,
 }
 
@@ -148,8 +143,9 @@ struct PhaseChart {
     title: String,
     x_label: String,
     y_label: String,
-    x_range: Range<f64>,
-    y_range: Range<f64>,
+    /// The values of the cells along each axis.
+    x_values: Vec<f64>,
+    y_values: Vec<f64>,
     cells: Vec<Cell>,
     legend: Legend,
 }
@@ -193,11 +189,8 @@ fn phase_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &PhasePlot) -> PhaseCh
     let n = sweep.points.len();
     let xs: Vec<f64> = (0..n).map(|i| coordinate(sweep, i, &plot.x)).collect();
     let ys: Vec<f64> = (0..n).map(|i| coordinate(sweep, i, &plot.y)).collect();
-    let (x_edges, y_edges) = (cell_edges(&xs), cell_edges(&ys));
-    let range = |edges: &[(f64, f64, f64)]| match (edges.first(), edges.last()) {
-        (Some(a), Some(b)) => a.1..b.2,
-        _ => 0.0..1.0,
-    };
+    let (x_values, y_values) = (distinct(&xs), distinct(&ys));
+    let position = |values: &[f64], v: f64| values.iter().position(|&u| u == v);
     let quantity = match plot.colour {
         Colour::Verdict => None,
         Colour::Quantity(q) => Some(q),
@@ -216,7 +209,7 @@ fn phase_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &PhasePlot) -> PhaseCh
     let mut seen: Vec<&'static str> = Vec::new();
     let mut cells = Vec::new();
     for (i, outcome) in outcomes.iter().enumerate() {
-        let (Some(x), Some(y)) = (cell_of(&x_edges, xs[i]), cell_of(&y_edges, ys[i])) else {
+        let (Some(x), Some(y)) = (position(&x_values, xs[i]), position(&y_values, ys[i])) else {
             continue;
         };
         let (colour, name) = match quantity {
@@ -232,7 +225,7 @@ fn phase_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &PhasePlot) -> PhaseCh
                     };
                     (scale_colour(t), "")
                 } else {
-                    (NONE, "none")
+                    (NONE, "no value")
                 }
             }
         };
@@ -246,7 +239,7 @@ fn phase_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &PhasePlot) -> PhaseCh
         "segregated",
         "mixed",
         "no verdict",
-        "none",
+        "no value",
         "failed",
     ];
     let swatches: Vec<(String, RGBColor)> = order
@@ -280,8 +273,8 @@ fn phase_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &PhasePlot) -> PhaseCh
             .unwrap_or_else(|| format!("{} over {} and {}", capitalised(&what), plot.x, plot.y)),
         x_label: plot.x.clone(),
         y_label: plot.y.clone(),
-        x_range: range(&x_edges),
-        y_range: range(&y_edges),
+        x_values,
+        y_values,
         cells,
         legend,
     }
@@ -321,29 +314,41 @@ impl Chart for PhaseChart {
         root.fill(&WHITE)?;
         let width = root.dim_in_pixel().0;
         let (main, side) = root.split_horizontally(width.saturating_sub(180));
+        let (nx, ny) = (self.x_values.len().max(1), self.y_values.len().max(1));
+        let span = |n: usize| -0.5..n as f64 - 0.5;
         let mut chart = ChartBuilder::on(&main)
             .caption(&self.title, ("sans-serif", 20))
             .margin(14)
             .x_label_area_size(48)
             .y_label_area_size(64)
-            .build_cartesian_2d(self.x_range.clone(), self.y_range.clone())?;
+            .build_cartesian_2d(span(nx), span(ny))?;
+        let x_label = |v: &f64| cell_label(&self.x_values, *v);
+        let y_label = |v: &f64| cell_label(&self.y_values, *v);
         chart
             .configure_mesh()
             .disable_mesh()
+            .x_labels(nx.min(16))
+            .y_labels(ny.min(16))
+            .x_label_formatter(&x_label)
+            .y_label_formatter(&y_label)
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 16))
             .draw()?;
+        let corners = |c: &Cell| {
+            let (x, y) = (c.x as f64, c.y as f64);
+            [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)]
+        };
         chart.draw_series(
             self.cells
                 .iter()
-                .map(|c| Rectangle::new([(c.x.0, c.y.0), (c.x.1, c.y.1)], c.colour.filled())),
+                .map(|c| Rectangle::new(corners(c), c.colour.filled())),
         )?;
         chart.draw_series(
             self.cells
                 .iter()
-                .map(|c| Rectangle::new([(c.x.0, c.y.0), (c.x.1, c.y.1)], WHITE.stroke_width(1))),
+                .map(|c| Rectangle::new(corners(c), WHITE.stroke_width(1))),
         )?;
         let font = ("sans-serif", 14).into_font();
         let swatch = |area: &DrawingArea<DB, Shift>, y: i32, label: &str, colour: &RGBColor| {
@@ -538,12 +543,13 @@ mod tests {
     }
 
     #[test]
-    fn cells_reach_halfway_to_their_neighbours() {
-        let edges = cell_edges(&[0.0, 0.1, 0.1, 0.3]);
-        assert_eq!(edges.len(), 3);
-        assert_eq!((edges[0].1, edges[0].2), (-0.05, 0.05));
-        assert!((edges[2].2 - 0.4).abs() < 1e-12);
-        assert_eq!(cell_edges(&[2.0])[0], (2.0, 1.5, 2.5));
+    fn cells_are_labelled_with_their_values() {
+        let values = distinct(&[0.2, 0.0, 0.05, 0.05, f64::NAN]);
+        assert_eq!(values, [0.0, 0.05, 0.2]);
+        assert_eq!(cell_label(&values, 1.0), "0.05");
+        assert_eq!(cell_label(&values, 1.5), "");
+        assert_eq!(cell_label(&values, 3.0), "");
+        assert_eq!(cell_label(&values, -1.0), "");
     }
 
     #[test]

@@ -410,34 +410,25 @@ impl Sweep {
         }
 
         let names: Vec<&str> = columns.iter().map(Column::name).collect();
-        let given = match root.get("plot") {
-            Some(value) => {
-                let table = value.as_table().ok_or_else(|| {
-                    ctx.key(
-                        "",
-                        "plot",
-                        format!("must be a table, got {}", describe(value)),
-                    )
-                })?;
-                Some(parse_plots(&ctx, table, &names)?)
-            }
-            None => None,
+        let (plots, chosen) = match ctx.table(&root, "", "plot")? {
+            Some(table) => parse_plots(&ctx, table, &names)?,
+            None => (default_plots(&names, Format::Svg), false),
         };
         let mut sweep = Sweep {
             file: file.to_string(),
             base,
             mode,
             axes,
-            plots: given.clone().unwrap_or_else(|| default_plots(&names)),
             columns,
             points,
             pictures,
+            plots,
         };
-        match (sweep.check_plots(), given) {
-            (Err(error), Some(_)) => return Err(error),
+        match sweep.check_plots() {
+            Err(error) if chosen => return Err(error),
             // Default plots that do not fit the sweep (text columns, cells shared) are left out.
-            (Err(_), None) => sweep.plots = default_plots(&[]),
-            (Ok(()), _) => {}
+            Err(_) => sweep.plots = default_plots(&[], sweep.plots.format),
+            Ok(()) => {}
         }
         Ok(sweep)
     }
@@ -1415,9 +1406,9 @@ fn flat(value: &serde_json::Value) -> BTreeMap<String, serde_json::Value> {
     out
 }
 
-/// Without a `[plot]` table: the phase diagram of the first two columns, or the wavelength
-/// against the only one.
-fn default_plots(names: &[&str]) -> Plots {
+/// The plots when none are chosen: the phase diagram of the first two columns, or the
+/// wavelength against the only one.
+fn default_plots(names: &[&str], format: Format) -> Plots {
     let (phases, lines) = match names {
         [x] => (
             Vec::new(),
@@ -1442,11 +1433,17 @@ fn default_plots(names: &[&str]) -> Plots {
     Plots {
         phases,
         lines,
-        format: Format::Svg,
+        format,
     }
 }
 
-fn parse_plots(ctx: &Context, table: &toml::Table, names: &[&str]) -> Result<Plots, SweepError> {
+/// The `[plot]` table; says whether it chooses the plots (`phase` or `line` given, if only
+/// as empty lists), else the defaults are drawn in its format.
+fn parse_plots(
+    ctx: &Context,
+    table: &toml::Table,
+    names: &[&str],
+) -> Result<(Plots, bool), SweepError> {
     let mut t = Reader::new(ctx, "", "plot", table);
     let format = match t.choice("format", &["svg", "png"])? {
         Some("png") => Format::Png,
@@ -1455,6 +1452,9 @@ fn parse_plots(ctx: &Context, table: &toml::Table, names: &[&str]) -> Result<Plo
     let phase = t.get("phase");
     let line = t.get("line");
     t.finish()?;
+    if phase.is_none() && line.is_none() {
+        return Ok((default_plots(names, format), false));
+    }
     let column = |place: &str, key: &str, value: Option<&str>| -> Result<String, SweepError> {
         let value = value.ok_or_else(|| {
             ctx.key(
@@ -1569,11 +1569,14 @@ fn parse_plots(ctx: &Context, table: &toml::Table, names: &[&str]) -> Result<Plo
             lines.push(plot);
         }
     }
-    Ok(Plots {
-        phases,
-        lines,
-        format,
-    })
+    Ok((
+        Plots {
+            phases,
+            lines,
+            format,
+        },
+        true,
+    ))
 }
 
 /// The `[plot]` table of the resolved sweep.
