@@ -133,7 +133,8 @@ fn sweep(
         Some((k, n)) => format!("shard {k}/{n}'s {} points", owned.len()),
         None => format!("{} points", owned.len()),
     };
-    if let Opened::Resumed = opened {
+    // (Shards starting together find the folder of their sweep with nothing of theirs done.)
+    if matches!(opened, Opened::Resumed) && pending.len() < owned.len() {
         eprintln!(
             "strata: resuming the sweep in {}: {} of {whose} already done (--force starts \
              afresh)",
@@ -237,6 +238,8 @@ fn run_point(
     }));
     let error = match result {
         Ok(Ok(_)) => return Ok(false),
+        // Another process ran it meanwhile (the same points started twice): it is done.
+        Ok(Err(_)) if folder.done(i) => return Ok(false),
         Ok(Err(error)) => format!("{error:#}"),
         Err(panic) => {
             let message = panic

@@ -290,7 +290,7 @@ mod tests {
         }
         assert_eq!(glyphs().len(), 95);
         // The rows are five columns wide.
-        for line in FONT.lines() {
+        for line in FONT.lines().filter(|l| !l.is_empty()) {
             for bits in line[1..].split_whitespace() {
                 assert_eq!(bits.len(), 5, "{line}");
             }

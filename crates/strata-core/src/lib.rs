@@ -5,7 +5,7 @@
 //! - [`continuum`]: the surface-flow equations of sections III and IV;
 //! - [`analysis`]: layers, wavelength, segregation and a verdict, for both models;
 //! - [`config`]: run files, parsed and then validated into typed run descriptions;
-//! - [`npy`]: the NumPy writer for pile exports;
+//! - [`npy`]: the NumPy writer for pile exports.
 //! - [`sweep`]: parameter sweeps, expanded into validated runs.
 //!
 //! Nothing here draws, prints or parses command lines; the `strata` binary does that.

@@ -122,19 +122,10 @@ impl Point {
             }
         }
     }
-
-    /// `key = value, ...` for messages.
-    pub fn describe(&self) -> String {
-        self.assignments
-            .iter()
-            .map(|(k, v)| format!("{k} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
 }
 
 /// A measured quantity of a run, as a column of `sweep.csv` names it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quantity {
     Wavelength,
     LayerPairs,
@@ -433,7 +424,7 @@ impl Sweep {
         Ok(sweep)
     }
 
-    /// The index of the column named `name`.
+    /// The column named `name`.
     pub fn column(&self, name: &str) -> Option<&Column> {
         self.columns.iter().find(|c| c.name() == name)
     }
@@ -1212,12 +1203,14 @@ fn check_column_names(ctx: &Context, columns: &[Column]) -> Result<(), SweepErro
 }
 
 /// The coordinates and assignments of every point of the axes.
-#[allow(clippy::type_complexity)]
+/// The keys a point sets, with their values.
+type Assignments = Vec<(String, toml::Value)>;
+
 fn expand(
     ctx: &Context,
     axes: &[Axis],
     mode: Mode,
-) -> Result<(Vec<Vec<toml::Value>>, Vec<Vec<(String, toml::Value)>>), SweepError> {
+) -> Result<(Vec<Vec<toml::Value>>, Vec<Assignments>), SweepError> {
     let indices: Vec<Vec<usize>> = match mode {
         Mode::Product => {
             let total = axes.iter().try_fold(1usize, |n, a| {
