@@ -130,8 +130,8 @@ fn sweep(
     let owned: Vec<usize> = (0..sweep.points.len()).filter(|&i| mine(i)).collect();
     let pending: Vec<usize> = owned.iter().copied().filter(|&i| !folder.done(i)).collect();
     let whose = match shard {
-        Some((k, n)) => format!("shard {k}/{n}'s {} points", owned.len()),
-        None => format!("{} points", owned.len()),
+        Some((k, n)) => format!("shard {k}/{n}'s {}", points(owned.len())),
+        None => points(owned.len()),
     };
     // (Shards starting together find the folder of their sweep with nothing of theirs done.)
     if matches!(opened, Opened::Resumed) && pending.len() < owned.len() {
@@ -176,9 +176,9 @@ fn sweep(
                 .filter(|&&i| matches!(folder.record(i), Ok(Record::Failed { .. })))
                 .count();
             println!(
-                "{label}: shard {k}/{n}: {} points done in {}; `strata sweep merge` gathers the \
+                "{label}: shard {k}/{n}: {} done in {}; `strata sweep merge` gathers the \
                  shards into {CSV}",
-                owned.len() - failed,
+                points(owned.len() - failed),
                 folder.points().display()
             );
             check_failures(
@@ -300,8 +300,8 @@ fn write_results(sweep: &Sweep, records: &[Record], out: &Path, label: &str) -> 
     let mut files = vec![CSV.to_string()];
     files.extend(drawn.iter().map(|d| d.file.clone()));
     println!(
-        "{label}: {} points ({}) -> {}/ ({})",
-        outcomes.len(),
+        "{label}: {} ({}) -> {}/ ({})",
+        points(outcomes.len()),
         counts.join(", "),
         out.display(),
         files.join(", ")
@@ -321,6 +321,11 @@ fn write_results(sweep: &Sweep, records: &[Record], out: &Path, label: &str) -> 
             out.join(CSV).display()
         ),
     )
+}
+
+/// `n points`, or `1 point`.
+fn points(n: usize) -> String {
+    format!("{n} point{}", if n == 1 { "" } else { "s" })
 }
 
 /// An error when points failed: the sweep went on, but its caller should know.

@@ -30,6 +30,8 @@ impl PointProgress {
             .unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
             bar.set_prefix(label.to_string());
+            // The clock and the estimate move on while long points run.
+            bar.enable_steady_tick(Duration::from_secs(1));
             bar
         });
         PointProgress {

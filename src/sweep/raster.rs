@@ -149,9 +149,13 @@ fn glyph(c: char) -> Glyph {
     glyphs().get(&c).copied().unwrap_or(MISSING)
 }
 
-/// Pixels per font pixel for a font of `size` pixels.
-fn scale(size: f64) -> i32 {
-    ((size / 10.0).floor() as i32).max(1)
+/// Pixels per font pixel for a font of `size` pixels, smaller where `text` would take more
+/// than four fifths of the `width` of the picture (the font is wider than the SVG estimate
+/// the charts are laid out for, and a title must fit).
+fn scale(size: f64, text: &str, width: u32) -> i32 {
+    let wanted = ((size / 10.0).floor() as i32).max(1);
+    let n = text.chars().count().max(1) as i32;
+    wanted.min(width as i32 * 4 / 5 / (n * ADVANCE)).max(1)
 }
 
 /// An RGB buffer (3 bytes a pixel, rows top down) that plotters draws into.
@@ -230,7 +234,7 @@ impl DrawingBackend for Raster<'_> {
         text: &str,
         style: &TStyle,
     ) -> Result<(u32, u32), DrawingErrorKind<Infallible>> {
-        let s = scale(style.size());
+        let s = scale(style.size(), text, self.width);
         let n = text.chars().count() as i32;
         Ok((((n * ADVANCE - 1).max(0) * s) as u32, (ROWS * s) as u32))
     }
@@ -242,7 +246,7 @@ impl DrawingBackend for Raster<'_> {
         pos: BackendCoord,
     ) -> Result<(), DrawingErrorKind<Infallible>> {
         let color = style.color();
-        let s = scale(style.size());
+        let s = scale(style.size(), text, self.width);
         let (w, h) = self.estimate_text_size(text, style)?;
         let (w, h) = (w as i32, h as i32);
         let anchor = style.anchor();
