@@ -334,7 +334,8 @@ fn every_bad_sweep_file_gives_its_stated_error_and_runs_nothing() {
         .collect();
     files.sort();
     assert!(files.len() >= 30, "{} files", files.len());
-    let out = scratch("bad").join("out");
+    let dir = scratch("bad");
+    let out = dir.join("out");
     for file in files {
         let name = Path::new("tests/inputs/bad-sweeps").join(file.file_name().unwrap());
         let expected = expected_error(&file);
@@ -359,6 +360,7 @@ fn every_bad_sweep_file_gives_its_stated_error_and_runs_nothing() {
         assert!(!stderr.contains("panicked"), "{stderr}");
         assert!(!out.exists(), "{}: left {}", name.display(), out.display());
     }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -385,6 +387,7 @@ fn bad_shards_and_thread_counts_are_refused() {
             text(&result.stderr)
         );
     }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// `sweep.csv` without its last column, `wall_time`.
@@ -531,6 +534,7 @@ fn two_shards_merged_equal_the_whole_sweep() {
         "{}",
         text(&out.stderr)
     );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -564,6 +568,7 @@ fn the_slurm_array_script_runs_as_its_tasks_would() {
     let whole = dir.join("whole");
     sweep_ok(&[&file, "--out", &path(&whole), "--threads", "2"]);
     assert_eq!(without_timings(&shared), without_timings(&whole));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A lattice sweep of 8 points.
@@ -632,6 +637,7 @@ fn results_do_not_depend_on_the_thread_count() {
     assert!(one.join("points/0000/pile.png").is_file());
     let png = std::fs::read(one.join("phase-verdict.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -703,6 +709,7 @@ pictures = false
     let whole = dir.join("whole");
     sweep_ok(&[&file, "--out", &path(&whole)]);
     assert_eq!(without_timings(&out), without_timings(&whole));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -737,6 +744,7 @@ fn a_failing_point_is_recorded_and_the_others_finish() {
     sweep_ok(&[&file, "--out", &path(&out)]);
     assert_eq!(without_timings(&out), good);
     assert!(!out.join("points/0002.failed.json").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -777,4 +785,5 @@ fn a_changed_sweep_is_not_resumed_but_force_starts_afresh() {
     assert_eq!(refused.status.code(), Some(1));
     assert!(text(&refused.stderr).contains("not a strata sweep folder"));
     assert!(other.join("notes.txt").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
