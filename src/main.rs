@@ -9,6 +9,7 @@ mod plots;
 mod progress;
 mod render;
 mod run;
+mod sweep;
 mod theory;
 mod validate;
 
@@ -72,6 +73,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
             );
             Ok(())
         }
+        Some(Command::Sweep(args)) => sweep::main(args, command),
         Some(Command::Check { config, overrides }) => {
             let checked = RunConfig::load(&config, &overrides, cli::memory_budget())?;
             for warning in &checked.warnings {

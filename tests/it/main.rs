@@ -5,5 +5,6 @@ mod cli;
 mod config;
 mod continuum;
 mod lattice;
+mod sweep;
 mod theory;
 mod validate;

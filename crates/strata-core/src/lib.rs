@@ -6,7 +6,8 @@
 //! - [`analysis`]: layers, wavelength, segregation and a verdict, for both models;
 //! - [`config`]: run files, parsed and then validated into typed run descriptions;
 //! - [`npy`]: the NumPy writer for pile exports;
-//! - [`theory`]: the analytical results of section V (steady state, kink, wavelength).
+//! - [`theory`]: the analytical results of section V (steady state, kink, wavelength);
+//! - [`sweep`]: parameter sweeps, expanded into validated runs.
 //!
 //! Nothing here draws, prints or parses command lines; the `strata` binary does that.
 
@@ -18,6 +19,7 @@ pub mod continuum;
 pub mod flow;
 pub mod lattice;
 pub mod npy;
+pub mod sweep;
 pub mod theory;
 
 /// Something that looks at a model after every step: progress, frames, measurements.
