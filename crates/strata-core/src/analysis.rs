@@ -18,7 +18,7 @@ pub const VERTICALS: [f64; 4] = [0.3, 0.4, 0.5, 0.6];
 /// on average.
 pub const STRATIFIED_PAIRS: f64 = 2.0;
 /// A stratified pile's run shows at least this many climbs of the kink.
-pub const STRATIFIED_CLIMBS: usize = 2;
+pub const STRATIFIED_CLIMBS: usize = 1;
 /// A pile without layers is segregated when its segregation index is at least this.
 pub const SEGREGATED_INDEX: f64 = 0.5;
 /// A continuum layer changes from small-rich to large-rich (or back) only where its `phi1`

@@ -11,6 +11,7 @@ use thiserror::Error;
 use crate::continuum::{ContinuumParams, ContinuumStop};
 use crate::flow::{Boundary, Regime};
 use crate::lattice::{LatticeParams, LatticeStop};
+use crate::toml_keys::{describe, Keys};
 
 /// Largest number of lattice columns accepted.
 pub const MAX_COLUMNS: i64 = 100_000_000;
@@ -258,8 +259,7 @@ impl Source<'_> {
 struct Section<'a> {
     source: &'a Source<'a>,
     name: &'static str,
-    table: &'a toml::Table,
-    known: Vec<&'static str>,
+    keys: Keys<'a>,
 }
 
 impl<'a> Section<'a> {
@@ -267,8 +267,7 @@ impl<'a> Section<'a> {
         Section {
             source,
             name,
-            table,
-            known: Vec::new(),
+            keys: Keys::new(table),
         }
     }
 
@@ -281,8 +280,7 @@ impl<'a> Section<'a> {
     }
 
     fn get(&mut self, key: &'static str) -> Option<&'a toml::Value> {
-        self.known.push(key);
-        self.table.get(key)
+        self.keys.get(key)
     }
 
     fn missing(&self, key: &str, accepted: &str) -> ConfigError {
@@ -321,7 +319,7 @@ impl<'a> Section<'a> {
         match value {
             Some(x) if x.is_finite() && (min..=max).contains(&x) => Ok(Some(x)),
             _ => {
-                let got = self.table.get(key).map(describe).unwrap_or_default();
+                let got = self.keys.peek(key).map(describe).unwrap_or_default();
                 Err(self.error(key, format!("must be {accepted}, got {got}")))
             }
         }
@@ -349,7 +347,7 @@ impl<'a> Section<'a> {
         match value {
             Some(x) if x.is_finite() && x > 0.0 && x <= max => Ok(Some(x)),
             _ => {
-                let got = self.table.get(key).map(describe).unwrap_or_default();
+                let got = self.keys.peek(key).map(describe).unwrap_or_default();
                 Err(self.error(key, format!("must be {accepted}, got {got}")))
             }
         }
@@ -361,14 +359,7 @@ impl<'a> Section<'a> {
     }
 
     fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, ConfigError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
-            Some(other) => Err(self.error(
-                key,
-                format!("must be true or false, got {}", describe(other)),
-            )),
-        }
+        self.keys.boolean(key).map_err(|m| self.error(key, m))
     }
 
     /// A string key, one of `choices`.
@@ -377,20 +368,9 @@ impl<'a> Section<'a> {
         key: &'static str,
         choices: &[&'static str],
     ) -> Result<Option<&'static str>, ConfigError> {
-        let accepted = choices
-            .iter()
-            .map(|c| format!("\"{c}\""))
-            .collect::<Vec<_>>()
-            .join(" or ");
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::String(s)) if choices.contains(&s.as_str()) => {
-                Ok(choices.iter().copied().find(|c| c == s))
-            }
-            Some(other) => {
-                Err(self.error(key, format!("must be {accepted}, got {}", describe(other))))
-            }
-        }
+        self.keys
+            .choice(key, choices)
+            .map_err(|m| self.error(key, m))
     }
 
     /// The `regime` key: `"thin"` or `"thick"` (the default).
@@ -411,38 +391,17 @@ impl<'a> Section<'a> {
 
     /// Fails on the first key of the table that was never read.
     fn finish(self) -> Result<(), ConfigError> {
-        for key in self.table.keys() {
-            if !self.known.contains(&key.as_str()) {
-                let hint = self
-                    .known
-                    .iter()
-                    .find(|k| k.eq_ignore_ascii_case(key))
-                    .map(|k| format!(" (did you mean `{k}`?)"))
-                    .unwrap_or_default();
-                return Err(self.error(
-                    key,
-                    format!(
-                        "unknown key{hint}; [{}] accepts {}",
-                        self.name,
-                        self.known.join(", ")
-                    ),
-                ));
-            }
+        match self.keys.unread() {
+            None => Ok(()),
+            Some((key, hint)) => Err(self.error(
+                key,
+                format!(
+                    "unknown key{hint}; [{}] accepts {}",
+                    self.name,
+                    self.keys.known().join(", ")
+                ),
+            )),
         }
-        Ok(())
-    }
-}
-
-/// How a raw value reads in a message.
-fn describe(value: &toml::Value) -> String {
-    match value {
-        toml::Value::String(s) => format!("the string \"{s}\""),
-        toml::Value::Integer(n) => n.to_string(),
-        toml::Value::Float(x) => format!("{x:?}"),
-        toml::Value::Boolean(b) => b.to_string(),
-        toml::Value::Datetime(d) => format!("the date {d}"),
-        toml::Value::Array(_) => "an array".to_string(),
-        toml::Value::Table(_) => "a table".to_string(),
     }
 }
 

@@ -21,6 +21,7 @@ pub mod lattice;
 pub mod npy;
 pub mod sweep;
 pub mod theory;
+mod toml_keys;
 
 /// Something that looks at a model after every step: progress, frames, measurements.
 pub trait Observer<Model> {

@@ -9,6 +9,7 @@ use std::path::Path;
 use thiserror::Error;
 
 use crate::config::{ConfigError, RunConfig};
+use crate::toml_keys::{describe, Keys};
 
 /// Most points a sweep may have.
 pub const MAX_POINTS: usize = 100_000;
@@ -662,8 +663,7 @@ struct Reader<'a> {
     place: String,
     /// The dotted path of the table, for keys in messages (empty inside `[[...]]` tables).
     prefix: String,
-    table: &'a toml::Table,
-    known: Vec<&'static str>,
+    keys: Keys<'a>,
 }
 
 impl<'a> Reader<'a> {
@@ -677,8 +677,7 @@ impl<'a> Reader<'a> {
             } else {
                 format!("{path}.")
             },
-            table,
-            known: Vec::new(),
+            keys: Keys::new(table),
         }
     }
 
@@ -688,29 +687,15 @@ impl<'a> Reader<'a> {
     }
 
     fn get(&mut self, key: &'static str) -> Option<&'a toml::Value> {
-        self.known.push(key);
-        self.table.get(key)
+        self.keys.get(key)
     }
 
     fn string(&mut self, key: &'static str) -> Result<Option<&'a str>, SweepError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::String(s)) => Ok(Some(s)),
-            Some(other) => {
-                Err(self.error(key, format!("must be a string, got {}", describe(other))))
-            }
-        }
+        self.keys.string(key).map_err(|m| self.error(key, m))
     }
 
     fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, SweepError> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
-            Some(other) => Err(self.error(
-                key,
-                format!("must be true or false, got {}", describe(other)),
-            )),
-        }
+        self.keys.boolean(key).map_err(|m| self.error(key, m))
     }
 
     fn choice(
@@ -718,18 +703,9 @@ impl<'a> Reader<'a> {
         key: &'static str,
         choices: &[&'static str],
     ) -> Result<Option<&'static str>, SweepError> {
-        let Some(value) = self.get(key) else {
-            return Ok(None);
-        };
-        match value {
-            toml::Value::String(s) if choices.contains(&s.as_str()) => {
-                Ok(choices.iter().copied().find(|c| c == s))
-            }
-            other => Err(self.error(
-                key,
-                format!("must be {}, got {}", quoted(choices), describe(other)),
-            )),
-        }
+        self.keys
+            .choice(key, choices)
+            .map_err(|m| self.error(key, m))
     }
 
     /// A number (integer or float).
@@ -745,21 +721,16 @@ impl<'a> Reader<'a> {
     }
 
     fn finish(self) -> Result<(), SweepError> {
-        for key in self.table.keys() {
-            if !self.known.contains(&key.as_str()) {
-                let hint = self
-                    .known
-                    .iter()
-                    .find(|k| k.eq_ignore_ascii_case(key))
-                    .map(|k| format!(" (did you mean `{k}`?)"))
-                    .unwrap_or_default();
-                return Err(self.error(
-                    key,
-                    format!("unknown key{hint}; accepted: {}", self.known.join(", ")),
-                ));
-            }
+        match self.keys.unread() {
+            None => Ok(()),
+            Some((key, hint)) => Err(self.error(
+                key,
+                format!(
+                    "unknown key{hint}; accepted: {}",
+                    self.keys.known().join(", ")
+                ),
+            )),
         }
-        Ok(())
     }
 }
 
@@ -767,27 +738,6 @@ fn finite(value: &toml::Value) -> bool {
     match value {
         toml::Value::Float(x) => x.is_finite(),
         _ => true,
-    }
-}
-
-fn quoted(choices: &[&str]) -> String {
-    choices
-        .iter()
-        .map(|c| format!("\"{c}\""))
-        .collect::<Vec<_>>()
-        .join(" or ")
-}
-
-/// How a raw value reads in a message.
-fn describe(value: &toml::Value) -> String {
-    match value {
-        toml::Value::String(s) => format!("the string \"{s}\""),
-        toml::Value::Integer(n) => n.to_string(),
-        toml::Value::Float(x) => format!("{x:?}"),
-        toml::Value::Boolean(b) => b.to_string(),
-        toml::Value::Datetime(d) => format!("the date {d}"),
-        toml::Value::Array(_) => "an array".to_string(),
-        toml::Value::Table(_) => "a table".to_string(),
     }
 }
 
