@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use serde_json::json;
+use strata_core::analysis::FrontRecord;
 use strata_core::config::{Every, OutputOptions};
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop, LARGE, SMALL};
 use strata_core::Observer;
@@ -58,8 +59,7 @@ pub fn run(
     let mut observer = ProgressObserver {
         progress,
         end: stop.time,
-        times: Vec::new(),
-        fronts: Vec::new(),
+        record: FrontRecord::default(),
     };
     let start = Instant::now();
     // Frames and profiles are taken after the first step at or past each of their times
@@ -149,7 +149,7 @@ pub fn run(
     }
     write_file(&dir.file("series.csv"), |out| {
         writeln!(out, "t,front")?;
-        for (t, f) in observer.times.iter().zip(&observer.fronts) {
+        for (t, f) in observer.record.times.iter().zip(&observer.record.fronts) {
             writeln!(out, "{t},{f}")?;
         }
         Ok(())
@@ -162,8 +162,8 @@ pub fn run(
         params.r1_0 + params.r2_0,
     );
     let front = super::FrontSeries {
-        times: &observer.times,
-        fronts: &observer.fronts,
+        times: &observer.record.times,
+        fronts: &observer.record.fronts,
         extent: strata_core::analysis::extent(model.h().iter().copied()) as f64 * model.dx(),
         flux: params.r1_0 + params.r2_0,
         v: params.v,
@@ -229,14 +229,12 @@ struct ProgressObserver {
     progress: Progress,
     end: f64,
     /// Per step, the time and the downstream end of the rolling stream.
-    times: Vec<f64>,
-    fronts: Vec<f64>,
+    record: FrontRecord,
 }
 
 impl Observer<Continuum> for ProgressObserver {
     fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
-        self.times.push(model.time());
-        self.fronts.push(model.front_position());
+        let _ = self.record.after_step(model);
         if model.steps() % 256 == 0 {
             let t = model.time();
             self.progress

@@ -4,12 +4,9 @@
 
 use anyhow::{bail, Result};
 use rayon::prelude::*;
-use std::ops::ControlFlow;
-
-use strata_core::analysis::{self, Analysis, Kink, Verdict};
+use strata_core::analysis::{self, Analysis, Verdict};
 use strata_core::config::{Model, RunConfig};
-use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
-use strata_core::Observer;
+use strata_core::continuum::{Continuum, ContinuumParams};
 
 use super::{num, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
@@ -24,35 +21,6 @@ pub fn params(file: &str, text: &str, overrides: &[String]) -> Result<(Continuum
         Model::Continuum { params, stop } => Ok((params, stop.time)),
         Model::Lattice { .. } => bail!("{file}: not a continuum run"),
     }
-}
-
-/// Records the time and the downstream end of the rolling stream after every step.
-#[derive(Default)]
-pub struct Fronts {
-    pub times: Vec<f64>,
-    pub fronts: Vec<f64>,
-}
-
-impl Observer<Continuum> for Fronts {
-    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
-        self.times.push(model.time());
-        self.fronts.push(model.front_position());
-        ControlFlow::Continue(())
-    }
-}
-
-/// Runs a continuum model to `time`; analyses its deposit and its kink (which confirms the
-/// verdict, as in `strata run`).
-pub fn analysed(params: ContinuumParams, time: f64) -> (Continuum, Analysis, Kink) {
-    let (flux, v) = (params.r1_0 + params.r2_0, params.v);
-    let mut model = Continuum::new(params);
-    let mut fronts = Fronts::default();
-    model.run(&ContinuumStop { time }, &mut fronts);
-    let mut a = analysis::continuum(model.deposit(), model.params().cells, model.dx(), flux);
-    let extent = analysis::extent(model.h().iter().copied()) as f64 * model.dx();
-    let kink = analysis::kink(&fronts.times, &fronts.fronts, extent, flux, v);
-    a.confirm_with(&kink);
-    (model, a, kink)
 }
 
 fn verdict_text(a: &Analysis) -> String {
@@ -90,7 +58,7 @@ pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
                 ("examples/fig6b.toml", FIG6B)
             };
             let (p, time) = params(file, text, &[format!("continuum.cells={cells}")])?;
-            let (model, analysis, _) = analysed(p, time);
+            let (model, analysis, _) = analysis::run_continuum(p, time);
             Ok((cells, a, analysis, model))
         })
         .collect::<Result<Vec<_>>>()?;
@@ -296,7 +264,7 @@ pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
                 format!("continuum.g21={g}"),
             ];
             let (p, time) = params("examples/thin-flow-stratification.toml", THIN, &overrides)?;
-            Ok(analysed(p, time).1.verdict)
+            Ok(analysis::run_continuum(p, time).1.verdict)
         })
         .collect::<Result<Vec<_>>>()?;
     let step = 0.05;

@@ -4,7 +4,7 @@
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use strata_core::analysis;
-use strata_core::lattice::{Lattice, LatticeParams, LatticeStop};
+use strata_core::lattice::{LatticeParams, LatticeStop};
 
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
@@ -121,16 +121,6 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
     }])
 }
 
-/// Records the column (from 1) of the downstream end of the rolling stream every step.
-struct Fronts(Vec<f64>);
-
-impl strata_core::Observer<Lattice> for Fronts {
-    fn after_step(&mut self, lattice: &Lattice) -> std::ops::ControlFlow<()> {
-        self.0.push(lattice.front().map_or(0.0, |i| i as f64 + 1.0));
-        std::ops::ControlFlow::Continue(())
-    }
-}
-
 /// The lattice wavelength against `N1 = N2 = N`, and against the conservation law.
 pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     let flux: Vec<u32> = (3..=20).collect();
@@ -143,19 +133,16 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
                 columns: 400,
                 ..LatticeParams::fig3a()
             };
-            let mut model = Lattice::new(params);
-            let mut fronts = Fronts(Vec::new());
             let stop = LatticeStop {
                 max_height: Some(1800),
                 steps: None,
             };
-            model.run(&stop, &mut fronts);
-            let times: Vec<f64> = (1..=fronts.0.len()).map(|k| k as f64).collect();
-            let heights = model.pile().heights().iter().map(|&h| f64::from(h));
-            let extent = analysis::extent(heights) as f64;
-            let kink = analysis::kink(&times, &fronts.0, extent, 2.0 * f64::from(n), 1.0);
-            let lambda = analysis::lattice(model.pile()).layering.wavelength;
-            (lambda, kink.kink_speed, kink.predicted_wavelength)
+            let (_, a, kink) = analysis::run_lattice(params, &stop);
+            (
+                a.layering.wavelength,
+                kink.kink_speed,
+                kink.predicted_wavelength,
+            )
         })
         .collect();
     let law: Vec<(f64, f64)> = flux

@@ -8,7 +8,7 @@ use strata_core::analysis::{self, Verdict};
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop, InitialState};
 use strata_core::theory::{self, KinkParams, SiloParams};
 
-use super::continuum::{analysed, params, Fronts, THIN};
+use super::continuum::{params, THIN};
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Points, Series};
 
@@ -85,7 +85,7 @@ fn split(c: &Compared) -> (Points, Points) {
 pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
     let (p, time) = segregating()?;
     let silo = SiloParams::from_continuum(&p);
-    let (model, a, _) = analysed(p.clone(), time);
+    let (model, a, _) = analysis::run_continuum(p.clone(), time);
     let x_m = theory::x_m(&silo);
     let width = silo.mixing_length();
     let dx = model.dx();
@@ -284,7 +284,7 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
             }
             let mut plain = Continuum::with_state(p.clone(), start);
             let mut perturbed = Continuum::with_state(p.clone(), bumped);
-            let mut fronts = Fronts::default();
+            let mut fronts = analysis::FrontRecord::default();
             let xs = centres(p);
             let holds = where_it_holds(p);
             let outside = |x: f64| !holds(x);
@@ -411,7 +411,7 @@ impl strata_core::Observer<Continuum> for Snapshot {
 /// The kink: its speed, constant in time, and its shape against eq. kinkComplete.
 pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
     let (p, time) = params(THIN_FILE, THIN, &[])?;
-    let (_, _, kink) = analysed(p.clone(), time);
+    let (_, _, kink) = analysis::run_continuum(p.clone(), time);
     let later = &kink.climbs[kink.climbs.len() / 2..];
     let worst = later
         .iter()
@@ -662,7 +662,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
                 ("examples/fig6a.toml", super::continuum::FIG6A)
             };
             let (p, time) = params(file, text, &overrides)?;
-            let (_, a, kink) = analysed(p, time);
+            let (_, a, kink) = analysis::run_continuum(p, time);
             Ok((
                 a.layering.wavelength,
                 kink.kink_speed,

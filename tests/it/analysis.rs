@@ -160,16 +160,6 @@ fn a_layer_broken_by_thin_dips_is_one_layer() {
     assert!((layering.wavelength - 2.0).abs() < 1e-9, "{layering:?}");
 }
 
-/// Records the column (from 1) of the downstream end of the rolling stream every step.
-struct Fronts(Vec<f64>);
-
-impl strata_core::Observer<Lattice> for Fronts {
-    fn after_step(&mut self, lattice: &Lattice) -> std::ops::ControlFlow<()> {
-        self.0.push(lattice.front().map_or(0.0, |i| i as f64 + 1.0));
-        std::ops::ControlFlow::Continue(())
-    }
-}
-
 #[test]
 fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
     for n in [4, 10] {
@@ -179,17 +169,11 @@ fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
             columns: 400,
             ..LatticeParams::fig3a()
         };
-        let mut model = Lattice::new(params);
-        let mut fronts = Fronts(Vec::new());
         let stop = LatticeStop {
             max_height: Some(1800),
             steps: None,
         };
-        model.run(&stop, &mut fronts);
-        let times: Vec<f64> = (1..=fronts.0.len()).map(|k| k as f64).collect();
-        let heights = model.pile().heights().iter().map(|&h| f64::from(h));
-        let extent = analysis::extent(heights) as f64;
-        let kink = analysis::kink(&times, &fronts.0, extent, 2.0 * f64::from(n), 1.0);
+        let (model, _, kink) = analysis::run_lattice(params, &stop);
         // Constant in time: the later climbs share one speed.
         let later = &kink.climbs[kink.climbs.len() / 2..];
         assert!(later.len() >= 2, "N = {n}: {kink:?}");

@@ -5,8 +5,12 @@
 
 use serde::Serialize;
 
+use std::ops::ControlFlow;
+
 use crate::continuum::deposit::{Deposit, Layer};
-use crate::lattice::{Cell, Pile};
+use crate::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use crate::lattice::{Cell, Lattice, LatticeParams, LatticeStop, Pile};
+use crate::Observer;
 
 /// Layers thinner than this fraction of the mean layer-pair thickness, or of the pile's
 /// length scale if that is larger, are streaks, not layers: they are merged into the layers
@@ -607,4 +611,59 @@ pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
         .map(|(i, _)| i + 1)
         .max()
         .unwrap_or(0)
+}
+
+/// The downstream end of the rolling stream after every step, with the time of the step
+/// (steps in the lattice, time in the continuum model): the record [`kink`] reads. The
+/// lattice's front is the column, counted from 1, of its last rolling grain (0 when none
+/// rolls); the continuum's is [`Continuum::front_position`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrontRecord {
+    pub times: Vec<f64>,
+    pub fronts: Vec<f64>,
+}
+
+impl Observer<Lattice> for FrontRecord {
+    fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()> {
+        self.times.push(lattice.steps() as f64);
+        self.fronts
+            .push(lattice.front().map_or(0.0, |i| i as f64 + 1.0));
+        ControlFlow::Continue(())
+    }
+}
+
+impl Observer<Continuum> for FrontRecord {
+    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+        self.times.push(model.time());
+        self.fronts.push(model.front_position());
+        ControlFlow::Continue(())
+    }
+}
+
+/// Runs a lattice to `stop` and analyses it as `strata run` does: the pile, and its kink,
+/// which confirms the verdict.
+pub fn run_lattice(params: LatticeParams, stop: &LatticeStop) -> (Lattice, Analysis, Kink) {
+    let flux = f64::from(params.n1 + params.n2);
+    let mut model = Lattice::new(params);
+    let mut record = FrontRecord::default();
+    model.run(stop, &mut record);
+    let mut analysis = lattice(model.pile());
+    let extent = extent(model.pile().heights().iter().map(|&h| f64::from(h))) as f64;
+    let kink = kink(&record.times, &record.fronts, extent, flux, 1.0);
+    analysis.confirm_with(&kink);
+    (model, analysis, kink)
+}
+
+/// Runs a continuum model to time `time` and analyses it as `strata run` does.
+pub fn run_continuum(params: ContinuumParams, time: f64) -> (Continuum, Analysis, Kink) {
+    let (flux, v) = (params.r1_0 + params.r2_0, params.v);
+    let mut model = Continuum::new(params);
+    let mut record = FrontRecord::default();
+    model.run(&ContinuumStop { time }, &mut record);
+    let dx = model.dx();
+    let mut analysis = continuum(model.deposit(), model.params().cells, dx, flux);
+    let extent = extent(model.h().iter().copied()) as f64 * dx;
+    let kink = kink(&record.times, &record.fronts, extent, flux, v);
+    analysis.confirm_with(&kink);
+    (model, analysis, kink)
 }
