@@ -143,7 +143,7 @@ pub fn validate(out: &Path, command: &[String]) -> Result<(usize, usize)> {
         .into_iter()
         .flatten()
         .collect();
-    let text = report(&cases, command);
+    let text = report(&cases);
     std::fs::write(staging.join(REPORT), &text)?;
     std::fs::remove_dir_all(&work.scratch)?;
 
@@ -170,7 +170,7 @@ pub fn validate(out: &Path, command: &[String]) -> Result<(usize, usize)> {
 }
 
 /// The report in Markdown.
-fn report(cases: &[Case], command: &[String]) -> String {
+fn report(cases: &[Case]) -> String {
     let mut md = String::new();
     let checks = cases.iter().flat_map(|c| &c.checks);
     let passed = checks.clone().filter(|c| c.pass).count();
@@ -178,13 +178,12 @@ fn report(cases: &[Case], command: &[String]) -> String {
         md,
         "# Validation report\n\n\
          The models against the paper (Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408 \
-         (1999)), case by case. Written by `{}` (strata {}); regenerate it with \
-         `cargo run --release -- validate`. Each case states what the paper says, the \
+         (1999)), case by case. Written by `strata validate` (strata {}); regenerate it \
+         with `cargo run --release -- validate`. Each case states what the paper says, the \
          parameters, the figures and the checks with their numbers. The tolerances are \
          fixed in `src/validate/`; a failed check is a disagreement between the model, as \
          MODEL.md specifies it, and the paper, and is reported as such.\n\n\
          **{passed} of {} checks pass.**\n",
-        command_line(command),
         env!("CARGO_PKG_VERSION"),
         checks.clone().count(),
     );
@@ -234,15 +233,6 @@ fn report(cases: &[Case], command: &[String]) -> String {
         }
     }
     md
-}
-
-/// The command as a line, with the program's path reduced to its name.
-fn command_line(command: &[String]) -> String {
-    let mut words: Vec<String> = command.to_vec();
-    if let Some(first) = words.first_mut() {
-        *first = "strata".into();
-    }
-    words.join(" ")
 }
 
 /// GitHub's anchor of a heading.

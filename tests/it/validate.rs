@@ -1,5 +1,6 @@
 //! `strata validate`: the report is written whole, links only figures it wrote, counts its
-//! checks right, covers every case of the issue, and is the same byte for byte when rerun.
+//! checks right, covers every case of the issue, is the same byte for byte when rerun, and
+//! is the one committed in docs/.
 
 use std::path::Path;
 use std::process::Command;
@@ -87,5 +88,14 @@ fn the_report_is_whole_consistent_and_reproducible() {
     let before = figures(&dir);
     assert_eq!(validate(&dir), report);
     assert!(before == figures(&dir), "the figures differ between runs");
+
+    // The committed report is the one the code writes now.
+    let committed =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/validation.md"))
+            .unwrap();
+    assert!(
+        committed == report,
+        "docs/validation.md is out of date: run `cargo run --release -- validate`"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
