@@ -2,30 +2,11 @@
 //! are never overwritten without --force, bad input gives one clear paragraph (never a
 //! panic), and the same configuration gives the same bytes.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
 use serde_json::Value;
 
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("strata runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// A fresh, empty scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("strata-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use super::common::{expected_error, scratch, strata, text};
 
 fn summary(folder: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap()
@@ -213,7 +194,7 @@ fn results_are_not_overwritten_without_force() {
 fn bad_input_gives_a_clear_error_and_no_output() {
     let dir = scratch("bad");
     for path in super::config::bad_inputs() {
-        let expected = super::config::expected_error(&path);
+        let expected = expected_error(&path);
         let out = dir.join(path.file_stem().unwrap());
         for command in ["run", "check"] {
             let mut args = vec![command, path.to_str().unwrap()];

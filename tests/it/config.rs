@@ -3,32 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
+use super::common::{expected_error, files_in};
 use strata_core::config::{ConfigError, Model, RunConfig};
 use strata_core::flow::Regime;
 
 const BUDGET: u64 = 8 << 30;
 
-fn files_in(folder: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
-}
-
-/// The message a bad input file says it must produce (its first line, `# error: ...`).
-pub fn expected_error(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let first = text.lines().next().unwrap_or_default();
-    first
-        .strip_prefix("# error: ")
-        .unwrap_or_else(|| panic!("{}: first line must be `# error: ...`", path.display()))
-        .to_string()
-}
-
+/// The bad run files of `tests/inputs/bad/`.
 pub fn bad_inputs() -> Vec<PathBuf> {
     files_in("tests/inputs/bad")
 }

@@ -2,6 +2,7 @@
 
 mod analysis;
 mod cli;
+mod common;
 mod config;
 mod continuum;
 mod lattice;

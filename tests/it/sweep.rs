@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use super::common::{self, expected_error, files_in, strata, text};
 use strata_core::config::Model;
 use strata_core::sweep::{Column, Mode, Sweep};
 
@@ -14,18 +15,6 @@ const BUDGET: u64 = 8 << 30;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("strata runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// Runs `strata sweep ARGS` and insists that it succeeds.
@@ -42,12 +31,9 @@ fn sweep_ok(args: &[&str]) -> Output {
     out
 }
 
-/// A fresh, empty scratch folder for one test.
+/// A fresh, empty scratch folder for one test of this module.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("strata-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch(&format!("sweep-{name}"))
 }
 
 fn path(p: &Path) -> String {
@@ -314,25 +300,9 @@ fit = true
     );
 }
 
-/// The message a bad sweep file says it must produce (its first line, `# error: ...`).
-fn expected_error(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let first = text.lines().next().unwrap_or_default();
-    first
-        .strip_prefix("# error: ")
-        .unwrap_or_else(|| panic!("{}: first line must be `# error: ...`", path.display()))
-        .to_string()
-}
-
 #[test]
 fn every_bad_sweep_file_gives_its_stated_error_and_runs_nothing() {
-    let dir = root().join("tests/inputs/bad-sweeps");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let files = files_in("tests/inputs/bad-sweeps");
     assert!(files.len() >= 30, "{} files", files.len());
     let dir = scratch("bad");
     let out = dir.join("out");

@@ -2,8 +2,7 @@
 //! out by hand, against the spec's equations they claim to solve, against a simulated
 //! silo, and through `strata theory`.
 
-use std::process::{Command, Output};
-
+use super::common::{expected_error, strata, text};
 use strata_core::continuum::{laid_composition, Continuum, ContinuumParams};
 use strata_core::flow::{Boundary, Regime};
 use strata_core::lattice::LatticeParams;
@@ -584,18 +583,6 @@ fn lattice_theory_of_fig3a_and_fig3b() {
     assert!(theory::lattice_theory(&LatticeParams::fig3a(), Some(-1.0)).is_err());
 }
 
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("strata runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 #[test]
 fn theory_command_prints_the_predictions() {
     let result = strata(&["theory", "examples/fig6a.toml"]);
@@ -663,7 +650,7 @@ fn theory_command_prints_the_predictions() {
 #[test]
 fn theory_command_refuses_bad_input_clearly() {
     for path in super::config::bad_inputs() {
-        let expected = super::config::expected_error(&path);
+        let expected = expected_error(&path);
         let result = strata(&["theory", path.to_str().unwrap()]);
         let stderr = text(&result.stderr);
         assert_eq!(

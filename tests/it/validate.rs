@@ -3,20 +3,12 @@
 //! is the one committed in docs/.
 
 use std::path::Path;
-use std::process::Command;
+
+use super::common::{strata, text};
 
 fn validate(out: &Path) -> String {
-    let output = Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(["validate", "--out"])
-        .arg(out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("strata runs");
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = strata(&["validate", "--out", out.to_str().unwrap()]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
     std::fs::read_to_string(out.join("validation.md")).unwrap()
 }
 
