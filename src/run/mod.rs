@@ -90,7 +90,7 @@ fn write_summary(dir: &OutputDir, summary: &serde_json::Value) -> Result<()> {
 /// and a line for the terminal.
 type Outcome = (serde_json::Value, Vec<String>, String);
 
-fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
+pub(crate) fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
     PictureOptions {
         stretch: output.stretch,
         max_pixels: pixels,

@@ -9,6 +9,7 @@ use strata_core::config::{Model, RunConfig};
 use strata_core::continuum::{Continuum, ContinuumParams};
 
 use super::{num, Case, Check, Figure, Workspace};
+use crate::deposit_picture::render_deposit;
 use crate::plots::{chart, Series};
 
 pub const FIG6A: &str = include_str!("../../examples/fig6a.toml");
@@ -41,10 +42,37 @@ fn verdict_name(v: Verdict) -> &'static str {
     }
 }
 
+/// The picture of the deposit of the 400-cell run of Fig. 6a (`a`) or Fig. 6b, drawn as
+/// `strata run` draws `deposit.png`.
+fn deposit_figure(
+    work: &Workspace,
+    runs: &[(usize, bool, Analysis, Continuum)],
+    a: bool,
+    name: &str,
+    caption: &str,
+) -> Result<Figure> {
+    let (file, text) = if a {
+        ("examples/fig6a.toml", FIG6A)
+    } else {
+        ("examples/fig6b.toml", FIG6B)
+    };
+    let output = RunConfig::parse(file, text, &[], crate::cli::memory_budget())?.output;
+    let model = &runs
+        .iter()
+        .find(|r| r.0 == 400 && r.1 == a)
+        .expect("every run was made")
+        .3;
+    let options = crate::run::picture_options(&output, output.picture_pixels);
+    let picture = render_deposit(model, model.params().deposit_dz, false, None, &options);
+    crate::render::write_png(&work.figure(name), &picture)?;
+    Ok(Figure {
+        file: name.into(),
+        caption: caption.into(),
+    })
+}
+
 /// Fig. 6a and 6b on two grids, and Fig. 5 with the slopes the runs stand at.
 pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
-    let (a_dir, _) = work.run("fig6a", "examples/fig6a.toml", FIG6A, &[])?;
-    let (b_dir, _) = work.run("fig6b", "examples/fig6b.toml", FIG6B, &[])?;
     let grids = [200, 400];
     let runs: Vec<(usize, bool, Analysis, Continuum)> = grids
         .iter()
@@ -89,16 +117,14 @@ pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
                 theta11 = 0.7, theta22 = 0.5. Pictures on 400 cells; verdicts on 200 and 400."
             .into(),
         figures: vec![
-            Figure {
-                caption: "Fig. 6a, 400 cells: the deposit, phi1 from black (large) to light \
-                          (small)"
-                    .into(),
-                ..work.keep(&a_dir.join("deposit.png"), "fig6a.png")?
-            },
-            Figure {
-                caption: "Fig. 6b, 400 cells".into(),
-                ..work.keep(&b_dir.join("deposit.png"), "fig6b.png")?
-            },
+            deposit_figure(
+                work,
+                &runs,
+                true,
+                "fig6a.png",
+                "Fig. 6a, 400 cells: the deposit, phi1 from black (large) to light (small)",
+            )?,
+            deposit_figure(work, &runs, false, "fig6b.png", "Fig. 6b, 400 cells")?,
         ],
         checks,
         notes: vec![
