@@ -1,7 +1,7 @@
 /*
  * lattice.c -- plain C baseline of the granular-pile cellular automaton
  * (Cizeau, Makse & Stanley 1999, lattice model), as pinned down in
- * shared/spec/MODEL.md section 1.
+ * docs/model.md section 1.
  *
  * This is the "plain C baseline" that docs/performance.md compares the Rust
  * implementation against. It is NOT part of the Cargo build or of the tests;
@@ -142,7 +142,7 @@ int main(int argc, char **argv)
     if (rows < N_SUBSTR + 1)
         rows = N_SUBSTR + 1;
 
-    /* State. Columns are 0-based here: column i of the spec is index i-1. */
+    /* State. Columns are 0-based here: column i of docs/model.md is index i-1. */
     pile = calloc((size_t)rows * (size_t)L, 1);
     long *h = calloc((size_t)L, sizeof *h);      /* static heights */
     long *h_old = calloc((size_t)L, sizeof *h_old); /* heights at step start */
