@@ -8,30 +8,33 @@ use divan::counter::ItemsCount;
 use divan::Bencher;
 use strata_core::lattice::plain::PlainLattice;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop};
+use strata_files::config::{Model, RunConfig};
+use strata_files::npy;
 
 fn main() {
     divan::main();
 }
 
-/// MODEL.md's reference vector (Fig. 3a): 200 columns to height 900, 3694 steps.
-fn reference() -> (LatticeParams, LatticeStop, u64) {
-    let stop = LatticeStop {
-        max_height: Some(900),
-        steps: None,
-    };
-    (LatticeParams::fig3a(), stop, 3694)
+/// The lattice of a run file of the repository.
+fn load(file: &str) -> (LatticeParams, LatticeStop) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    match RunConfig::load(&path, &[]).map(|c| c.model) {
+        Ok(Model::Lattice { params, stop }) => (params, stop),
+        _ => panic!("{file}: not a valid lattice run"),
+    }
 }
 
-/// The speed target: Fig. 3a's slopes on 2000 columns to height 9000 (6.9 million grains).
+/// The reference vector (examples/fig3a.toml, docs/model.md): 200 columns to height 900,
+/// 3694 steps.
+fn reference() -> (LatticeParams, LatticeStop, u64) {
+    let (params, stop) = load("examples/fig3a.toml");
+    (params, stop, 3694)
+}
+
+/// The speed target (benches/lattice-2000.toml): Fig. 3a's slopes on 2000 columns to
+/// height 9000 (6.9 million grains).
 fn large() -> (LatticeParams, LatticeStop, u64) {
-    let params = LatticeParams {
-        columns: 2000,
-        ..LatticeParams::fig3a()
-    };
-    let stop = LatticeStop {
-        max_height: Some(9000),
-        steps: None,
-    };
+    let (params, stop) = load("benches/lattice-2000.toml");
     (params, stop, 344_109)
 }
 
@@ -92,7 +95,7 @@ fn large_export(bencher: Bencher) {
     let cells = lattice.pile().max_height() as u64 * lattice.pile().columns() as u64;
     bencher.counter(ItemsCount::new(cells)).bench(|| {
         let mut bytes = Vec::with_capacity(cells as usize + 128);
-        lattice.pile().write_npy(&mut bytes).unwrap();
+        npy::write_pile(&mut bytes, lattice.pile()).unwrap();
         bytes
     });
 }

@@ -6,28 +6,39 @@ use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use serde_json::{json, Value};
-use strata_core::analysis::{self, Kink};
+use serde::Serialize;
+use strata_core::analysis::{self, Findings, FrontRecord, Verdict};
 use strata_core::continuum::Deposit;
 use strata_core::lattice::Pile;
-use strata_core::npy::{self, Dtype};
+use strata_files::npy::{self, Dtype};
+use strata_files::summary::{ModelRecord, Summary};
 
-/// What a run folder says about the pile in it (from its `summary.json`).
+/// What `strata analyze` prints.
+#[derive(Serialize)]
+struct Report {
+    model: &'static str,
+    /// The array analysed.
+    source: String,
+    verdict: Verdict,
+    wavelength: f64,
+    layer_pairs: f64,
+    /// Only where the run's front was recorded (its `series.csv`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kink_speed: Option<f64>,
+    analysis: Findings,
+}
+
+/// What a run folder says about the pile in it: its summary and its front, where it has
+/// them.
 struct Run {
-    summary: Option<Value>,
+    summary: Option<Summary>,
     series: Option<PathBuf>,
 }
 
 impl Run {
     fn of(folder: &Path) -> Result<Run> {
-        let path = folder.join(crate::output::SUMMARY);
-        let summary = if path.is_file() {
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            Some(
-                serde_json::from_str(&text)
-                    .with_context(|| format!("{}: not valid JSON", path.display()))?,
-            )
+        let summary = if folder.join(crate::output::SUMMARY).is_file() {
+            Some(Summary::read(folder)?)
         } else {
             None
         };
@@ -35,14 +46,30 @@ impl Run {
         Ok(Run { summary, series })
     }
 
-    /// A number of the run's configuration, `table.key`.
-    fn config(&self, table: &str, key: &str) -> Option<f64> {
-        self.summary.as_ref()?["config"][table][key].as_f64()
+    /// The run's front, from its `series.csv` (`step,front` or `t,front`), if it has one.
+    fn front(&self) -> Result<Option<FrontRecord>> {
+        let Some(path) = &self.series else {
+            return Ok(None);
+        };
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut record = FrontRecord::default();
+        for (k, line) in text.lines().enumerate().skip(1) {
+            let parsed = line
+                .split_once(',')
+                .and_then(|(t, f)| Some((t.parse::<f64>().ok()?, f.parse::<f64>().ok()?)));
+            let (t, f) = parsed
+                .with_context(|| format!("{}: line {}: not two numbers", path.display(), k + 1))?;
+            record.times.push(t);
+            record.fronts.push(f);
+        }
+        Ok(Some(record))
     }
 }
 
-/// Analyses `path` and returns the result as JSON.
-pub fn analyze(path: &Path) -> Result<Value> {
+/// Analyses `path` and returns the result as JSON (keys in alphabetical order, as in
+/// `summary.json`).
+pub fn analyze(path: &Path) -> Result<serde_json::Value> {
     let (file, run) = if path.is_dir() {
         let run = Run::of(path)?;
         let file = ["pile.npy", "deposit.npy"]
@@ -73,78 +100,47 @@ pub fn analyze(path: &Path) -> Result<Value> {
             array.shape
         );
     };
-    let (model, result, kink) = match array.dtype {
+    let front = run.front()?;
+    let config = run.summary.as_ref().map(|s| &s.config);
+    let (model, findings) = match array.dtype {
         Dtype::U8 => {
             let pile = Pile::from_raster(rows, columns, &array.data);
-            let flux = run.config("lattice", "N1").unwrap_or(0.0)
-                + run.config("lattice", "N2").unwrap_or(0.0);
-            let extent = analysis::extent(pile.heights().iter().map(|&h| f64::from(h))) as f64;
-            let kink = kink_of(&run, extent, flux, 1.0)?;
-            ("lattice", analysis::lattice(&pile), kink)
+            let flux = config
+                .and_then(|c| c.lattice.as_ref())
+                .map_or(0.0, |l| f64::from(l.n1) + f64::from(l.n2));
+            (
+                "lattice",
+                analysis::lattice_run(&pile, front.as_ref(), flux),
+            )
         }
         Dtype::F32 => {
-            let summary = run.summary.as_ref();
-            let dz = summary
-                .and_then(|s| s["deposit_dz"].as_f64())
-                .unwrap_or(1.0);
-            let dx = match (
-                run.config("continuum", "length"),
-                run.config("continuum", "cells"),
-            ) {
-                (Some(length), Some(cells)) => length / cells,
+            let dz = match run.summary.as_ref().map(|s| &s.run) {
+                Some(ModelRecord::Continuum(record)) => record.deposit_dz,
                 _ => 1.0,
             };
+            let params = config.and_then(|c| c.continuum.as_ref());
+            let dx = params.map_or(1.0, |p| p.length / p.cells as f64);
             let deposit = Deposit::from_raster(rows, columns, &array.to_f32(), dz, 0.01);
-            let flux = run.config("continuum", "R1_0").unwrap_or(0.0)
-                + run.config("continuum", "R2_0").unwrap_or(0.0);
             // The inflow is the streak rule's length scale; without the run's summary, the
             // raster's row is.
+            let flux = params.map_or(0.0, |p| p.r1_0 + p.r2_0);
             let scale = if flux > 0.0 { flux } else { dz };
-            let v = run.config("continuum", "v").unwrap_or(1.0);
-            let extent = analysis::extent((0..columns).map(|i| deposit.thickness(i))) as f64;
-            let kink = kink_of(&run, extent * dx, flux, v)?;
+            let v = params.map_or(1.0, |p| p.v);
+            let h: Vec<f64> = (0..columns).map(|i| deposit.thickness(i)).collect();
             (
                 "continuum",
-                analysis::continuum(&deposit, columns, dx, scale),
-                kink,
+                analysis::continuum_run(&deposit, &h, dx, scale, v, front.as_ref()),
             )
         }
     };
-    let mut result = result;
-    if let Some(kink) = &kink {
-        result.confirm_with(kink);
-    }
-    let mut out = json!({
-        "model": model,
-        "source": file.display().to_string(),
-        "verdict": result.verdict,
-        "wavelength": result.layering.wavelength,
-        "layer_pairs": result.layering.layer_pairs,
-        "analysis": result,
-    });
-    if let Some(kink) = kink {
-        out["kink_speed"] = json!(kink.kink_speed);
-        out["analysis"]["kink"] = json!(kink);
-    }
-    Ok(out)
-}
-
-/// The kink from the run's `series.csv` (`step,front` or `t,front`), if it has one.
-fn kink_of(run: &Run, extent: f64, flux: f64, v: f64) -> Result<Option<Kink>> {
-    let Some(path) = &run.series else {
-        return Ok(None);
+    let report = Report {
+        model,
+        source: file.display().to_string(),
+        verdict: findings.pile.verdict,
+        wavelength: findings.pile.layering.wavelength,
+        layer_pairs: findings.pile.layering.layer_pairs,
+        kink_speed: findings.kink.as_ref().map(|k| k.kink_speed),
+        analysis: findings,
     };
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let (mut times, mut fronts) = (Vec::new(), Vec::new());
-    for (k, line) in text.lines().enumerate().skip(1) {
-        let parsed = line
-            .split_once(',')
-            .and_then(|(t, f)| Some((t.parse::<f64>().ok()?, f.parse::<f64>().ok()?)));
-        let (t, f) = parsed
-            .with_context(|| format!("{}: line {}: not two numbers", path.display(), k + 1))?;
-        times.push(t);
-        fronts.push(f);
-    }
-    Ok(Some(analysis::kink(&times, &fronts, extent, flux, v)))
+    Ok(serde_json::to_value(report)?)
 }

@@ -1,10 +1,10 @@
-//! The command line: raw arguments (clap) first, then validated settings for each command.
+//! The command line as typed: raw arguments (clap), nothing validated yet. `main` turns them
+//! into each command's request, which that command's module validates; no module but
+//! `main` reads this one.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use strata_core::config::RunConfig;
 
 /// Stratification and segregation of a poured granular mixture in a two-dimensional silo
 /// (Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408, 1999). With no command, runs the demo.
@@ -29,7 +29,7 @@ pub enum Command {
     },
     /// Runs one configuration file.
     Run {
-        /// The run file (TOML with a [lattice] and a [stop] table).
+        /// The run file (TOML: a [lattice] or [continuum] table and a [stop] table).
         config: PathBuf,
         /// Output folder [default: runs/<config file stem>].
         #[arg(long)]
@@ -49,20 +49,26 @@ pub enum Command {
     },
     /// Prints the analytical predictions of paper section V for a run file (steady state,
     /// kink, wavelength), or with --experiment for the experiment of section V.C.
-    Theory(crate::theory::TheoryArgs),
+    Theory(TheoryArgs),
     /// Runs the validation cases (the paper figure by figure, and its analytical results)
     /// and writes validation.md with its figures (validation/), replacing earlier ones.
     Validate {
         /// Folder for the report and its figures.
         #[arg(long, default_value = "docs")]
         out: PathBuf,
+        /// Run only these cases (comma-separated: fig3, fig6, thin-transition,
+        /// steady-state, stability, kink, wavelength, lattice-wavelength).
+        #[arg(long, value_delimiter = ',', value_name = "CASES")]
+        only: Vec<String>,
     },
     /// Runs the points of a parameter sweep in parallel, each into its run folder, and
     /// gathers them into sweep.csv and plots; resumes an interrupted sweep
     /// (docs/sweeps.md).
-    Sweep(crate::sweep::SweepArgs),
-    /// Validates a configuration file without running it.
+    Sweep(SweepArgs),
+    /// Validates a run file without running it and prints it resolved, every default
+    /// written out.
     Check {
+        /// The run file.
         config: PathBuf,
         /// Override a key of the file, e.g. --set lattice.N1=5 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -70,58 +76,65 @@ pub enum Command {
     },
 }
 
-/// A validated request to run one configuration.
-#[derive(Debug)]
-pub struct RunSettings {
-    pub config: RunConfig,
-    /// The file it came from, as given.
-    pub config_file: PathBuf,
-    pub out: PathBuf,
+/// `strata theory`.
+#[derive(Debug, clap::Args)]
+pub struct TheoryArgs {
+    /// The run file (continuum: everything; lattice: what applies without a collision rate).
+    #[arg(required_unless_present = "experiment")]
+    pub config: Option<PathBuf>,
+    /// Override a key of the file, e.g. --set continuum.theta22=0.7 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Uphill speed of the kink [default: v in the continuum model; none in the lattice].
+    #[arg(long = "v-up", value_name = "V_UP")]
+    pub v_up: Option<f64>,
+    /// Mean angle of the pile around the kink (continuum) [default: the middle of
+    /// ((theta11 + theta21)/2, theta22)].
+    #[arg(long)]
+    pub theta0: Option<f64>,
+    /// The experiment of section V.C (lengths in cm, times in s) instead of a run file.
+    #[arg(long, conflicts_with_all = ["config", "overrides", "v_up", "theta0"])]
+    pub experiment: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `strata sweep SWEEP.toml` and `strata sweep merge DIR...`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// The sweep file (TOML: a base run and [[axis]] or [[point]] tables).
+    #[arg(required = true)]
+    pub file: Option<PathBuf>,
+    /// Output folder [default: runs/<sweep file stem>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Start afresh, deleting the results of an earlier sweep in the output folder (without
+    /// it, an interrupted sweep resumes).
+    #[arg(long)]
     pub force: bool,
+    /// Runs at once [default: one per core].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Run only shard K of N (from 0): the points i with i % N == K. No sweep.csv is written;
+    /// `strata sweep merge` gathers the shards.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
 }
 
-impl RunSettings {
-    /// Reads and validates the file with its overrides; the output folder defaults to
-    /// `runs/<stem>`.
-    pub fn new(
-        config_file: &Path,
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Gathers the points of sweep folders (the shards of one sweep, or one shared folder)
+    /// into one sweep.csv and its plots.
+    Merge {
+        /// The sweep folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write sweep.csv and the plots [default: the first folder].
+        #[arg(long)]
         out: Option<PathBuf>,
-        force: bool,
-        overrides: &[String],
-    ) -> Result<RunSettings> {
-        let config = RunConfig::load(config_file, overrides, memory_budget())?;
-        let out = match out {
-            Some(out) => out,
-            None => {
-                let stem = config_file
-                    .file_stem()
-                    .with_context(|| format!("{}: has no file name", config_file.display()))?;
-                Path::new("runs").join(stem)
-            }
-        };
-        if out.as_os_str().is_empty() {
-            bail!("--out: the output folder must not be empty");
-        }
-        Ok(RunSettings {
-            config,
-            config_file: config_file.to_path_buf(),
-            out,
-            force,
-        })
-    }
-}
-
-/// Bytes a run may use: what the system reports as available, less a margin.
-pub fn memory_budget() -> u64 {
-    let available = std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|info| {
-            info.lines()
-                .find(|l| l.starts_with("MemAvailable:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<u64>().ok())
-                .map(|kb| kb * 1024)
-        });
-    // Where the system does not say, assume a modest machine.
-    available.map_or(4 << 30, |bytes| bytes / 10 * 8)
+    },
 }

@@ -1,5 +1,6 @@
-//! `strata`: the command line of the strata toolkit. The models live in `strata-core`;
-//! this binary reads arguments, draws pictures, shows progress and writes output folders.
+//! `strata`: the command line of the strata toolkit. The models live in `strata-core`, the
+//! files they read and write in `strata-files`; this binary turns the command line into
+//! requests (here), runs them, draws pictures, shows progress and writes output folders.
 
 mod analyze;
 mod cli;
@@ -18,9 +19,9 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::Parser;
-use strata_core::config::RunConfig;
+use strata_files::config::RunConfig;
 
-use cli::{Args, Command, RunSettings};
+use cli::{Args, Command, SweepCommand};
 
 /// The demo: the paper's Fig. 3a with its dynamics (Fig. 4) and Fig. 3b, from the files in
 /// `examples/`, built in so that the demo needs no file.
@@ -41,6 +42,7 @@ fn main() -> ExitCode {
     }
 }
 
+/// The second stage of the command line: each command's raw arguments into its request.
 fn dispatch(args: Args, command: &[String]) -> Result<()> {
     match args.command {
         None => demo(Path::new("runs/demo"), false, command),
@@ -51,7 +53,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
             force,
             overrides,
         }) => {
-            let settings = RunSettings::new(&config, out, force, &overrides)?;
+            let settings = run::Settings::new(&config, out, force, &overrides)?;
             let label = config
                 .file_stem()
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
@@ -64,18 +66,38 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
             println!("{}", serde_json::to_string_pretty(&result)?);
             Ok(())
         }
-        Some(Command::Theory(args)) => theory::run(&args),
-        Some(Command::Validate { out }) => {
-            let (passed, checks) = validate::validate(&out, command)?;
+        Some(Command::Theory(args)) => theory::run(&theory::Request {
+            config: args.config.filter(|_| !args.experiment),
+            overrides: args.overrides,
+            v_up: args.v_up,
+            theta0: args.theta0,
+            json: args.json,
+        }),
+        Some(Command::Validate { out, only }) => {
+            let (passed, checks) = validate::validate(&out, &only, command)?;
             println!(
                 "validation: {passed} of {checks} checks pass -> {}",
                 out.join("validation.md").display()
             );
             Ok(())
         }
-        Some(Command::Sweep(args)) => sweep::main(args, command),
+        Some(Command::Sweep(args)) => match (args.command, args.file) {
+            (Some(SweepCommand::Merge { dirs, out }), _) => sweep::merge(&dirs, out),
+            (None, Some(file)) => sweep::main(
+                sweep::Request {
+                    file,
+                    out: args.out,
+                    force: args.force,
+                    threads: args.threads,
+                    shard: args.shard,
+                },
+                command,
+            ),
+            // clap requires the file when there is no subcommand.
+            (None, None) => anyhow::bail!("give a sweep file, or `merge` and sweep folders"),
+        },
         Some(Command::Check { config, overrides }) => {
-            let checked = RunConfig::load(&config, &overrides, cli::memory_budget())?;
+            let checked = RunConfig::load(&config, &overrides)?;
             for warning in &checked.warnings {
                 eprintln!("strata: warning: {}: {warning}", config.display());
             }
@@ -91,15 +113,11 @@ fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
     let settings = DEMO
         .iter()
         .map(|(name, text)| {
-            let config = RunConfig::parse(
-                &format!("examples/{name}.toml"),
-                text,
-                &[],
-                cli::memory_budget(),
-            )?;
-            Ok(RunSettings {
+            let file = format!("examples/{name}.toml");
+            let config = RunConfig::parse(&file, text, &[])?;
+            Ok(run::Settings {
                 config,
-                config_file: format!("examples/{name}.toml").into(),
+                config_file: file.into(),
                 out: out.join(name),
                 force,
             })

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 /// The file every strata output folder holds; a folder without it is not replaced.
-pub const SUMMARY: &str = "summary.json";
+pub use strata_files::summary::SUMMARY;
 
 /// A run's output folder while it is being written.
 pub struct OutputDir {

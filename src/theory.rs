@@ -7,40 +7,28 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
-use strata_core::config::{Model, RunConfig};
 use strata_core::flow::{Boundary, Regime};
 use strata_core::theory::{
     self, ContinuumTheory, Experiment, ExperimentTheory, Inequality, KinkStop, LatticeTheory,
     SteadyPart, TheoryOptions,
 };
 
-use crate::cli;
+use strata_files::config::{Model, RunConfig};
 
-#[derive(Debug, clap::Args)]
-pub struct TheoryArgs {
-    /// The run file (continuum: everything; lattice: what applies without a collision rate).
-    #[arg(required_unless_present = "experiment")]
-    config: Option<PathBuf>,
-    /// Override a key of the file, e.g. --set continuum.theta22=0.7 (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
-    /// Uphill speed of the kink [default: v in the continuum model; none in the lattice].
-    #[arg(long = "v-up", value_name = "V_UP")]
-    v_up: Option<f64>,
-    /// Mean angle of the pile around the kink (continuum) [default: the middle of
-    /// ((theta11 + theta21)/2, theta22)].
-    #[arg(long)]
-    theta0: Option<f64>,
-    /// The experiment of section V.C (lengths in cm, times in s) instead of a run file.
-    #[arg(long, conflicts_with_all = ["config", "overrides", "v_up", "theta0"])]
-    experiment: bool,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    json: bool,
+/// What `strata theory` is asked for (from the command line, validated here).
+#[derive(Debug)]
+pub struct Request {
+    /// The run file, with its overrides; `None`: the experiment of section V.C.
+    pub config: Option<PathBuf>,
+    pub overrides: Vec<String>,
+    pub v_up: Option<f64>,
+    pub theta0: Option<f64>,
+    /// JSON instead of text.
+    pub json: bool,
 }
 
 /// Prints the predictions the arguments ask for.
-pub fn run(args: &TheoryArgs) -> Result<()> {
+pub fn run(args: &Request) -> Result<()> {
     let (json, text) = match &args.config {
         None => {
             let t = Experiment::default().theory();
@@ -48,7 +36,7 @@ pub fn run(args: &TheoryArgs) -> Result<()> {
         }
         Some(path) => {
             let file = path.display().to_string();
-            let config = RunConfig::load(path, &args.overrides, cli::memory_budget())?;
+            let config = RunConfig::load(path, &args.overrides)?;
             for warning in &config.warnings {
                 eprintln!("strata: warning: {file}: {warning}");
             }

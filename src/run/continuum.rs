@@ -6,13 +6,16 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 
 use anyhow::{bail, Result};
-use serde_json::json;
 use strata_core::analysis::FrontRecord;
-use strata_core::config::{Every, OutputOptions};
-use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop, LARGE, SMALL};
+use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_core::Observer;
+use strata_files::config::{Every, OutputOptions};
+use strata_files::npy;
+use strata_files::summary::{
+    self, Conservation, ContinuumRecord, DepositRecord, Grains, ModelRecord, Range, Size, Species,
+};
 
-use super::{picture_options, write_file, Frames, Outcome};
+use super::{picture_options, write_file, Frames, ModelRun};
 use crate::deposit_picture::{deposit_size, render_deposit};
 use crate::output::OutputDir;
 use crate::progress::Progress;
@@ -26,7 +29,7 @@ pub fn run(
     stop: &ContinuumStop,
     output: &OutputOptions,
     progress: Progress,
-) -> Result<Outcome> {
+) -> Result<ModelRun> {
     let mut files = vec!["deposit.npy".to_string(), "profile.csv".to_string()];
     let dz = params.deposit_dz;
     let mut model = Continuum::new(params.clone());
@@ -58,7 +61,7 @@ pub fn run(
 
     let mut observer = ProgressObserver {
         progress,
-        end: stop.time,
+        end: stop.time(),
         record: FrontRecord::default(),
     };
     let start = Instant::now();
@@ -67,8 +70,8 @@ pub fn run(
     // computes does not depend on what it records. Only the last step lands on the stop.
     let (mut frame_k, mut profile_k) = (1u64, 1u64);
     let at = |k: u64, every: Option<f64>| every.map_or(f64::INFINITY, |e| k as f64 * e);
-    while model.time() < stop.time {
-        model.step_towards(stop.time);
+    while model.time() < stop.time() {
+        model.step_towards(stop.time());
         if observer.after_step(&model).is_break() {
             bail!("the run was stopped at t = {}", model.time());
         }
@@ -103,7 +106,9 @@ pub fn run(
     }
 
     let deposit = model.deposit();
-    write_file(&dir.file("deposit.npy"), |out| deposit.write_npy(dz, out))?;
+    write_file(&dir.file("deposit.npy"), |out| {
+        npy::write_deposit(out, deposit, dz)
+    })?;
     write_file(&dir.file("profile.csv"), |out| {
         write_profile(out, &model, None)
     })?;
@@ -112,41 +117,44 @@ pub fn run(
         let picture = render_deposit(&model, dz, false, None, &options);
         crate::render::write_png(&dir.file("deposit.png"), &picture)?;
         files.insert(1, "deposit.png".to_string());
-        Some(picture)
+        Some(Size {
+            width: picture.width,
+            height: picture.height,
+        })
     } else {
         None
     };
 
     let volumes = model.volumes();
-    let species = |v: [f64; 2]| json!({"small": v[SMALL], "large": v[LARGE]});
     let (dt_min, dt_max) = model.dt_range();
-    let mut summary = json!({
-        "model": "continuum",
-        "steps": model.steps(),
-        "time": model.time(),
-        "grains": {
-            "poured": species(volumes.poured),
-            "static": species(volumes.static_),
-            "rolling": species(volumes.rolling),
-            "outflow": species(volumes.outflow),
+    let record = ContinuumRecord {
+        steps: model.steps(),
+        time: model.time(),
+        grains: Grains {
+            poured: Species::of(volumes.poured),
+            static_: Species::of(volumes.static_),
+            rolling: Species::of(volumes.rolling),
+            outflow: Species::of(volumes.outflow),
         },
-        "conservation": {"relative_imbalance": volumes.imbalance()},
-        "deposit_dz": dz,
-        "deposit": {
-            "rows": deposit.rows(dz),
-            "cells": params.cells,
-            "layers": deposit.layer_count(),
+        conservation: Conservation {
+            relative_imbalance: volumes.imbalance(),
         },
-        "dt": {"min": dt_min, "max": dt_max},
-        "cell_updates": model.cell_updates(),
-        "simulation_time": simulated.as_secs_f64(),
+        deposit_dz: dz,
+        deposit: DepositRecord {
+            rows: deposit.rows(dz),
+            cells: params.cells,
+            layers: deposit.layer_count(),
+        },
+        dt: Range {
+            min: dt_min,
+            max: dt_max,
+        },
+        cell_updates: model.cell_updates(),
+    };
+    let frames = frame_count.map(|count| summary::Frames {
+        every: frame_every.map(Every::Time),
+        count,
     });
-    if let Some(picture) = picture {
-        summary["picture"] = json!({"width": picture.width, "height": picture.height});
-    }
-    if let Some(count) = frame_count {
-        summary["frames"] = json!({"every": frame_every, "count": count});
-    }
     write_file(&dir.file("series.csv"), |out| {
         writeln!(out, "t,front")?;
         for (t, f) in observer.record.times.iter().zip(&observer.record.fronts) {
@@ -155,44 +163,47 @@ pub fn run(
         Ok(())
     })?;
     files.push("series.csv".into());
-    let mut analysis = strata_core::analysis::continuum(
+    let findings = strata_core::analysis::continuum_run(
         deposit,
-        params.cells,
+        model.h(),
         model.dx(),
         params.r1_0 + params.r2_0,
+        params.v,
+        Some(&observer.record),
     );
-    let front = super::FrontSeries {
-        times: &observer.record.times,
-        fronts: &observer.record.fronts,
-        extent: strata_core::analysis::extent(model.h().iter().copied()) as f64 * model.dx(),
-        flux: params.r1_0 + params.r2_0,
-        v: params.v,
-    };
-    let units = ("x", "t");
-    super::finish_analysis(
-        dir,
-        &mut summary,
-        &mut files,
-        &mut analysis,
-        front,
-        model.dx(),
-        output.pictures.then_some(units),
-    )?;
+    if output.pictures {
+        super::plot_findings(
+            dir,
+            &mut files,
+            &findings,
+            &observer.record,
+            model.dx(),
+            ("x", "t"),
+        )?;
+    }
     let headline = format!(
         "{}, t = {}, {} steps, grains conserved to {:.1e}",
-        super::describe(&analysis),
+        super::describe(&findings),
         model.time(),
         model.steps(),
         volumes.imbalance()
     );
-    Ok((summary, files, headline))
+    Ok(ModelRun {
+        record: ModelRecord::Continuum(record),
+        findings,
+        picture,
+        frames,
+        files,
+        headline,
+        simulation_time: simulated.as_secs_f64(),
+    })
 }
 
 /// Rows of `dz` every animation frame shows: the mean height poured by the end, plus the
 /// rise of the steepest repose slope over half the length (a pile of that slope about its
 /// mean height), plus the inflow thickness.
 fn canvas_rows(params: &ContinuumParams, stop: &ContinuumStop) -> usize {
-    let poured = params.v * (params.r1_0 + params.r2_0) * stop.time;
+    let poured = params.v * (params.r1_0 + params.r2_0) * stop.time();
     let steepest = params
         .theta11
         .max(params.theta12)

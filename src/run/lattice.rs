@@ -6,12 +6,14 @@ use std::time::Instant;
 use std::io::Write;
 
 use anyhow::Result;
-use serde_json::json;
-use strata_core::config::{Every, OutputOptions};
+use strata_core::analysis::FrontRecord;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason, LARGE, SMALL};
 use strata_core::Observer;
+use strata_files::config::{Every, OutputOptions};
+use strata_files::npy;
+use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size, Species};
 
-use super::{picture_options, write_file, Frames, Outcome};
+use super::{picture_options, write_file, Frames, ModelRun};
 use crate::output::OutputDir;
 use crate::progress::Progress;
 use crate::render::{self, PictureOptions};
@@ -22,7 +24,7 @@ pub fn run(
     stop: &LatticeStop,
     output: &OutputOptions,
     progress: Progress,
-) -> Result<Outcome> {
+) -> Result<ModelRun> {
     let mut files = vec!["pile.npy".to_string()];
     let frames = match output.frames_every {
         Some(Every::Steps(every)) if output.pictures => {
@@ -60,47 +62,43 @@ pub fn run(
     };
 
     let pile = lattice.pile();
-    write_file(&dir.file("pile.npy"), |out| pile.write_npy(out))?;
+    write_file(&dir.file("pile.npy"), |out| npy::write_pile(out, pile))?;
     let picture = if output.pictures {
         let options = picture_options(output, output.picture_pixels);
         let picture = render::render_pile(pile, None, None, &options);
         render::write_png(&dir.file("pile.png"), &picture)?;
         files.insert(1, "pile.png".to_string());
-        Some(picture)
+        Some(Size {
+            width: picture.width,
+            height: picture.height,
+        })
     } else {
         None
     };
 
     let census = lattice.census();
-    let species = |n: [u64; 2]| json!({"small": n[SMALL], "large": n[LARGE]});
-    let mut summary = json!({
-        "model": "lattice",
-        "steps": lattice.steps(),
-        "stop_reason": reason,
-        "grains": {
-            "poured": species(census.poured),
-            "static": species(census.static_),
-            "rolling": species(census.rolling),
-            "outflow": species(census.outflow),
+    let record = LatticeRecord {
+        steps: lattice.steps(),
+        stop_reason: reason,
+        grains: Grains {
+            poured: Species::of(census.poured),
+            static_: Species::of(census.static_),
+            rolling: Species::of(census.rolling),
+            outflow: Species::of(census.outflow),
         },
-        "substrate_grains": params.columns as u64 * u64::from(params.substrate),
-        "pile": {
-            "columns": params.columns,
-            "height": pile.max_height(),
-            "height_at_column_1": pile.heights()[0],
-            "runs": pile.run_count(),
+        substrate_grains: params.columns as u64 * u64::from(params.substrate),
+        pile: PileRecord {
+            columns: params.columns,
+            height: pile.max_height(),
+            height_at_column_1: pile.heights()[0],
+            runs: pile.run_count(),
         },
-        "simulation_time": simulated.as_secs_f64(),
+    };
+    let frames = frame_count.map(|count| summary::Frames {
+        every: output.frames_every,
+        count,
     });
-    if let Some(picture) = picture {
-        summary["picture"] = json!({"width": picture.width, "height": picture.height});
-    }
-    if let Some(count) = frame_count {
-        summary["frames"] = json!({"every": output.frames_every, "count": count});
-    }
     // The kink: the downstream end of the rolling stream, every step.
-    let times: Vec<f64> = (1..=observer.fronts.len()).map(|k| k as f64).collect();
-    let fronts: Vec<f64> = observer.fronts.iter().map(|&f| f64::from(f)).collect();
     write_file(&dir.file("series.csv"), |out| {
         // Millions of rows of two integers: formatted by hand, a few times faster than
         // through `write!`.
@@ -115,27 +113,18 @@ pub fn run(
         out.write_all(&text)
     })?;
     files.push("series.csv".into());
-    let mut analysis = strata_core::analysis::lattice(pile);
-    let front = super::FrontSeries {
-        times: &times,
-        fronts: &fronts,
-        extent: strata_core::analysis::extent(pile.heights().iter().map(|&h| f64::from(h))) as f64,
-        flux: f64::from(params.n1) + f64::from(params.n2),
-        v: 1.0,
+    let front = FrontRecord {
+        times: (1..=observer.fronts.len()).map(|k| k as f64).collect(),
+        fronts: observer.fronts.iter().map(|&f| f64::from(f)).collect(),
     };
-    let units = ("column", "step");
-    super::finish_analysis(
-        dir,
-        &mut summary,
-        &mut files,
-        &mut analysis,
-        front,
-        1.0,
-        output.pictures.then_some(units),
-    )?;
+    let flux = f64::from(params.n1) + f64::from(params.n2);
+    let findings = strata_core::analysis::lattice_run(pile, Some(&front), flux);
+    if output.pictures {
+        super::plot_findings(dir, &mut files, &findings, &front, 1.0, ("column", "step"))?;
+    }
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
-        super::describe(&analysis),
+        super::describe(&findings),
         lattice.steps(),
         census.static_[SMALL] + census.static_[LARGE],
         match reason {
@@ -144,7 +133,15 @@ pub fn run(
             StopReason::Stopped => "an error",
         }
     );
-    Ok((summary, files, headline))
+    Ok(ModelRun {
+        record: ModelRecord::Lattice(record),
+        findings,
+        picture,
+        frames,
+        files,
+        headline,
+        simulation_time: simulated.as_secs_f64(),
+    })
 }
 
 /// Appends the decimal digits of `n`.
@@ -166,8 +163,8 @@ fn push_decimal(out: &mut Vec<u8>, mut n: u64) {
 fn frame_rows(params: &LatticeParams, stop: &LatticeStop) -> u32 {
     let pour = u64::from(params.n1) + u64::from(params.n2);
     let l = params.columns as u64;
-    let by_height = stop.max_height.map(|h| u64::from(h) + 2);
-    let by_steps = stop.steps.map(|s| {
+    let by_height = stop.max_height().map(|h| u64::from(h) + 2);
+    let by_steps = stop.steps().map(|s| {
         // A pile of A grains at slope at most s + 1 is no taller than its triangle (before
         // it reaches the wall) or its trapezoid (after).
         let grains = s.saturating_mul(pour) as f64;
@@ -210,9 +207,9 @@ impl Observer<Lattice> for RunObserver {
             let h1 = lattice.pile().heights()[0];
             let by_height = self
                 .stop
-                .max_height
+                .max_height()
                 .map_or(0.0, |m| f64::from(h1) / f64::from(m));
-            let by_steps = self.stop.steps.map_or(0.0, |s| steps as f64 / s as f64);
+            let by_steps = self.stop.steps().map_or(0.0, |s| steps as f64 / s as f64);
             self.progress.update(by_height.max(by_steps), || {
                 format!("step {steps}, h1 = {h1}")
             });

@@ -8,15 +8,70 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use serde_json::json;
-use strata_core::analysis::{Analysis, Verdict};
-use strata_core::config::{Model, OutputOptions, RunConfig};
+use anyhow::{bail, Context, Result};
+use strata_core::analysis::{Findings, Verdict};
+use strata_files::config::{Model, OutputOptions, RunConfig};
+use strata_files::summary::{self, ModelRecord, Size, Summary};
 
-use crate::cli::RunSettings;
-use crate::output::{OutputDir, SUMMARY};
+use crate::output::OutputDir;
 use crate::progress::Progress;
 use crate::render::{self, GifWriter, Image, PictureOptions};
+
+/// A validated request to run one configuration.
+#[derive(Debug)]
+pub struct Settings {
+    pub config: RunConfig,
+    /// The file it came from, as given.
+    pub config_file: PathBuf,
+    pub out: PathBuf,
+    pub force: bool,
+}
+
+impl Settings {
+    /// Reads and validates the file with its overrides; the output folder defaults to
+    /// `runs/<stem>`.
+    pub fn new(
+        config_file: &Path,
+        out: Option<PathBuf>,
+        force: bool,
+        overrides: &[String],
+    ) -> Result<Settings> {
+        let config = RunConfig::load(config_file, overrides)?;
+        let out = match out {
+            Some(out) => out,
+            None => {
+                let stem = config_file
+                    .file_stem()
+                    .with_context(|| format!("{}: has no file name", config_file.display()))?;
+                Path::new("runs").join(stem)
+            }
+        };
+        if out.as_os_str().is_empty() {
+            bail!("--out: the output folder must not be empty");
+        }
+        Ok(Settings {
+            config,
+            config_file: config_file.to_path_buf(),
+            out,
+            force,
+        })
+    }
+}
+
+/// Bytes a run may use: what the system reports as available, less a margin.
+pub fn memory_budget() -> u64 {
+    let available = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|info| {
+            info.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<u64>().ok())
+                .map(|kb| kb * 1024)
+        });
+    // Where the system does not say, assume a modest machine.
+    available.map_or(4 << 30, |bytes| bytes / 10 * 8)
+}
 
 /// What a finished run reports to the person who started it.
 pub struct Finished {
@@ -26,45 +81,69 @@ pub struct Finished {
 }
 
 /// Runs one configuration and writes its output folder.
-pub fn run(settings: &RunSettings, label: &str, command: &[String]) -> Result<Finished> {
+pub fn run(settings: &Settings, label: &str, command: &[String]) -> Result<Finished> {
     for warning in &settings.config.warnings {
         eprintln!(
             "strata: warning: {}: {warning}",
             settings.config_file.display()
         );
     }
-    run_with(settings, Progress::new(label), command)
+    run_with(settings, Progress::new(label), memory_budget(), command)
 }
 
-/// As [`run`], silent on the terminal: no warnings, no progress. For the runs of a sweep,
-/// which shows its own progress over the points and its warnings once.
-pub fn run_quietly(settings: &RunSettings, command: &[String]) -> Result<Finished> {
-    run_with(settings, Progress::hidden(), command)
+/// As [`run`], silent on the terminal: no warnings, no progress, and within `memory`
+/// bytes. For the runs of a sweep, which shows its own progress over the points and its
+/// warnings once, and shares the memory among the points running together.
+pub fn run_quietly(settings: &Settings, memory: u64, command: &[String]) -> Result<Finished> {
+    run_with(settings, Progress::hidden(), memory, command)
 }
 
-fn run_with(settings: &RunSettings, progress: Progress, command: &[String]) -> Result<Finished> {
+fn run_with(
+    settings: &Settings,
+    progress: Progress,
+    memory: u64,
+    command: &[String],
+) -> Result<Finished> {
     let config = &settings.config;
+    if let Some(refusal) = config.memory_need().refusal(memory) {
+        bail!("{}: {refusal}", settings.config_file.display());
+    }
     let dir = OutputDir::prepare(&settings.out, settings.force)?;
     let start = Instant::now();
     let output = &config.output;
-    let (mut summary, files, headline) = match &config.model {
+    let model = match &config.model {
         Model::Lattice { params, stop } => lattice::run(&dir, params, stop, output, progress)?,
         Model::Continuum { params, stop } => continuum::run(&dir, params, stop, output, progress)?,
     };
-    summary["version"] = json!(env!("CARGO_PKG_VERSION"));
-    summary["command"] = json!(command);
-    summary["config_file"] = json!(settings.config_file.display().to_string());
-    summary["config"] = config.to_json();
-    summary["warnings"] = json!(config.warnings);
-    summary["files"] = json!(files);
-    summary["wall_time"] = json!(start.elapsed().as_secs_f64());
+    let summary = Summary {
+        run: model.record,
+        verdict: model.findings.pile.verdict,
+        wavelength: model.findings.pile.layering.wavelength,
+        layer_pairs: model.findings.pile.layering.layer_pairs,
+        kink_speed: model
+            .findings
+            .kink
+            .as_ref()
+            .map_or(f64::NAN, |k| k.kink_speed),
+        analysis: model.findings,
+        picture: model.picture,
+        frames: model.frames,
+        files: model.files.clone(),
+        config: config.resolved(),
+        config_file: settings.config_file.display().to_string(),
+        warnings: config.warnings.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        command: command.to_vec(),
+        simulation_time: model.simulation_time,
+        wall_time: start.elapsed().as_secs_f64(),
+    };
     write_config(&dir, config)?;
     write_summary(&dir, &summary)?;
     let folder = dir.commit()?;
     Ok(Finished {
         folder,
-        files,
-        headline,
+        files: model.files,
+        headline: model.headline,
     })
 }
 
@@ -79,16 +158,24 @@ fn write_config(dir: &OutputDir, config: &RunConfig) -> Result<()> {
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn write_summary(dir: &OutputDir, summary: &serde_json::Value) -> Result<()> {
-    let path = dir.file(SUMMARY);
-    let mut text = serde_json::to_string_pretty(summary)?;
-    text.push('\n');
+fn write_summary(dir: &OutputDir, summary: &Summary) -> Result<()> {
+    let path = dir.file(summary::SUMMARY);
+    let text = summary.to_json_string()?;
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// What a model's run hands back: the model's part of `summary.json`, the files it wrote,
-/// and a line for the terminal.
-type Outcome = (serde_json::Value, Vec<String>, String);
+/// What a model's run hands back: its part of `summary.json`, what the analysis found,
+/// the files it wrote, and a line for the terminal.
+struct ModelRun {
+    record: ModelRecord,
+    findings: Findings,
+    picture: Option<Size>,
+    frames: Option<summary::Frames>,
+    files: Vec<String>,
+    headline: String,
+    /// Seconds of the simulation alone.
+    simulation_time: f64,
+}
 
 pub(crate) fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
     PictureOptions {
@@ -98,45 +185,19 @@ pub(crate) fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOpt
     }
 }
 
-/// The downstream end of the rolling stream over a run, and what the kink law needs.
-struct FrontSeries<'a> {
-    times: &'a [f64],
-    fronts: &'a [f64],
-    /// Extent of the pile, inflow (`N1 + N2` or `R1^0 + R2^0`), rolling speed.
-    extent: f64,
-    flux: f64,
-    v: f64,
-}
-
-/// What every run ends with: the kink read off `front`, folded with the analysis of the pile
-/// into `summary.json` (the verdict confirmed by the kink: `verdict`, `wavelength`,
-/// `layer_pairs` and `kink_speed` at the top, as INTERFACE.md names them, the details under
-/// `analysis`), and, given the units of `x` and of time (`None` when the run draws no
-/// pictures), the two plots, `phi1.svg` (the segregation profile against `x`, cells of width
-/// `dx`) and `kink.svg` (the front against time), added to `files`.
-fn finish_analysis(
+/// The plots every run draws of its analysis, given the units of `x` and of time:
+/// `phi1.svg` (the segregation profile against `x`, cells of width `dx`) and `kink.svg`
+/// (the front against time); their names are added to `files`.
+fn plot_findings(
     dir: &OutputDir,
-    summary: &mut serde_json::Value,
     files: &mut Vec<String>,
-    analysis: &mut Analysis,
-    front: FrontSeries,
+    findings: &Findings,
+    front: &strata_core::analysis::FrontRecord,
     dx: f64,
-    units: Option<(&str, &str)>,
+    (x_unit, time_unit): (&str, &str),
 ) -> Result<()> {
-    let kink =
-        strata_core::analysis::kink(front.times, front.fronts, front.extent, front.flux, front.v);
-    analysis.confirm_with(&kink);
-    summary["verdict"] = json!(analysis.verdict);
-    summary["wavelength"] = json!(analysis.layering.wavelength);
-    summary["layer_pairs"] = json!(analysis.layering.layer_pairs);
-    summary["kink_speed"] = json!(kink.kink_speed);
-    summary["analysis"] = json!(analysis);
-    summary["analysis"]["kink"] = json!(kink);
-    let Some((x_unit, time_unit)) = units else {
-        return Ok(());
-    };
-
-    let profile: Vec<(f64, f64)> = analysis
+    let profile: Vec<(f64, f64)> = findings
+        .pile
         .segregation
         .phi1
         .iter()
@@ -168,7 +229,8 @@ fn finish_analysis(
 }
 
 /// The verdict and the wavelength, for the terminal.
-fn describe(analysis: &Analysis) -> String {
+fn describe(findings: &Findings) -> String {
+    let analysis = &findings.pile;
     match analysis.verdict {
         Verdict::Stratified => format!(
             "stratified (wavelength {:.3})",

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
-use strata_core::sweep::Sweep;
+use strata_files::summary::Summary;
+use strata_files::sweep::Sweep;
 
 use crate::output::SUMMARY;
 
@@ -27,7 +28,7 @@ pub struct Folder {
 /// What a sweep folder holds for one point.
 pub enum Record {
     /// Its run's `summary.json`.
-    Done(Value),
+    Done(Box<Summary>),
     /// Its error, and the time it took to fail.
     Failed { error: String, wall_time: f64 },
     /// Nothing yet.
@@ -68,13 +69,8 @@ impl Folder {
 
     /// What the folder holds for point `i`.
     pub fn record(&self, i: usize) -> Result<Record> {
-        let summary = self.point(i).join(SUMMARY);
-        if summary.is_file() {
-            let text = fs::read_to_string(&summary)
-                .with_context(|| format!("cannot read {}", summary.display()))?;
-            let value = serde_json::from_str(&text)
-                .with_context(|| format!("{}: not valid JSON", summary.display()))?;
-            return Ok(Record::Done(value));
+        if self.done(i) {
+            return Ok(Record::Done(Box::new(Summary::read(&self.point(i))?)));
         }
         let failure = self.failure(i);
         if failure.is_file() {
@@ -180,7 +176,7 @@ pub fn open(root: &Path, sweep: &Sweep, force: bool) -> Result<Opened> {
                     .with_context(|| format!("cannot remove {}", root.display()))?;
                 Opened::Fresh
             } else {
-                let earlier = Sweep::load(&stored, u64::MAX).with_context(|| {
+                let earlier = Sweep::load(&stored).with_context(|| {
                     format!(
                         "{}: its {SWEEP_FILE} cannot be read back; pass --force to start afresh",
                         root.display()

@@ -14,81 +14,49 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use clap::{Args, Subcommand};
-use strata_core::sweep::Sweep;
+use strata_files::sweep::Sweep;
 
-use crate::cli::{memory_budget, RunSettings};
+use crate::run::{memory_budget, Settings};
 use folder::{Folder, Opened, Record, CSV, SWEEP_FILE};
 use progress::PointProgress;
-use table::Outcome;
+use table::PointResult;
 
-/// `strata sweep SWEEP.toml` and `strata sweep merge DIR...`.
-#[derive(Debug, Args)]
-#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
-pub struct SweepArgs {
-    #[command(subcommand)]
-    pub command: Option<SweepCommand>,
-    /// The sweep file (TOML: a base run and [[axis]] or [[point]] tables).
-    #[arg(required = true)]
-    pub file: Option<PathBuf>,
-    /// Output folder [default: runs/<sweep file stem>].
-    #[arg(long)]
+/// What `strata sweep SWEEP.toml` is asked for (from the command line, validated here).
+#[derive(Debug)]
+pub struct Request {
+    pub file: PathBuf,
+    /// Output folder; `None`: `runs/<sweep file stem>`.
     pub out: Option<PathBuf>,
-    /// Start afresh, deleting the results of an earlier sweep in the output folder (without
-    /// it, an interrupted sweep resumes).
-    #[arg(long)]
+    /// Start afresh instead of resuming.
     pub force: bool,
-    /// Runs at once [default: one per core].
-    #[arg(long, value_name = "N")]
+    /// Runs at once; `None`: one per core.
     pub threads: Option<usize>,
-    /// Run only shard K of N (from 0): the points i with i % N == K. No sweep.csv is written;
-    /// `strata sweep merge` gathers the shards.
-    #[arg(long, value_name = "K/N")]
+    /// `K/N`: run only shard K of N.
     pub shard: Option<String>,
 }
 
-#[derive(Debug, Subcommand)]
-pub enum SweepCommand {
-    /// Gathers the points of sweep folders (the shards of one sweep, or one shared folder)
-    /// into one sweep.csv and its plots.
-    Merge {
-        /// The sweep folders.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Where to write sweep.csv and the plots [default: the first folder].
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-}
-
-/// Runs the command.
-pub fn main(args: SweepArgs, command: &[String]) -> Result<()> {
-    match (args.command, args.file) {
-        (Some(SweepCommand::Merge { dirs, out }), _) => merge(&dirs, out),
-        (None, Some(file)) => {
-            let shard = args.shard.as_deref().map(parse_shard).transpose()?;
-            let threads = match args.threads {
-                Some(0) => bail!("--threads 0: give at least 1"),
-                Some(n) => n,
-                None => rayon::current_num_threads(),
-            };
-            let out = match args.out {
-                Some(out) if out.as_os_str().is_empty() => {
-                    bail!("--out: the output folder must not be empty")
-                }
-                Some(out) => out,
-                None => {
-                    let stem = file
-                        .file_stem()
-                        .with_context(|| format!("{}: has no file name", file.display()))?;
-                    Path::new("runs").join(stem)
-                }
-            };
-            sweep(&file, &out, args.force, threads, shard, command)
+/// Runs the sweep a request asks for.
+pub fn main(args: Request, command: &[String]) -> Result<()> {
+    let file = args.file;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let threads = match args.threads {
+        Some(0) => bail!("--threads 0: give at least 1"),
+        Some(n) => n,
+        None => rayon::current_num_threads(),
+    };
+    let out = match args.out {
+        Some(out) if out.as_os_str().is_empty() => {
+            bail!("--out: the output folder must not be empty")
         }
-        // clap requires the file when there is no subcommand.
-        (None, None) => bail!("give a sweep file, or `merge` and sweep folders"),
-    }
+        Some(out) => out,
+        None => {
+            let stem = file
+                .file_stem()
+                .with_context(|| format!("{}: has no file name", file.display()))?;
+            Path::new("runs").join(stem)
+        }
+    };
+    sweep(&file, &out, args.force, threads, shard, command)
 }
 
 /// `K/N` with `K < N`.
@@ -120,8 +88,10 @@ fn sweep(
     shard: Option<(usize, usize)>,
     command: &[String],
 ) -> Result<()> {
+    let sweep = Sweep::load(file)?;
     // Points run side by side: each may use its share of the memory.
-    let sweep = Sweep::load(file, memory_budget() / threads as u64)?;
+    let memory = memory_budget() / threads as u64;
+    sweep.check_memory(memory)?;
     report_warnings(&sweep);
     let opened = folder::open(out, &sweep, force)?;
     let folder = Folder::new(out, sweep.points.len());
@@ -156,7 +126,7 @@ fn sweep(
         pending
             .par_iter()
             .map(|&i| {
-                let failed = run_point(&sweep, &folder, i, file, command)?;
+                let failed = run_point(&sweep, &folder, i, file, memory, command)?;
                 if let Ok(mut progress) = progress.lock() {
                     progress.point_done(failed);
                 }
@@ -201,7 +171,7 @@ fn report_warnings(sweep: &Sweep) {
     let mut counts: Vec<(&str, usize)> = Vec::new();
     for point in &sweep.points {
         for warning in &point.config.warnings {
-            match counts.iter_mut().find(|(w, _)| w == warning) {
+            match counts.iter_mut().find(|(w, _)| *w == warning.as_str()) {
                 Some((_, n)) => *n += 1,
                 None => counts.push((warning, 1)),
             }
@@ -223,10 +193,11 @@ fn run_point(
     folder: &Folder,
     i: usize,
     file: &Path,
+    memory: u64,
     command: &[String],
 ) -> Result<bool> {
     folder.clear_failure(i)?;
-    let settings = RunSettings {
+    let settings = Settings {
         config: sweep.points[i].config.clone(),
         config_file: file.to_path_buf(),
         out: folder.point(i),
@@ -234,7 +205,7 @@ fn run_point(
     };
     let start = Instant::now();
     let result = panic::catch_unwind(AssertUnwindSafe(|| {
-        crate::run::run_quietly(&settings, command)
+        crate::run::run_quietly(&settings, memory, command)
     }));
     let error = match result {
         Ok(Ok(_)) => return Ok(false),
@@ -256,7 +227,7 @@ fn run_point(
 
 /// Writes `sweep.csv` and the plots into `out` from the records of every point.
 fn write_results(sweep: &Sweep, records: &[Record], out: &Path, label: &str) -> Result<()> {
-    let outcomes: Vec<Outcome> = records.iter().filter_map(Outcome::of).collect();
+    let outcomes: Vec<PointResult> = records.iter().filter_map(PointResult::of).collect();
     if outcomes.len() != records.len() {
         let missing: Vec<String> = records
             .iter()
@@ -338,7 +309,7 @@ fn check_failures(failed: usize, total: usize, where_: &str) -> Result<()> {
 
 /// `strata sweep merge`: the points of the folders `dirs`, all of one sweep, into one
 /// `sweep.csv` and its plots in `out` (default: the first folder).
-fn merge(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<()> {
+pub fn merge(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<()> {
     let sweeps = dirs
         .iter()
         .map(|dir| {
@@ -349,7 +320,7 @@ fn merge(dirs: &[PathBuf], out: Option<PathBuf>) -> Result<()> {
                     dir.display()
                 );
             }
-            Ok(Sweep::load(&path, u64::MAX)?)
+            Ok(Sweep::load(&path)?)
         })
         .collect::<Result<Vec<_>>>()?;
     let first = &sweeps[0];

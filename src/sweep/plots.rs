@@ -11,11 +11,12 @@ use std::path::Path;
 use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use strata_core::sweep::{Colour, Format, LinePlot, PhasePlot, Sweep};
+use strata_core::analysis::{fit_line, Line};
+use strata_files::sweep::{Colour, Format, LinePlot, PhasePlot, Sweep};
 
 use super::folder;
 use super::raster::Raster;
-use super::table::Outcome;
+use super::table::PointResult;
 use crate::render::{self, Image};
 
 /// Colours of the verdicts, and of failed points and points without a value.
@@ -40,7 +41,7 @@ pub struct Drawn {
 }
 
 /// Draws every plot of `sweep` into `dir`.
-pub fn draw_all(sweep: &Sweep, outcomes: &[Outcome], dir: &Path) -> Result<Vec<Drawn>> {
+pub fn draw_all(sweep: &Sweep, outcomes: &[PointResult], dir: &Path) -> Result<Vec<Drawn>> {
     let format = sweep.plots.format;
     let mut drawn = Vec::new();
     for plot in &sweep.plots.phases {
@@ -163,7 +164,7 @@ enum Legend {
     },
 }
 
-fn verdict_colour(outcome: &Outcome) -> (RGBColor, &'static str) {
+fn verdict_colour(outcome: &PointResult) -> (RGBColor, &'static str) {
     if outcome.error.is_some() {
         return (FAILED, "failed");
     }
@@ -185,7 +186,7 @@ fn scale_colour(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-fn phase_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &PhasePlot) -> PhaseChart {
+fn phase_chart(sweep: &Sweep, outcomes: &[PointResult], plot: &PhasePlot) -> PhaseChart {
     let n = sweep.points.len();
     let xs: Vec<f64> = (0..n).map(|i| coordinate(sweep, i, &plot.x)).collect();
     let ys: Vec<f64> = (0..n).map(|i| coordinate(sweep, i, &plot.y)).collect();
@@ -390,36 +391,6 @@ impl Chart for PhaseChart {
     }
 }
 
-/// A least-squares line.
-struct Fit {
-    slope: f64,
-    intercept: f64,
-    r2: f64,
-}
-
-/// The least-squares line through `points` (None without two distinct `x`).
-fn fit(points: &[(f64, f64)]) -> Option<Fit> {
-    let n = points.len() as f64;
-    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let syy: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
-    if points.len() < 2 || sxx <= 0.0 {
-        return None;
-    }
-    let slope = sxy / sxx;
-    let residual: f64 = points
-        .iter()
-        .map(|p| (p.1 - (my + slope * (p.0 - mx))).powi(2))
-        .sum();
-    Some(Fit {
-        slope,
-        intercept: my - slope * mx,
-        r2: if syy > 0.0 { 1.0 - residual / syy } else { 1.0 },
-    })
-}
-
 struct LineChart {
     title: String,
     x_label: String,
@@ -428,10 +399,10 @@ struct LineChart {
     points: Vec<(f64, f64)>,
     /// Join the points by a line (one point per `x`).
     join: bool,
-    fit: Option<Fit>,
+    fit: Option<Line>,
 }
 
-fn line_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &LinePlot) -> LineChart {
+fn line_chart(sweep: &Sweep, outcomes: &[PointResult], plot: &LinePlot) -> LineChart {
     let mut points: Vec<(f64, f64)> = outcomes
         .iter()
         .enumerate()
@@ -449,7 +420,7 @@ fn line_chart(sweep: &Sweep, outcomes: &[Outcome], plot: &LinePlot) -> LineChart
             .unwrap_or_else(|| format!("{} against {}", capitalised(&what), plot.x)),
         x_label: plot.x.clone(),
         y_label: plot.y.name().to_string(),
-        fit: if plot.fit { fit(&points) } else { None },
+        fit: if plot.fit { fit_line(&points) } else { None },
         points,
         join,
     }
@@ -536,10 +507,10 @@ mod tests {
     #[test]
     fn a_fit_through_a_line_is_exact() {
         let points: Vec<(f64, f64)> = (1..=5).map(|n| (n as f64, 9.45 * n as f64 + 4.2)).collect();
-        let f = fit(&points).unwrap();
+        let f = fit_line(&points).unwrap();
         assert!((f.slope - 9.45).abs() < 1e-12 && (f.intercept - 4.2).abs() < 1e-12);
         assert!((f.r2 - 1.0).abs() < 1e-12);
-        assert!(fit(&[(1.0, 2.0), (1.0, 3.0)]).is_none());
+        assert!(fit_line(&[(1.0, 2.0), (1.0, 3.0)]).is_none());
     }
 
     #[test]

@@ -3,12 +3,12 @@
 //! same bytes but for the `wall_time` column, which comes last.
 
 use serde_json::Value;
-use strata_core::sweep::{Quantity, Sweep};
+use strata_files::sweep::{Quantity, Sweep};
 
 use super::folder::Record;
 
 /// What a point gave.
-pub struct Outcome {
+pub struct PointResult {
     /// `None` when the run succeeded; else its error.
     pub error: Option<String>,
     pub verdict: Option<String>,
@@ -16,35 +16,35 @@ pub struct Outcome {
     values: [f64; Quantity::ALL.len()],
 }
 
-impl Outcome {
-    /// The outcome a record holds (`None` for a missing point).
-    pub fn of(record: &Record) -> Option<Outcome> {
+impl PointResult {
+    /// The result a record holds (`None` for a missing point).
+    pub fn of(record: &Record) -> Option<PointResult> {
         match record {
             Record::Missing => None,
             Record::Failed { error, wall_time } => {
                 let mut values = [f64::NAN; Quantity::ALL.len()];
                 values[index(Quantity::WallTime)] = *wall_time;
-                Some(Outcome {
+                Some(PointResult {
                     error: Some(error.clone()),
                     verdict: None,
                     values,
                 })
             }
             Record::Done(summary) => {
-                let number = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
                 let values = Quantity::ALL.map(|q| match q {
-                    Quantity::Wavelength => number(&summary["wavelength"]),
-                    Quantity::LayerPairs => number(&summary["layer_pairs"]),
-                    Quantity::KinkSpeed => number(&summary["kink_speed"]),
-                    Quantity::SegregationIndex => {
-                        number(&summary["analysis"]["segregation"]["index"])
-                    }
-                    Quantity::Steps => number(&summary["steps"]),
-                    Quantity::WallTime => number(&summary["wall_time"]),
+                    Quantity::Wavelength => summary.wavelength,
+                    Quantity::LayerPairs => summary.layer_pairs,
+                    Quantity::KinkSpeed => summary.kink_speed,
+                    Quantity::SegregationIndex => summary.analysis.pile.segregation.index,
+                    Quantity::Steps => summary.steps() as f64,
+                    Quantity::WallTime => summary.wall_time,
                 });
-                Some(Outcome {
+                let verdict = serde_json::to_value(summary.verdict)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string));
+                Some(PointResult {
                     error: None,
-                    verdict: summary["verdict"].as_str().map(str::to_string),
+                    verdict,
                     values,
                 })
             }
@@ -66,7 +66,7 @@ fn index(quantity: Quantity) -> usize {
 
 /// The text of `sweep.csv`: `point`, the sweep's columns, `status` (`ok` or `failed`),
 /// `verdict`, the measured quantities, `error` and `wall_time` (seconds).
-pub fn csv(sweep: &Sweep, outcomes: &[Outcome]) -> String {
+pub fn csv(sweep: &Sweep, outcomes: &[PointResult]) -> String {
     let mut header: Vec<String> = vec!["point".into()];
     header.extend(sweep.columns.iter().map(|c| c.name().to_string()));
     header.extend(["status".into(), "verdict".into()]);

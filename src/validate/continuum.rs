@@ -5,8 +5,8 @@
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 use strata_core::analysis::{self, Analysis, Verdict};
-use strata_core::config::{Model, RunConfig};
-use strata_core::continuum::{Continuum, ContinuumParams};
+use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use strata_files::config::{Model, RunConfig};
 
 use super::{num, Case, Check, Figure, Workspace};
 use crate::deposit_picture::render_deposit;
@@ -18,8 +18,8 @@ pub const THIN: &str = include_str!("../../examples/thin-flow-stratification.tom
 
 /// The continuum parameters and stop of a built-in file with overrides.
 pub fn params(file: &str, text: &str, overrides: &[String]) -> Result<(ContinuumParams, f64)> {
-    match RunConfig::parse(file, text, overrides, crate::cli::memory_budget())?.model {
-        Model::Continuum { params, stop } => Ok((params, stop.time)),
+    match RunConfig::parse(file, text, overrides)?.model {
+        Model::Continuum { params, stop } => Ok((params, stop.time())),
         Model::Lattice { .. } => bail!("{file}: not a continuum run"),
     }
 }
@@ -34,7 +34,7 @@ fn verdict_text(a: &Analysis) -> String {
     )
 }
 
-fn verdict_name(v: Verdict) -> &'static str {
+pub fn verdict_name(v: Verdict) -> &'static str {
     match v {
         Verdict::Stratified => "stratified",
         Verdict::Segregated => "segregated",
@@ -56,7 +56,7 @@ fn deposit_figure(
     } else {
         ("examples/fig6b.toml", FIG6B)
     };
-    let output = RunConfig::parse(file, text, &[], crate::cli::memory_budget())?.output;
+    let output = RunConfig::parse(file, text, &[])?.output;
     let model = &runs
         .iter()
         .find(|r| r.0 == 400 && r.1 == a)
@@ -86,7 +86,7 @@ pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
                 ("examples/fig6b.toml", FIG6B)
             };
             let (p, time) = params(file, text, &[format!("continuum.cells={cells}")])?;
-            let (model, analysis, _) = analysis::run_continuum(p, time);
+            let (model, analysis, _) = analysis::run_continuum(p, &ContinuumStop::new(time)?);
             Ok((cells, a, analysis, model))
         })
         .collect::<Result<Vec<_>>>()?;
@@ -136,7 +136,7 @@ pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
         ],
     };
 
-    // Fig. 5: the angles of MODEL.md, and where the runs' surfaces stand.
+    // Fig. 5: the angles of docs/model.md, and where the runs' surfaces stand.
     let lines = |p: &ContinuumParams| {
         let at = |a: f64, b: f64| vec![(0.0, a), (1.0, b)];
         (at(p.theta11, p.theta12), at(p.theta21, p.theta22))
@@ -254,7 +254,7 @@ pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
         title: "Fig. 5: generalized angles of repose".into(),
         claim: "Section IV.A: the angle at which a rolling grain of species a stops depends \
                 on the composition of the surface, theta_a(phi2), linearly between theta_a1 \
-                and theta_a2 (MODEL.md), with theta21 < theta11 and theta22 < theta12; the \
+                and theta_a2 (docs/model.md), with theta21 < theta11 and theta22 < theta12; the \
                 two orderings of theta11 and theta22 give stratification or segregation."
             .into(),
         setup: "The angles of Fig. 6a and Fig. 6b; the slopes measured at the end of the runs \
@@ -290,7 +290,9 @@ pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
                 format!("continuum.g21={g}"),
             ];
             let (p, time) = params("examples/thin-flow-stratification.toml", THIN, &overrides)?;
-            Ok(analysis::run_continuum(p, time).1.verdict)
+            Ok(analysis::run_continuum(p, &ContinuumStop::new(time)?)
+                .1
+                .verdict)
         })
         .collect::<Result<Vec<_>>>()?;
     let step = 0.05;

@@ -3,9 +3,11 @@
 
 use anyhow::{Context, Result};
 use rayon::prelude::*;
-use strata_core::analysis;
-use strata_core::lattice::{LatticeParams, LatticeStop};
+use strata_core::analysis::{self, Verdict};
+use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop};
+use strata_files::config::{Model, RunConfig};
 
+use super::continuum::verdict_name;
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 
@@ -33,13 +35,10 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
         },
     ];
     // Fig. 4: four frames of the last climb of the kink, from its start to its end.
-    let kink = &a["analysis"]["kink"];
-    let climbs = kink["climbs"].as_array().context("fig3a: no climbs")?;
+    let kink = a.analysis.kink.as_ref().context("fig3a: no kink")?;
+    let climbs = &kink.climbs;
     let last = climbs.last().context("fig3a: the kink never climbed")?;
-    let (start, end) = (
-        last["start"].as_f64().unwrap_or(0.0),
-        last["end"].as_f64().unwrap_or(0.0),
-    );
+    let (start, end) = (last.start, last.end);
     let every = 20.0; // examples/fig3a.toml: frames_every
     for k in 0..4 {
         let step = start + (end - start) * f64::from(k) / 3.0;
@@ -63,9 +62,9 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
     let speeds: Vec<f64> = climbs
         .iter()
         .skip(climbs.len() / 2)
-        .filter_map(|c| c["speed"].as_f64())
+        .map(|c| c.speed)
         .collect();
-    let v_up = kink["kink_speed"].as_f64().unwrap_or(f64::NAN);
+    let v_up = kink.kink_speed;
     let worst = speeds.iter().map(|s| off(*s, v_up)).fold(0.0, f64::max);
     Ok(vec![Case {
         title: "Fig. 3 and 4: lattice stratification and segregation, the kink".into(),
@@ -83,27 +82,22 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
                 "Fig. 3a verdict",
                 format!(
                     "{} ({} layer pairs, wavelength {})",
-                    a["verdict"].as_str().unwrap_or("?"),
-                    num(a["layer_pairs"].as_f64().unwrap_or(f64::NAN), 2),
-                    num(a["wavelength"].as_f64().unwrap_or(f64::NAN), 1)
+                    verdict_name(a.verdict),
+                    num(a.layer_pairs, 2),
+                    num(a.wavelength, 1)
                 ),
                 "stratified".into(),
-                a["verdict"] == "stratified",
+                a.verdict == Verdict::Stratified,
             ),
             Check::new(
                 "Fig. 3b verdict",
                 format!(
                     "{} (segregation index {})",
-                    b["verdict"].as_str().unwrap_or("?"),
-                    num(
-                        b["analysis"]["segregation"]["index"]
-                            .as_f64()
-                            .unwrap_or(f64::NAN),
-                        2
-                    )
+                    verdict_name(b.verdict),
+                    num(b.analysis.pile.segregation.index, 2)
                 ),
                 "segregated".into(),
-                b["verdict"] == "segregated",
+                b.verdict == Verdict::Segregated,
             ),
             Check::new(
                 "Fig. 4: the later climbs share one speed",
@@ -124,27 +118,28 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
 /// The lattice wavelength against `N1 = N2 = N`, and against the conservation law.
 pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     let flux: Vec<u32> = (3..=20).collect();
+    let Model::Lattice { params, .. } = RunConfig::parse("examples/fig3a.toml", FIG3A, &[])?.model
+    else {
+        anyhow::bail!("examples/fig3a.toml: not a lattice run");
+    };
+    let fig3a = params.to_spec();
     let measured: Vec<(f64, f64, f64)> = flux
         .par_iter()
         .map(|&n| {
-            let params = LatticeParams {
+            let params = LatticeParams::new(LatticeSpec {
                 n1: n,
                 n2: n,
                 columns: 400,
-                ..LatticeParams::fig3a()
-            };
-            let stop = LatticeStop {
-                max_height: Some(1800),
-                steps: None,
-            };
-            let (_, a, kink) = analysis::run_lattice(params, &stop);
-            (
+                ..fig3a.clone()
+            })?;
+            let (_, a, kink) = analysis::run_lattice(params, &LatticeStop::at_height(1800));
+            Ok((
                 a.layering.wavelength,
                 kink.kink_speed,
                 kink.predicted_wavelength,
-            )
+            ))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let law: Vec<(f64, f64)> = flux
         .iter()
         .zip(&measured)

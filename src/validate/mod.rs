@@ -13,9 +13,9 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
-use strata_core::config::RunConfig;
+use strata_files::config::RunConfig;
 
-use crate::cli::RunSettings;
+use strata_files::summary::Summary;
 
 /// One case of the report.
 pub struct Case {
@@ -77,17 +77,17 @@ impl Workspace {
         file: &str,
         text: &str,
         overrides: &[String],
-    ) -> Result<(PathBuf, serde_json::Value)> {
-        let config = RunConfig::parse(file, text, overrides, crate::cli::memory_budget())?;
-        let settings = RunSettings {
+    ) -> Result<(PathBuf, Summary)> {
+        let config = RunConfig::parse(file, text, overrides)?;
+        let settings = crate::run::Settings {
             config,
             config_file: file.into(),
             out: self.scratch.join(name),
             force: false,
         };
         let finished = crate::run::run(&settings, name, &self.command)?;
-        let summary = std::fs::read_to_string(finished.folder.join(crate::output::SUMMARY))?;
-        Ok((finished.folder, serde_json::from_str(&summary)?))
+        let summary = Summary::read(&finished.folder)?;
+        Ok((finished.folder, summary))
     }
 
     /// Copies a file of a run folder into the figures as `name`.
@@ -109,9 +109,34 @@ const FIGURES: &str = "validation";
 /// The report's file name.
 const REPORT: &str = "validation.md";
 
-/// Runs every case and writes `out/validation.md` and `out/validation/`, replacing earlier
-/// ones; returns the number of checks that passed and the number of checks.
-pub fn validate(out: &Path, command: &[String]) -> Result<(usize, usize)> {
+/// The functions that make the cases, in the order of the report, each with the name
+/// `--only` selects it by.
+const CASES: [(&str, CaseFn); 8] = [
+    ("fig3", lattice::fig3_and_fig4),
+    ("fig6", continuum::fig5_and_fig6),
+    ("thin-transition", continuum::thin_flow_transition),
+    ("steady-state", theory::steady_state),
+    ("stability", theory::stability),
+    ("kink", theory::kink),
+    ("wavelength", theory::wavelength_against_flux),
+    ("lattice-wavelength", lattice::wavelength_against_flux),
+];
+
+/// The names of the cases `--only` accepts, in the order of the report.
+pub fn case_names() -> Vec<&'static str> {
+    CASES.iter().map(|(name, _)| *name).collect()
+}
+
+/// Runs the cases (those named in `only`, or all) and writes `out/validation.md` and
+/// `out/validation/`, replacing earlier ones; returns the number of checks that passed and
+/// the number of checks.
+pub fn validate(out: &Path, only: &[String], command: &[String]) -> Result<(usize, usize)> {
+    if let Some(unknown) = only.iter().find(|n| !case_names().contains(&n.as_str())) {
+        bail!(
+            "--only {unknown}: no such case; the cases are {}",
+            case_names().join(", ")
+        );
+    }
     let start = Instant::now();
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let staging = out.join(format!(".validation.partial-{}", std::process::id()));
@@ -126,16 +151,11 @@ pub fn validate(out: &Path, command: &[String]) -> Result<(usize, usize)> {
     std::fs::create_dir_all(&work.figures)?;
     std::fs::create_dir_all(&work.scratch)?;
     // In the order of the report; each gives one or more cases.
-    let cases: Vec<CaseFn> = vec![
-        lattice::fig3_and_fig4,
-        continuum::fig5_and_fig6,
-        continuum::thin_flow_transition,
-        theory::steady_state,
-        theory::stability,
-        theory::kink,
-        theory::wavelength_against_flux,
-        lattice::wavelength_against_flux,
-    ];
+    let cases: Vec<CaseFn> = CASES
+        .iter()
+        .filter(|(name, _)| only.is_empty() || only.iter().any(|n| n == name))
+        .map(|(_, case)| *case)
+        .collect();
     let done: Vec<Result<Vec<Case>>> = cases.par_iter().map(|case| case(&work)).collect();
     let cases: Vec<Case> = done
         .into_iter()
@@ -182,7 +202,7 @@ fn report(cases: &[Case]) -> String {
          with `cargo run --release -- validate`. Each case states what the paper says, the \
          parameters, the figures and the checks with their numbers. The tolerances are \
          fixed in `src/validate/`; a failed check is a disagreement between the model, as \
-         MODEL.md specifies it, and the paper, and is reported as such.\n\n\
+         docs/model.md specifies it, and the paper, and is reported as such.\n\n\
          **{passed} of {} checks pass.**\n",
         env!("CARGO_PKG_VERSION"),
         checks.clone().count(),
@@ -257,16 +277,12 @@ pub fn num(x: f64, digits: usize) -> String {
     }
 }
 
-/// A least-squares line `y = a x + b` and its R^2.
+/// The least-squares line `y = a x + b` through `points` as `(a, b, R^2)`, NaN without two
+/// distinct `x` (the project's one fit, [`strata_core::analysis::fit_line`]).
 pub fn fit(points: &[(f64, f64)]) -> (f64, f64, f64) {
-    let n = points.len() as f64;
-    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let syy: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let slope = sxy / sxx;
-    (slope, my - slope * mx, sxy * sxy / (sxx * syy))
+    strata_core::analysis::fit_line(points).map_or((f64::NAN, f64::NAN, f64::NAN), |l| {
+        (l.slope, l.intercept, l.r2)
+    })
 }
 
 /// The relative difference of `a` from `b`.

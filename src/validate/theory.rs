@@ -85,7 +85,7 @@ fn split(c: &Compared) -> (Points, Points) {
 pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
     let (p, time) = segregating()?;
     let silo = SiloParams::from_continuum(&p);
-    let (model, a, _) = analysis::run_continuum(p.clone(), time);
+    let (model, a, _) = analysis::run_continuum(p.clone(), &ContinuumStop::new(time)?);
     let x_m = theory::x_m(&silo);
     let width = silo.mixing_length();
     let dx = model.dx();
@@ -256,7 +256,7 @@ fn distance(a: &Continuum, b: &Continuum, xs: &[f64], keep: &dyn Fn(f64) -> bool
 /// What a perturbed run of the stability case gives: the perturbation against time (as a
 /// fraction of the bump), the verdict and the climbs of the kink at the end, and the
 /// perturbation in the mixed region at the end.
-struct Outcome {
+struct Perturbed {
     growth: Vec<(f64, f64)>,
     verdict: Verdict,
     climbs: usize,
@@ -273,7 +273,7 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
         ("delta = -0.3", segregating()?.0),
         ("delta = +0.1", stratifying()?.0),
     ];
-    let results: Vec<Outcome> = cases
+    let results: Vec<Perturbed> = cases
         .par_iter()
         .map(|(_, p)| {
             let start = steady_initial_state(p, BASE)?;
@@ -292,21 +292,23 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
             let mut mixed = 0.0;
             for k in 1..=SAMPLES {
                 let t = time * k as f64 / SAMPLES as f64;
-                plain.run(&ContinuumStop { time: t }, &mut ());
-                perturbed.run(&ContinuumStop { time: t }, &mut fronts);
+                plain.run(&ContinuumStop::new(t)?, &mut ());
+                perturbed.run(&ContinuumStop::new(t)?, &mut fronts);
                 growth.push((t, distance(&plain, &perturbed, &xs, &holds) / AMPLITUDE));
                 mixed = distance(&plain, &perturbed, &xs, &outside) / AMPLITUDE;
             }
-            let flux = p.r1_0 + p.r2_0;
-            let mut a = analysis::continuum(perturbed.deposit(), p.cells, perturbed.dx(), flux);
-            let extent =
-                analysis::extent(perturbed.h().iter().copied()) as f64 * p.length / p.cells as f64;
-            let kink = analysis::kink(&fronts.times, &fronts.fronts, extent, flux, p.v);
-            a.confirm_with(&kink);
-            Ok(Outcome {
+            let found = analysis::continuum_run(
+                perturbed.deposit(),
+                perturbed.h(),
+                perturbed.dx(),
+                p.r1_0 + p.r2_0,
+                p.v,
+                Some(&fronts),
+            );
+            Ok(Perturbed {
                 growth,
-                verdict: a.verdict,
-                climbs: kink.climbs.len(),
+                verdict: found.pile.verdict,
+                climbs: found.kink.map_or(0, |k| k.climbs.len()),
                 mixed,
             })
         })
@@ -329,7 +331,7 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
             })
             .collect::<Vec<_>>(),
     )?;
-    let end = |r: &Outcome| r.growth.last().map_or(f64::NAN, |p| p.1);
+    let end = |r: &Perturbed| r.growth.last().map_or(f64::NAN, |p| p.1);
     let (stable, unstable) = (&results[0], &results[1]);
     Ok(vec![Case {
         title: "Fig. 7: stability of the steady state".into(),
@@ -411,7 +413,7 @@ impl strata_core::Observer<Continuum> for Snapshot {
 /// The kink: its speed, constant in time, and its shape against eq. kinkComplete.
 pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
     let (p, time) = params(THIN_FILE, THIN, &[])?;
-    let (_, _, kink) = analysis::run_continuum(p.clone(), time);
+    let (_, _, kink) = analysis::run_continuum(p.clone(), &ContinuumStop::new(time)?);
     let later = &kink.climbs[kink.climbs.len() / 2..];
     let worst = later
         .iter()
@@ -425,7 +427,7 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
         h: Vec::new(),
         front: f64::NAN,
     };
-    Continuum::new(p.clone()).run(&ContinuumStop { time }, &mut snapshot);
+    Continuum::new(p.clone()).run(&ContinuumStop::new(time)?, &mut snapshot);
     let dx = p.length / p.cells as f64;
     let xs = centres(&p);
     // theta0: the slope of the surface uphill of the kink, which the kink covers, fitted
@@ -662,7 +664,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
                 ("examples/fig6a.toml", super::continuum::FIG6A)
             };
             let (p, time) = params(file, text, &overrides)?;
-            let (_, a, kink) = analysis::run_continuum(p, time);
+            let (_, a, kink) = analysis::run_continuum(p, &ContinuumStop::new(time)?);
             Ok((
                 a.layering.wavelength,
                 kink.kink_speed,

@@ -3,23 +3,21 @@
 //! as s22 - s11 turns positive; the layer-pair thickness is linear in the flux.
 
 use strata_core::analysis::{self, Verdict};
-use strata_core::config::{Model, RunConfig};
-use strata_core::continuum::Continuum;
-use strata_core::lattice::{Lattice, LatticeParams, LatticeStop};
+use strata_core::lattice::{Lattice, LatticeParams, LatticeSpec, LatticeStop};
+use strata_files::config::{Model, RunConfig};
+
+use super::common::{fig3a, fig3b};
 
 fn lattice(params: LatticeParams, max_height: u32) -> analysis::Analysis {
     let mut model = Lattice::new(params);
-    let stop = LatticeStop {
-        max_height: Some(max_height),
-        steps: None,
-    };
+    let stop = LatticeStop::new(Some(max_height), None).unwrap();
     model.run(&stop, &mut ());
     analysis::lattice(model.pile())
 }
 
 #[test]
 fn fig3a_is_stratified_and_fig3b_segregated() {
-    let a = lattice(LatticeParams::fig3a(), 900);
+    let a = lattice(fig3a(), 900);
     assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
     // Layers parallel to the surface: across them they are thinner by cos(angle).
     let m = a.repose.mean;
@@ -31,7 +29,7 @@ fn fig3a_is_stratified_and_fig3b_segregated() {
         a.perpendicular,
         a.layering.wavelength
     );
-    let b = lattice(LatticeParams::fig3b(), 900);
+    let b = lattice(fig3b(), 900);
     assert_eq!(b.verdict, Verdict::Segregated, "{b:?}");
     // Segregated: small grains uphill of large ones, a sharp boundary between them.
     assert!(b.segregation.small_centre < b.segregation.large_centre);
@@ -54,13 +52,14 @@ fn fig3a_is_stratified_and_fig3b_segregated() {
 #[test]
 fn lattice_stratifies_exactly_when_large_grains_are_rougher() {
     for s22 in [2, 3, 4, 5, 6] {
-        let params = LatticeParams {
+        let params = LatticeParams::new(LatticeSpec {
             s11: 4,
             s12: 7,
             s21: 1,
             s22,
-            ..LatticeParams::fig3a()
-        };
+            ..fig3a().to_spec()
+        })
+        .unwrap();
         let verdict = lattice(params, 900).verdict;
         let expected = if s22 > 4 {
             Verdict::Stratified
@@ -76,12 +75,13 @@ fn lattice_wavelength_is_linear_in_the_flux() {
     let points: Vec<(f64, f64)> = (3..=20)
         .step_by(1)
         .map(|n| {
-            let params = LatticeParams {
+            let params = LatticeParams::new(LatticeSpec {
                 n1: n,
                 n2: n,
                 columns: 400,
-                ..LatticeParams::fig3a()
-            };
+                ..fig3a().to_spec()
+            })
+            .unwrap();
             (f64::from(n), lattice(params, 1800).layering.wavelength)
         })
         .collect();
@@ -106,14 +106,11 @@ fn lattice_wavelength_is_linear_in_the_flux() {
 fn continuum(example: &str, cells: usize) -> analysis::Analysis {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(example);
     let overrides = [format!("continuum.cells={cells}")];
-    let config = RunConfig::load(&path, &overrides, 1 << 32).unwrap();
+    let config = RunConfig::load(&path, &overrides).unwrap();
     let Model::Continuum { params, stop } = config.model else {
         panic!("{example} is not a continuum run");
     };
-    let mut model = Continuum::new(params.clone());
-    model.run(&stop, &mut ());
-    let flux = params.r1_0 + params.r2_0;
-    analysis::continuum(model.deposit(), cells, model.dx(), flux)
+    analysis::run_continuum(params, &stop).1
 }
 
 #[test]
@@ -163,16 +160,14 @@ fn a_layer_broken_by_thin_dips_is_one_layer() {
 #[test]
 fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
     for n in [4, 10] {
-        let params = LatticeParams {
+        let params = LatticeParams::new(LatticeSpec {
             n1: n,
             n2: n,
             columns: 400,
-            ..LatticeParams::fig3a()
-        };
-        let stop = LatticeStop {
-            max_height: Some(1800),
-            steps: None,
-        };
+            ..fig3a().to_spec()
+        })
+        .unwrap();
+        let stop = LatticeStop::new(Some(1800), None).unwrap();
         let (model, _, kink) = analysis::run_lattice(params, &stop);
         // Constant in time: the later climbs share one speed.
         let later = &kink.climbs[kink.climbs.len() / 2..];

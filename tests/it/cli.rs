@@ -96,7 +96,7 @@ fn reference_vector_through_the_command_line() {
     assert_eq!(s["grains"]["rolling"]["small"], 59);
     assert_eq!(s["grains"]["rolling"]["large"], 348);
     assert!(out.join("dynamics.gif").is_file());
-    // The analysis is folded into the summary under the keys of INTERFACE.md.
+    // The analysis is folded into the summary under the keys of docs/interface.md.
     assert_eq!(s["verdict"], "stratified");
     assert!(
         s["wavelength"]

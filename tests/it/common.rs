@@ -46,3 +46,53 @@ pub fn expected_error(path: &Path) -> String {
         .unwrap_or_else(|| panic!("{}: first line must be `# error: ...`", path.display()))
         .to_string()
 }
+
+/// The validated run of `examples/NAME.toml`.
+pub fn example(name: &str) -> strata_files::config::RunConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("examples/{name}.toml"));
+    strata_files::config::RunConfig::load(&path, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The lattice of `examples/NAME.toml`, and its stop.
+pub fn lattice_example(
+    name: &str,
+) -> (
+    strata_core::lattice::LatticeParams,
+    strata_core::lattice::LatticeStop,
+) {
+    match example(name).model {
+        strata_files::config::Model::Lattice { params, stop } => (params, stop),
+        _ => panic!("examples/{name}.toml is not a lattice run"),
+    }
+}
+
+/// The continuum model of `examples/NAME.toml`, and its stop.
+pub fn continuum_example(
+    name: &str,
+) -> (
+    strata_core::continuum::ContinuumParams,
+    strata_core::continuum::ContinuumStop,
+) {
+    match example(name).model {
+        strata_files::config::Model::Continuum { params, stop } => (params, stop),
+        _ => panic!("examples/{name}.toml is not a continuum run"),
+    }
+}
+
+/// The paper's Fig. 3a (also the reference vector) and Fig. 3b, from `examples/`.
+pub fn fig3a() -> strata_core::lattice::LatticeParams {
+    lattice_example("fig3a").0
+}
+
+pub fn fig3b() -> strata_core::lattice::LatticeParams {
+    lattice_example("fig3b").0
+}
+
+/// The paper's Fig. 6a and Fig. 6b on 400 cells of a silo of length 50, from `examples/`.
+pub fn fig6a() -> strata_core::continuum::ContinuumParams {
+    continuum_example("fig6a").0
+}
+
+pub fn fig6b() -> strata_core::continuum::ContinuumParams {
+    continuum_example("fig6b").0
+}

@@ -3,11 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::common::{expected_error, files_in};
-use strata_core::config::{ConfigError, Model, RunConfig};
+use super::common::{expected_error, files_in, scratch, strata, text};
 use strata_core::flow::Regime;
-
-const BUDGET: u64 = 8 << 30;
+use strata_files::config::{ConfigError, Model, RunConfig};
 
 /// The bad run files of `tests/inputs/bad/`.
 pub fn bad_inputs() -> Vec<PathBuf> {
@@ -20,7 +18,7 @@ fn every_bad_input_gives_its_stated_error() {
     assert!(files.len() >= 20);
     for path in files {
         let expected = expected_error(&path);
-        let error = RunConfig::load(&path, &[], BUDGET)
+        let error = RunConfig::load(&path, &[])
             .err()
             .unwrap_or_else(|| panic!("{} was accepted", path.display()))
             .to_string();
@@ -41,8 +39,8 @@ fn every_example_is_valid() {
     let files = files_in("examples");
     assert!(files.len() >= 5);
     for path in files {
-        let config = RunConfig::load(&path, &[], BUDGET)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let config =
+            RunConfig::load(&path, &[]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(
             config.warnings.is_empty(),
             "{}: {:?}",
@@ -62,14 +60,14 @@ fn overrides_change_keys_and_are_validated() {
         "lattice.N1=5".to_string(),
         "lattice.regime=thin".to_string(),
     ];
-    let config = RunConfig::load(&fig3a(), &overrides, BUDGET).unwrap();
+    let config = RunConfig::load(&fig3a(), &overrides).unwrap();
     let Model::Lattice { params, .. } = &config.model else {
         panic!("fig3a is a lattice run")
     };
     assert_eq!(params.n1, 5);
     assert_eq!(params.regime, Regime::Thin);
 
-    let error = RunConfig::load(&fig3a(), &["lattice.N1=-3".into()], BUDGET).unwrap_err();
+    let error = RunConfig::load(&fig3a(), &["lattice.N1=-3".into()]).unwrap_err();
     let text = error.to_string();
     assert!(text.contains("(--set lattice.N1)"), "{text}");
     assert!(
@@ -77,22 +75,22 @@ fn overrides_change_keys_and_are_validated() {
         "{text}"
     );
 
-    let error = RunConfig::load(&fig3a(), &["lattice.N9=1".into()], BUDGET).unwrap_err();
+    let error = RunConfig::load(&fig3a(), &["lattice.N9=1".into()]).unwrap_err();
     assert!(error.to_string().contains("unknown key"), "{error}");
 
-    let error = RunConfig::load(&fig3a(), &["lattice.N1".into()], BUDGET).unwrap_err();
+    let error = RunConfig::load(&fig3a(), &["lattice.N1".into()]).unwrap_err();
     assert!(matches!(error, ConfigError::Override { .. }), "{error}");
     assert!(error.to_string().contains("expected KEY=VALUE"), "{error}");
 
-    let error = RunConfig::load(&fig3a(), &["lattice.N1.x=1".into()], BUDGET).unwrap_err();
+    let error = RunConfig::load(&fig3a(), &["lattice.N1.x=1".into()]).unwrap_err();
     assert!(error.to_string().contains("is not a table"), "{error}");
 }
 
 #[test]
 fn resolved_configuration_reads_back_the_same() {
-    let config = RunConfig::load(&fig3a(), &["stop.steps=50".into()], BUDGET).unwrap();
+    let config = RunConfig::load(&fig3a(), &["stop.steps=50".into()]).unwrap();
     let text = config.to_toml_string();
-    let again = RunConfig::parse("resolved.toml", &text, &[], BUDGET).unwrap();
+    let again = RunConfig::parse("resolved.toml", &text, &[]).unwrap();
     assert_eq!(config, again);
     // Defaults are written out: the resolved file states every key.
     for key in [
@@ -111,7 +109,7 @@ fn warnings_for_the_papers_inequalities() {
         "lattice.s21=6".to_string(),
         "lattice.regime=thin".to_string(),
     ];
-    let config = RunConfig::load(&fig3a(), &overrides, BUDGET).unwrap();
+    let config = RunConfig::load(&fig3a(), &overrides).unwrap();
     assert!(
         config.warnings.iter().any(|w| w.contains("s21 < s11")),
         "{:?}",
@@ -124,11 +122,37 @@ fn warnings_for_the_papers_inequalities() {
 }
 
 #[test]
-fn a_run_larger_than_memory_is_refused_up_front() {
-    let error = RunConfig::load(&fig3a(), &[], 1 << 16)
-        .unwrap_err()
-        .to_string();
-    assert!(error.contains("would need about"), "{error}");
+fn the_memory_a_run_needs_is_checked_apart_from_validation() {
+    // Valid on every machine; refused only where the memory is not there.
+    let config = RunConfig::load(&fig3a(), &[]).unwrap();
+    let need = config.memory_need();
+    let refusal = need.refusal(1 << 16).expect("64 kB is too little");
+    assert!(refusal.contains("would need about"), "{refusal}");
+    assert!(refusal.contains("200 columns"), "{refusal}");
+    assert_eq!(need.refusal(need.bytes), None);
+    assert!(need.refusal(need.bytes - 1).is_some());
+}
+
+#[test]
+fn a_run_larger_than_any_memory_is_refused_before_it_writes_anything() {
+    let dir = scratch("too-big");
+    for path in files_in("tests/inputs/too-big") {
+        let out = dir.join(path.file_stem().unwrap());
+        let output = strata(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = text(&output.stderr);
+        assert!(!output.status.success(), "{}", path.display());
+        assert!(stderr.contains(&expected_error(&path)), "{stderr}");
+        assert!(stderr.contains(&path.display().to_string()), "{stderr}");
+        // `strata check` accepts it: the file is valid, the machine too small.
+        assert!(strata(&["check", path.to_str().unwrap()]).status.success());
+        assert!(!out.exists());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -138,8 +162,55 @@ fn a_run_whose_columns_could_overflow_is_refused_even_with_memory_to_spare() {
         "lattice.N2=1000000".to_string(),
         "lattice.columns=10000".to_string(),
     ];
-    let error = RunConfig::load(&fig3a(), &overrides, u64::MAX)
+    let error = RunConfig::load(&fig3a(), &overrides)
         .unwrap_err()
         .to_string();
     assert!(error.contains("a column's height can count"), "{error}");
+}
+
+#[test]
+fn the_reference_of_keys_is_written_from_the_table_the_validation_reads() {
+    use strata_files::keys::{self, SECTIONS};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/configuration.md");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let fresh = keys::update_reference(&text);
+    if std::env::var_os("STRATA_UPDATE_DOCS").is_some() {
+        std::fs::write(&path, &fresh).unwrap();
+    }
+    assert!(
+        text == fresh,
+        "docs/configuration.md's key tables are out of date: run \
+         `STRATA_UPDATE_DOCS=1 cargo test --release -- reference`"
+    );
+    for section in SECTIONS {
+        for key in section.keys {
+            let row = format!("| `{}`", key.name());
+            assert!(
+                text.contains(&row),
+                "{} not in docs/configuration.md",
+                key.name()
+            );
+        }
+    }
+    // The resolved files state exactly the keys of the table (but for the optional ones
+    // left out), so the table is all a run file can hold.
+    for name in ["fig3a", "fig6a"] {
+        let resolved: toml::Table = super::common::example(name)
+            .to_toml_string()
+            .parse()
+            .unwrap();
+        for (table, values) in &resolved {
+            let known: Vec<&str> = SECTIONS
+                .iter()
+                .filter(|s| s.table == table)
+                .flat_map(|s| s.keys.iter().map(|k| k.name()))
+                .collect();
+            for key in values.as_table().unwrap().keys() {
+                assert!(
+                    known.contains(&key.as_str()),
+                    "{table}.{key} is not in the table"
+                );
+            }
+        }
+    }
 }

@@ -2,16 +2,18 @@
 //! parts against exact solutions, convergence under refinement, the stratigraphic record,
 //! and the pictures of Fig. 6.
 
+use super::common::{fig6a, fig6b};
 use proptest::prelude::*;
 use strata_core::continuum::{
-    laid_composition, Continuum, ContinuumParams, ContinuumStop, InitialState, LARGE, SMALL,
+    laid_composition, Continuum, ContinuumParams, ContinuumSpec, ContinuumStop, InitialState,
+    LARGE, SMALL,
 };
 use strata_core::flow::{Boundary, Regime};
-use strata_core::npy;
+use strata_files::npy;
 
 fn run(params: ContinuumParams, time: f64) -> Continuum {
     let mut model = Continuum::new(params);
-    assert!(model.run(&ContinuumStop { time }, &mut ()));
+    assert!(model.run(&ContinuumStop::new(time).unwrap(), &mut ()));
     model
 }
 
@@ -27,19 +29,31 @@ fn l1_difference(coarse: &[f64], fine: &[f64]) -> f64 {
 }
 
 fn with_cells(params: ContinuumParams, cells: usize) -> ContinuumParams {
-    ContinuumParams {
+    ContinuumParams::new(ContinuumSpec {
         cells,
         deposit_dz: params.length / cells as f64,
-        ..params
-    }
+        ..params.to_spec()
+    })
+    .unwrap()
 }
 
 #[test]
 fn fig6a_conserves_grains_to_rounding() {
-    let model = run(with_cells(ContinuumParams::fig6a(), 200), 200.0);
+    let model = run(with_cells(fig6a(), 200), 200.0);
     let v = model.volumes();
     assert!(v.imbalance() < 1e-12, "imbalance {}", v.imbalance());
     assert!((v.poured[SMALL] - 200.0).abs() < 1e-9);
+    // Against the fields themselves, not the solver's ledger: in a silo nothing leaves, so
+    // the pile (sum of h dx) and the rolling layers hold all that was poured,
+    // v (R1^0 + R2^0) t = 400.
+    let dx = model.dx();
+    let pile: f64 = model.h().iter().sum::<f64>() * dx;
+    let rolling: f64 = model.r1().iter().chain(model.r2()).sum::<f64>() * dx;
+    assert!(
+        (pile + rolling - 400.0).abs() < 1e-9 * 400.0,
+        "pile {pile} + rolling {rolling} != 400 poured"
+    );
+    assert!(pile > 300.0, "the pile holds most of it: {pile}");
     // The pile holds what the fields say: the record is as thick as the pile is high.
     for i in 0..200 {
         let recorded = model.deposit().thickness(i);
@@ -60,7 +74,7 @@ fn any_params() -> impl Strategy<Value = ContinuumParams> {
     )
         .prop_map(
             |((cells, length), regime, (r1_0, r2_0, epsilon), thetas, rates, boundary, c)| {
-                ContinuumParams {
+                ContinuumParams::new(ContinuumSpec {
                     length,
                     cells,
                     regime,
@@ -80,7 +94,8 @@ fn any_params() -> impl Strategy<Value = ContinuumParams> {
                     courant: c,
                     deposit_dz: length / cells as f64,
                     deposit_tolerance: 0.01,
-                }
+                })
+                .unwrap()
             },
         )
 }
@@ -93,9 +108,21 @@ proptest! {
     #[test]
     fn any_run_conserves_grains_and_stays_physical(params in any_params(), time in 1.0f64..60.0) {
         let cells = params.cells;
+        let inflow = params.v * (params.r1_0 + params.r2_0) * time;
         let model = run(params, time);
         let v = model.volumes();
         prop_assert!(v.imbalance() < 1e-9, "imbalance {}", v.imbalance());
+        // Against the fields: the pile and the rolling layers hold what was poured, less
+        // what left past an open edge (the only amount the fields cannot show).
+        let dx = model.dx();
+        let held: f64 = (model.h().iter().sum::<f64>()
+            + model.r1().iter().chain(model.r2()).sum::<f64>())
+            * dx;
+        let left = v.outflow[SMALL] + v.outflow[LARGE];
+        prop_assert!(
+            (held + left - inflow).abs() <= 1e-9 * inflow.max(1.0),
+            "held {held} + outflow {left} != poured {inflow}"
+        );
         for i in 0..cells {
             prop_assert!(model.r1()[i] >= 0.0 && model.r2()[i] >= 0.0);
             prop_assert!(model.h()[i] >= 0.0);
@@ -108,7 +135,7 @@ proptest! {
 
 /// No collisions: the rolling layer is carried downhill at speed `v`, nothing else moves.
 fn advection_only(cells: usize, courant: f64) -> ContinuumParams {
-    ContinuumParams {
+    ContinuumParams::new(ContinuumSpec {
         length: 10.0,
         cells,
         regime: Regime::Thin,
@@ -121,8 +148,9 @@ fn advection_only(cells: usize, courant: f64) -> ContinuumParams {
         boundary: Boundary::Open,
         courant,
         deposit_dz: 10.0 / cells as f64,
-        ..ContinuumParams::fig6a()
-    }
+        ..fig6a().to_spec()
+    })
+    .unwrap()
 }
 
 fn pulse(x: f64) -> f64 {
@@ -140,7 +168,7 @@ fn advected_pulse_error(cells: usize, courant: f64, time: f64) -> f64 {
         r2: vec![0.0; cells],
     };
     let mut model = Continuum::with_state(params, state);
-    assert!(model.run(&ContinuumStop { time }, &mut ()));
+    assert!(model.run(&ContinuumStop::new(time).unwrap(), &mut ()));
     assert!(model.h().iter().all(|&h| h == 0.0));
     (0..cells)
         .map(|i| (model.r1()[i] - pulse(model.x(i) - time)).abs())
@@ -171,7 +199,7 @@ fn advection_moves_a_pulse_at_speed_v() {
 /// `g11 (theta11 - theta0)`: `R1(t) = R1(0) exp(-g11 (theta11 - theta0) t)`.
 fn capture_decay(cells: usize) -> (f64, f64) {
     let (theta0, r0, time) = (0.3, 0.1, 5.0);
-    let params = ContinuumParams {
+    let params = ContinuumParams::new(ContinuumSpec {
         length: 40.0,
         cells,
         regime: Regime::Thin,
@@ -181,8 +209,9 @@ fn capture_decay(cells: usize) -> (f64, f64) {
         g21: 0.0,
         boundary: Boundary::Open,
         deposit_dz: 40.0 / cells as f64,
-        ..ContinuumParams::fig6a()
-    };
+        ..fig6a().to_spec()
+    })
+    .unwrap();
     let dx = params.dx();
     let state = InitialState {
         h: (0..cells)
@@ -194,7 +223,7 @@ fn capture_decay(cells: usize) -> (f64, f64) {
     };
     let rate = params.g11 * (params.theta11 - theta0);
     let mut model = Continuum::with_state(params, state);
-    assert!(model.run(&ContinuumStop { time }, &mut ()));
+    assert!(model.run(&ContinuumStop::new(time).unwrap(), &mut ()));
     let exact = r0 * (-rate * time).exp();
     // Far from the inlet (whose front has moved to x = v t) and from the open end.
     let middle = (cells / 2)..(cells * 3 / 4);
@@ -240,12 +269,13 @@ fn composition_rule_of_eq_phi() {
 #[test]
 fn single_species_pile_converges_at_first_order() {
     // Only large grains: the Bouchaud-de Gennes pile of one species.
-    let params = ContinuumParams {
+    let params = ContinuumParams::new(ContinuumSpec {
         regime: Regime::Thin,
         r1_0: 0.0,
         r2_0: 0.5,
-        ..ContinuumParams::fig6a()
-    };
+        ..fig6a().to_spec()
+    })
+    .unwrap();
     let h: Vec<Vec<f64>> = [100, 200, 400]
         .iter()
         .map(|&n| run(with_cells(params.clone(), n), 100.0).h().to_vec())
@@ -264,11 +294,7 @@ fn fig6a_converges_under_refinement_early_on() {
     // later the stratifying instability amplifies differences (docs/numerics.md).
     let h: Vec<Vec<f64>> = [100, 200, 400, 800]
         .iter()
-        .map(|&n| {
-            run(with_cells(ContinuumParams::fig6a(), n), 10.0)
-                .h()
-                .to_vec()
-        })
+        .map(|&n| run(with_cells(fig6a(), n), 10.0).h().to_vec())
         .collect();
     let e: Vec<f64> = h.windows(2).map(|w| l1_difference(&w[0], &w[1])).collect();
     assert!(
@@ -294,7 +320,7 @@ fn layer_boundaries(raster: &[f32], cells: usize, i: usize) -> usize {
 #[test]
 fn fig6a_stratifies_on_two_grids() {
     for cells in [200, 400] {
-        let model = run(with_cells(ContinuumParams::fig6a(), cells), 800.0);
+        let model = run(with_cells(fig6a(), cells), 800.0);
         let dz = model.params().deposit_dz;
         let rows = model.deposit().rows(dz);
         let raster = model.deposit().raster(dz, rows);
@@ -310,7 +336,7 @@ fn fig6a_stratifies_on_two_grids() {
 #[test]
 fn fig6b_puts_small_grains_on_top_and_large_at_the_bottom() {
     for cells in [200, 400] {
-        let model = run(with_cells(ContinuumParams::fig6b(), cells), 800.0);
+        let model = run(with_cells(fig6b(), cells), 800.0);
         let dz = model.params().deposit_dz;
         let rows = model.deposit().rows(dz);
         let raster = model.deposit().raster(dz, rows);
@@ -342,10 +368,10 @@ fn fig6b_puts_small_grains_on_top_and_large_at_the_bottom() {
 
 #[test]
 fn deposit_export_is_float32_phi_with_nan_above_the_pile() {
-    let model = run(with_cells(ContinuumParams::fig6a(), 100), 100.0);
+    let model = run(with_cells(fig6a(), 100), 100.0);
     let dz = 0.25;
     let mut bytes = Vec::new();
-    model.deposit().write_npy(dz, &mut bytes).unwrap();
+    npy::write_deposit(&mut bytes, model.deposit(), dz).unwrap();
     let array = npy::read(&mut bytes.as_slice()).unwrap();
     assert_eq!(array.dtype, npy::Dtype::F32);
     let rows = model.deposit().rows(dz);
@@ -384,11 +410,12 @@ fn fig6b_without_cross_amplification_segregates_without_layers() {
     // With g12 = g21 = 0 the lower part of the pile is large grains with no layers; with the
     // paper's 0.1 this implementation finds thin mixed layers there (docs/numerics.md).
     for cells in [200, 400] {
-        let params = ContinuumParams {
+        let params = ContinuumParams::new(ContinuumSpec {
             g12: 0.0,
             g21: 0.0,
-            ..with_cells(ContinuumParams::fig6b(), cells)
-        };
+            ..with_cells(fig6b(), cells).to_spec()
+        })
+        .unwrap();
         let model = run(params, 800.0);
         let dz = model.params().deposit_dz;
         let rows = model.deposit().rows(dz);
@@ -406,7 +433,7 @@ fn thin_flow_segregation_reaches_the_steady_state_of_the_silo() {
     // examples/thin-flow-segregation.toml: delta = -0.4, weak cross rates. In the steady
     // state (paper section V.A) the profiles keep their shape and the pile rises uniformly
     // at dh/dt = v R^0 / L.
-    let params = ContinuumParams {
+    let params = ContinuumParams::new(ContinuumSpec {
         regime: Regime::Thin,
         r1_0: 0.5,
         r2_0: 0.5,
@@ -414,8 +441,9 @@ fn thin_flow_segregation_reaches_the_steady_state_of_the_silo() {
         theta22: 0.4,
         g12: 0.02,
         g21: 0.02,
-        ..with_cells(ContinuumParams::fig6a(), 200)
-    };
+        ..with_cells(fig6a(), 200).to_spec()
+    })
+    .unwrap();
     let rise = params.v * (params.r1_0 + params.r2_0) / params.length;
     let mut model = Continuum::new(params);
     assert!(model.run_until(1000.0, &mut ()));
@@ -445,11 +473,7 @@ fn numerics_tables() {
     for time in [10.0, 100.0, 200.0, 800.0] {
         let h: Vec<Vec<f64>> = grids
             .iter()
-            .map(|&n| {
-                run(with_cells(ContinuumParams::fig6a(), n), time)
-                    .h()
-                    .to_vec()
-            })
+            .map(|&n| run(with_cells(fig6a(), n), time).h().to_vec())
             .collect();
         let e: Vec<String> = h
             .windows(2)
@@ -462,10 +486,11 @@ fn numerics_tables() {
         let h: Vec<Vec<f64>> = [0.9, 0.45, 0.225, 0.1125]
             .iter()
             .map(|&courant| {
-                let params = ContinuumParams {
+                let params = ContinuumParams::new(ContinuumSpec {
                     courant,
-                    ..with_cells(ContinuumParams::fig6a(), 200)
-                };
+                    ..with_cells(fig6a(), 200).to_spec()
+                })
+                .unwrap();
                 run(params, time).h().to_vec()
             })
             .collect();
@@ -477,7 +502,7 @@ fn numerics_tables() {
     }
     println!("Fig. 6a at t = 800: layer-pair thickness (docs/analysis.md) on {grids:?}");
     for &n in &grids {
-        let model = run(with_cells(ContinuumParams::fig6a(), n), 800.0);
+        let model = run(with_cells(fig6a(), n), 800.0);
         let a = strata_core::analysis::continuum(model.deposit(), n, model.dx(), 2.0);
         println!(
             "  {n} cells: {:.3} ({:.2} pairs)",
@@ -486,7 +511,7 @@ fn numerics_tables() {
     }
     // What bounds the time step: the collision term of the rolling layers, or the uphill
     // advection of h; and in which cells.
-    let params = ContinuumParams::fig6a();
+    let params = fig6a();
     let mut model = Continuum::new(params.clone());
     let inv_dx = 1.0 / model.dx();
     let (mut steps, mut by_collision, mut near_wall) = (0, 0, 0);

@@ -6,9 +6,11 @@ use proptest::prelude::*;
 use strata_core::flow::{Boundary, Regime};
 use strata_core::lattice::plain::PlainLattice;
 use strata_core::lattice::{
-    Cell, Lattice, LatticeParams, LatticeStop, Pile, StopReason, LARGE, SMALL,
+    Cell, Lattice, LatticeParams, LatticeSpec, LatticeStop, Pile, StopReason, LARGE, SMALL,
 };
-use strata_core::npy;
+use strata_files::npy;
+
+use super::common::{fig3a, fig3b};
 
 fn run(params: LatticeParams, stop: LatticeStop) -> (Lattice, StopReason) {
     let mut lattice = Lattice::new(params);
@@ -16,14 +18,11 @@ fn run(params: LatticeParams, stop: LatticeStop) -> (Lattice, StopReason) {
     (lattice, reason)
 }
 
-const FIG3_STOP: LatticeStop = LatticeStop {
-    max_height: Some(900),
-    steps: None,
-};
+const FIG3_STOP: LatticeStop = LatticeStop::at_height(900);
 
 #[test]
 fn reference_vector_of_model_md() {
-    let (lattice, reason) = run(LatticeParams::fig3a(), FIG3_STOP);
+    let (lattice, reason) = run(fig3a(), FIG3_STOP);
     assert_eq!(reason, StopReason::MaxHeight);
     assert_eq!(lattice.steps(), 3694);
     let census = lattice.census();
@@ -36,8 +35,8 @@ fn reference_vector_of_model_md() {
 
 #[test]
 fn reference_vector_cell_for_cell_against_the_plain_rule() {
-    let (lattice, _) = run(LatticeParams::fig3a(), FIG3_STOP);
-    let mut plain = PlainLattice::new(LatticeParams::fig3a());
+    let (lattice, _) = run(fig3a(), FIG3_STOP);
+    let mut plain = PlainLattice::new(fig3a());
     plain.run(&FIG3_STOP);
     assert_eq!(plain.steps, 3694);
     assert_eq!(lattice.pile().to_raster(), plain.to_raster());
@@ -55,8 +54,8 @@ fn species_changes_up(pile: &Pile, column: usize) -> usize {
 
 #[test]
 fn fig3a_stratifies_and_fig3b_segregates() {
-    let (a, _) = run(LatticeParams::fig3a(), FIG3_STOP);
-    let (b, _) = run(LatticeParams::fig3b(), FIG3_STOP);
+    let (a, _) = run(fig3a(), FIG3_STOP);
+    let (b, _) = run(fig3b(), FIG3_STOP);
     // Fig. 3a: layer pairs cross the pile (5 or more pairs on each of these verticals).
     for column in [20, 40, 60, 80] {
         let changes = species_changes_up(a.pile(), column);
@@ -85,9 +84,9 @@ fn fig3a_stratifies_and_fig3b_segregates() {
 
 #[test]
 fn pile_export_is_the_npy_of_model_md() {
-    let (lattice, _) = run(LatticeParams::fig3a(), FIG3_STOP);
+    let (lattice, _) = run(fig3a(), FIG3_STOP);
     let mut bytes = Vec::new();
-    lattice.pile().write_npy(&mut bytes).unwrap();
+    npy::write_pile(&mut bytes, lattice.pile()).unwrap();
     assert_eq!(&bytes[..6], b"\x93NUMPY");
     let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
     assert_eq!(
@@ -118,9 +117,9 @@ fn pile_export_is_the_npy_of_model_md() {
 #[test]
 fn same_configuration_same_bytes() {
     let export = || {
-        let (lattice, _) = run(LatticeParams::fig3b(), FIG3_STOP);
+        let (lattice, _) = run(fig3b(), FIG3_STOP);
         let mut bytes = Vec::new();
-        lattice.pile().write_npy(&mut bytes).unwrap();
+        npy::write_pile(&mut bytes, lattice.pile()).unwrap();
         bytes
     };
     assert_eq!(export(), export());
@@ -149,15 +148,13 @@ fn long_runs_split_across_run_words() {
 
 #[test]
 fn open_edge_lets_grains_out_and_wall_keeps_them() {
-    let stop = LatticeStop {
-        max_height: None,
-        steps: Some(3000),
-    };
-    let open = LatticeParams {
+    let stop = LatticeStop::new(None, Some(3000)).unwrap();
+    let open = LatticeParams::new(LatticeSpec {
         columns: 60,
         boundary: Boundary::Open,
-        ..LatticeParams::fig3a()
-    };
+        ..fig3a().to_spec()
+    })
+    .unwrap();
     let (lattice, reason) = run(open.clone(), stop);
     assert_eq!(reason, StopReason::Steps);
     let census = lattice.census();
@@ -165,10 +162,11 @@ fn open_edge_lets_grains_out_and_wall_keeps_them() {
     // The heap saturates: column 1 can never exceed substrate + L (max s + 1).
     assert!(lattice.pile().heights()[0] <= 1 + 60 * 8);
     let (walled, _) = run(
-        LatticeParams {
+        LatticeParams::new(LatticeSpec {
             boundary: Boundary::Wall,
-            ..open
-        },
+            ..open.to_spec()
+        })
+        .unwrap(),
         stop,
     );
     assert_eq!(walled.census().outflow, [0, 0]);
@@ -187,7 +185,7 @@ fn any_params() -> impl Strategy<Value = LatticeParams> {
     )
         .prop_map(
             |(columns, regime, (n1, n2), epsilon, (s11, s12, s21, s22), substrate, boundary)| {
-                LatticeParams {
+                LatticeParams::new(LatticeSpec {
                     columns,
                     regime,
                     n1,
@@ -199,7 +197,8 @@ fn any_params() -> impl Strategy<Value = LatticeParams> {
                     s22,
                     substrate,
                     boundary,
-                }
+                })
+                .unwrap()
             },
         )
 }
@@ -241,13 +240,16 @@ proptest! {
 #[test]
 fn thin_flow_stratifies_or_segregates_with_the_roughness_order() {
     // examples/thin-stratified.toml and thin-segregated.toml: as Fig. 3, in thin flow.
-    let thin = |s11, s22| LatticeParams {
-        regime: Regime::Thin,
-        n1: 4,
-        n2: 4,
-        s11,
-        s22,
-        ..LatticeParams::fig3a()
+    let thin = |s11, s22| {
+        LatticeParams::new(LatticeSpec {
+            regime: Regime::Thin,
+            n1: 4,
+            n2: 4,
+            s11,
+            s22,
+            ..fig3a().to_spec()
+        })
+        .unwrap()
     };
     let (stratified, _) = run(thin(4, 5), FIG3_STOP);
     let (segregated, _) = run(thin(5, 4), FIG3_STOP);

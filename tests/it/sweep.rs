@@ -8,10 +8,8 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use super::common::{self, expected_error, files_in, strata, text};
-use strata_core::config::Model;
-use strata_core::sweep::{Column, Mode, Sweep};
-
-const BUDGET: u64 = 8 << 30;
+use strata_files::config::Model;
+use strata_files::sweep::{Column, Mode, Sweep};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -89,7 +87,7 @@ time = {time:?}
 }
 
 fn parse(body: &str) -> Sweep {
-    Sweep::parse("test.toml", body, root(), BUDGET).unwrap_or_else(|e| panic!("{e}"))
+    Sweep::parse("test.toml", body, root()).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The value point `i` gives `key`, as a number.
@@ -281,13 +279,8 @@ fit = true
     let sweep = parse(body);
     assert!(sweep.points.iter().all(|p| !p.config.output.pictures));
     let resolved = sweep.to_toml_string();
-    let again = Sweep::parse(
-        "resolved.toml",
-        &resolved,
-        Path::new("/nonexistent"),
-        BUDGET,
-    )
-    .unwrap_or_else(|e| panic!("{e}\n{resolved}"));
+    let again = Sweep::parse("resolved.toml", &resolved, Path::new("/nonexistent"))
+        .unwrap_or_else(|e| panic!("{e}\n{resolved}"));
     assert_eq!(sweep.difference(&again), None);
     assert_eq!(sweep.plots, again.plots);
     assert_eq!(sweep.points, again.points);
@@ -309,7 +302,7 @@ fn every_bad_sweep_file_gives_its_stated_error_and_runs_nothing() {
     for file in files {
         let name = Path::new("tests/inputs/bad-sweeps").join(file.file_name().unwrap());
         let expected = expected_error(&file);
-        let error = Sweep::load(&name, BUDGET)
+        let error = Sweep::load(&name)
             .err()
             .unwrap_or_else(|| panic!("{} was accepted", name.display()))
             .to_string();

@@ -2,10 +2,9 @@
 //! out by hand, against the spec's equations they claim to solve, against a simulated
 //! silo, and through `strata theory`.
 
-use super::common::{expected_error, strata, text};
-use strata_core::continuum::{laid_composition, Continuum, ContinuumParams};
+use super::common::{expected_error, fig3a, fig3b, fig6a, fig6b, strata, text};
+use strata_core::continuum::{laid_composition, Continuum, ContinuumParams, ContinuumSpec};
 use strata_core::flow::{Boundary, Regime};
-use strata_core::lattice::LatticeParams;
 use strata_core::theory::{self, Experiment, KinkParams, KinkStop, SiloParams, SteadyPart};
 
 fn close(actual: f64, expected: f64, tolerance: f64) -> bool {
@@ -26,7 +25,7 @@ macro_rules! assert_close {
 /// Fig. 6a's silo: L = 50, v = g11 = 1, g12 = 0.1, R^0 = 2, psi = 0.5 - 0.2 = 0.3,
 /// m = 0.6 - 0.2 = 0.4 (equal slopes: theta12 - theta22 = 0.3, theta12 - theta11 = 0.4).
 fn fig6a_silo() -> SiloParams {
-    SiloParams::from_continuum(&ContinuumParams::fig6a())
+    SiloParams::from_continuum(&fig6a())
 }
 
 /// Fig. 6a's kink at theta0 = 0.475 (the middle of 0.35 .. 0.6) and v_up = v = 1.
@@ -132,13 +131,14 @@ fn residuals(params: &ContinuumParams, silo: &SiloParams, x: f64) -> [f64; 3] {
 fn steady_state_solves_the_spec_equations_where_the_paper_claims_it() {
     // Thin flow, Fig. 6a's angles (equal slopes), L = 100 (v/(gamma psi) = 3.33 << L), and
     // distinct cross rates to tell them apart: g12 = 0.05, g21 = 0.3.
-    let params = ContinuumParams {
+    let params = ContinuumParams::new(ContinuumSpec {
         regime: Regime::Thin,
         length: 100.0,
         g12: 0.05,
         g21: 0.3,
-        ..ContinuumParams::fig6a()
-    };
+        ..fig6a().to_spec()
+    })
+    .unwrap();
     let silo = SiloParams::from_continuum(&params);
     let (x_m, ell) = (theory::x_m(&silo), silo.mixing_length());
     // Upper part: exact.
@@ -182,7 +182,7 @@ fn simulated_silo_reaches_the_predicted_steady_state() {
     // (theta12 - theta22 = 0.5), which only matters where phi1 is already small. The
     // differences are the first-order scheme's (docs/numerics.md), largest where theta
     // turns towards x_m.
-    let params = ContinuumParams {
+    let params = ContinuumParams::new(ContinuumSpec {
         regime: Regime::Thin,
         r1_0: 0.5,
         r2_0: 0.5,
@@ -190,8 +190,9 @@ fn simulated_silo_reaches_the_predicted_steady_state() {
         theta22: 0.4,
         g12: 0.02,
         g21: 0.02,
-        ..ContinuumParams::fig6a()
-    };
+        ..fig6a().to_spec()
+    })
+    .unwrap();
     let silo = SiloParams::from_continuum(&params);
     let (x_m, ell, dx) = (theory::x_m(&silo), silo.mixing_length(), params.dx());
     let mut model = Continuum::new(params.clone());
@@ -491,7 +492,7 @@ fn the_experiment_gives_the_papers_scales() {
 #[test]
 fn continuum_theory_of_the_papers_figures() {
     let options = theory::TheoryOptions::default();
-    let a = theory::continuum_theory(&ContinuumParams::fig6a(), &options).unwrap();
+    let a = theory::continuum_theory(&fig6a(), &options).unwrap();
     assert!(!a.steady.stable && a.kink_exists.holds);
     let kink = a.kink.as_ref().unwrap();
     assert!(kink.theta0_default && kink.v_up_default);
@@ -509,7 +510,7 @@ fn continuum_theory_of_the_papers_figures() {
     );
     // Fig. 6b: stable, and unequal slopes: 0.7 - 0.2 = 0.5 against 0.9 - 0.5 = 0.4,
     // 0.5 - 0.2 = 0.3 against 0.9 - 0.7 = 0.2.
-    let b = theory::continuum_theory(&ContinuumParams::fig6b(), &options).unwrap();
+    let b = theory::continuum_theory(&fig6b(), &options).unwrap();
     assert!(b.steady.stable);
     assert!(has(
         &b,
@@ -521,10 +522,11 @@ fn continuum_theory_of_the_papers_figures() {
     ));
     // Without a stationary kink (0.7 + 0.2)/2 = 0.45 > theta22 = 0.4: a note, no kink; a
     // theta0 given anyway is refused.
-    let none = ContinuumParams {
+    let none = ContinuumParams::new(ContinuumSpec {
         theta22: 0.4,
-        ..ContinuumParams::fig6b()
-    };
+        ..fig6b().to_spec()
+    })
+    .unwrap();
     let c = theory::continuum_theory(&none, &options).unwrap();
     assert!(c.kink.is_none() && c.note.as_ref().unwrap().contains("condStrat"));
     let given = theory::TheoryOptions {
@@ -536,28 +538,30 @@ fn continuum_theory_of_the_papers_figures() {
         "theta0"
     );
     // A default v_up = v that is too fast: a note; given, an error.
-    let slow = ContinuumParams {
+    let slow = ContinuumParams::new(ContinuumSpec {
         v: 3.0,
-        ..ContinuumParams::fig6a()
-    };
+        ..fig6a().to_spec()
+    })
+    .unwrap();
     let d = theory::continuum_theory(&slow, &options).unwrap();
     assert!(d.kink.is_none() && d.note.as_ref().unwrap().contains("gamma R^0 = 2"));
     let fast = theory::TheoryOptions {
         theta0: None,
         v_up: Some(2.5),
     };
-    let e = theory::continuum_theory(&ContinuumParams::fig6a(), &fast).unwrap_err();
+    let e = theory::continuum_theory(&fig6a(), &fast).unwrap_err();
     assert_eq!(e.name, "v_up");
     // Open edge, unequal inflows and rates, thin flow: each has its caveat.
-    let odd = ContinuumParams {
+    let odd = ContinuumParams::new(ContinuumSpec {
         boundary: Boundary::Open,
         regime: Regime::Thin,
         r1_0: 1.0,
         r2_0: 0.5,
         g22: 2.0,
         g21: 0.3,
-        ..ContinuumParams::fig6b()
-    };
+        ..fig6b().to_spec()
+    })
+    .unwrap();
     let o = theory::continuum_theory(&odd, &options).unwrap();
     for s in [
         "open edge",
@@ -572,15 +576,15 @@ fn continuum_theory_of_the_papers_figures() {
 
 #[test]
 fn lattice_theory_of_fig3a_and_fig3b() {
-    let a = theory::lattice_theory(&LatticeParams::fig3a(), Some(0.260)).unwrap();
+    let a = theory::lattice_theory(&fig3a(), Some(0.260)).unwrap();
     assert_eq!(a.r0, 20.0);
     assert!(a.stratifies.holds && a.kink_exists.holds); // 4 < 5; (4 + 2)/2 = 3 < 5
     assert_close!(a.wavelength.as_ref().unwrap().lambda, 96.923, 1e-3);
     // Fig. 3b: s11 = 5 > s22 = 4 segregates, though (5 + 2)/2 = 3.5 < 4 still allows a kink.
-    let b = theory::lattice_theory(&LatticeParams::fig3b(), None).unwrap();
+    let b = theory::lattice_theory(&fig3b(), None).unwrap();
     assert!(!b.stratifies.holds && b.kink_exists.holds && b.wavelength.is_none());
     assert_close!(b.kink_exists.lhs, 3.5, 0.0);
-    assert!(theory::lattice_theory(&LatticeParams::fig3a(), Some(-1.0)).is_err());
+    assert!(theory::lattice_theory(&fig3a(), Some(-1.0)).is_err());
 }
 
 #[test]

@@ -3,13 +3,14 @@
 //! thickness, the paper's `lambda`, measured vertically), the segregation profile along
 //! the slope, and a verdict. Definitions: docs/analysis.md.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use std::ops::ControlFlow;
 
 use crate::continuum::deposit::{Deposit, Layer};
 use crate::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use crate::lattice::{Cell, Lattice, LatticeParams, LatticeStop, Pile};
+use crate::nan_as_null;
 use crate::Observer;
 
 /// Layers thinner than this fraction of the mean layer-pair thickness, or of the pile's
@@ -34,54 +35,66 @@ pub const CONTRAST: f64 = 0.1;
 pub type Vertical = Vec<(bool, f64)>;
 
 /// The layers of one pile.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Layering {
     /// Mean number of complete layer pairs (a small-rich layer and the large-rich layer on
     /// it, neither the first nor the last run of the vertical) per vertical.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub layer_pairs: f64,
     /// Mean thickness of a layer pair, measured vertically (NaN without pairs).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub wavelength: f64,
     /// Standard deviation of the pair thicknesses.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub wavelength_spread: f64,
     /// Mean thickness of the small-rich and of the large-rich layers of the pairs.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub small_thickness: f64,
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub large_thickness: f64,
 }
 
 /// How the two species are spread along the slope.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Segregation {
     /// Fraction of small grains in each column of the static pile (NaN where empty).
     #[serde(skip)]
     pub phi1: Vec<f64>,
     /// Centres of mass of the small and of the large static grains, in columns or units of
     /// length from the pouring point.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub small_centre: f64,
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub large_centre: f64,
     /// 0 when every column holds the pile's mean composition, 1 when every column holds one
     /// species only: `sum_x w(x) |phi1(x) - mean| / (2 mean (1 - mean))`, `w` the column's
     /// share of the pile.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub index: f64,
     /// The width of the mixed region of the surface: the length along the slope of the
     /// columns from the first whose surface is large-rich (`phi1 < 0.5`) to the last whose
     /// surface is small-rich, and of those whose surface is a mixture (`0.1 < phi1 < 0.9`).
     /// About one cell for a cleanly segregated pile; most of the pile for a stratified one.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub mixed_width: f64,
 }
 
 /// Slopes of the surface (cells per column, or tangents), to compare with the repose
 /// slopes `s_ab` or angles `theta_ab` of the run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Repose {
     /// Mean slope over the middle of the pile (10% to 90% of its extent).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub mean: f64,
     /// Mean slope where the surface is small grains, and where it is large grains.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub small_surface: f64,
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub large_surface: f64,
 }
 
 /// The verdict on a pile.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Verdict {
     Stratified,
@@ -90,7 +103,7 @@ pub enum Verdict {
 }
 
 /// Everything measured on a pile.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Analysis {
     pub verdict: Verdict,
     #[serde(flatten)]
@@ -494,7 +507,7 @@ fn finish(
 }
 
 /// One climb of the kink: the downstream end of the rolling stream moving uphill.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Climb {
     /// Start and end, in steps (lattice) or time (continuum).
     pub start: f64,
@@ -504,16 +517,19 @@ pub struct Climb {
 }
 
 /// The kink dynamics read off the position of the downstream end of the rolling stream.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Kink {
     pub climbs: Vec<Climb>,
     /// `v_up`: the median speed of the later half of the climbs (the earlier ones belong
     /// to the growth of the heap before the layering sets in); NaN without climbs.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub kink_speed: f64,
     /// Mean time between the starts of those climbs (NaN with fewer than two).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub period: f64,
     /// The layer-pair thickness the paper's conservation law predicts from `v_up`:
     /// `lambda = R^0 (v + v_up) / v_up` (eq. conser, `mu_fluid = mu_bulk`).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub predicted_wavelength: f64,
 }
 
@@ -564,11 +580,12 @@ pub fn kink(times: &[f64], front: &[f64], extent: f64, flux: f64, v: f64) -> Kin
         .filter_map(|(a, b)| {
             let cut = (b - a) / 5;
             let (a, b) = (a + cut, b - cut);
-            let slope = slope(&times[a..=b], &front[a..=b])?;
+            let points: Vec<(f64, f64)> = (a..=b).map(|k| (times[k], front[k])).collect();
+            let line = fit_line(&points)?;
             Some(Climb {
                 start: times[a],
                 end: times[b],
-                speed: -slope,
+                speed: -line.slope,
             })
         })
         .collect();
@@ -593,13 +610,37 @@ pub fn kink(times: &[f64], front: &[f64], extent: f64, flux: f64, v: f64) -> Kin
     }
 }
 
-/// Least-squares slope of `y` against `x` (None for fewer than two distinct points).
-fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    (sxx > 0.0).then(|| sxy / sxx)
+/// A least-squares line `y = slope x + intercept`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line {
+    pub slope: f64,
+    pub intercept: f64,
+    /// The coefficient of determination `R^2` (1 when every `y` is the same).
+    pub r2: f64,
+}
+
+/// The least-squares line through `points` (None without two distinct `x`): the one fit
+/// of the project (the kink's climbs, the validation's laws, the sweeps' plots).
+pub fn fit_line(points: &[(f64, f64)]) -> Option<Line> {
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let syy: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    if points.len() < 2 || sxx.is_nan() || sxx <= 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    Some(Line {
+        slope,
+        intercept: my - slope * mx,
+        r2: if syy > 0.0 {
+            sxy * sxy / (sxx * syy)
+        } else {
+            1.0
+        },
+    })
 }
 
 /// The extent of a pile from its column heights: one past the last column above the lowest.
@@ -640,30 +681,101 @@ impl Observer<Continuum> for FrontRecord {
     }
 }
 
-/// Runs a lattice to `stop` and analyses it as `strata run` does: the pile, and its kink,
-/// which confirms the verdict.
+/// What the analysis finds on a run: the pile's [`Analysis`], with its verdict confirmed
+/// by the kink where the run's front was recorded, and the [`Kink`] itself. `summary.json`
+/// holds it under `analysis`, the kink as `analysis.kink`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Findings {
+    #[serde(flatten)]
+    pub pile: Analysis,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kink: Option<Kink>,
+}
+
+impl Findings {
+    fn new(
+        mut pile: Analysis,
+        front: Option<&FrontRecord>,
+        extent: f64,
+        flux: f64,
+        v: f64,
+    ) -> Self {
+        let kink = front.map(|f| kink(&f.times, &f.fronts, extent, flux, v));
+        if let Some(kink) = &kink {
+            pile.confirm_with(kink);
+        }
+        Findings { pile, kink }
+    }
+}
+
+/// The analysis of a lattice run: its pile, and the kink of the front `front` if it was
+/// recorded, under `flux` (`N1 + N2`) grains poured a step. Every lattice run is analysed
+/// through here (`strata run`, `strata analyze`, the validation, the tests).
+pub fn lattice_run(pile: &Pile, front: Option<&FrontRecord>, flux: f64) -> Findings {
+    let extent = extent(pile.heights().iter().map(|&h| f64::from(h))) as f64;
+    Findings::new(lattice(pile), front, extent, flux, 1.0)
+}
+
+/// The analysis of a continuum run: its deposit on cells of width `dx` whose heights are
+/// `h`, poured with an inflow of thickness `flux` (`R1^0 + R2^0`) rolling at `v`, and the
+/// kink of the front `front` if it was recorded. Every continuum run is analysed through
+/// here.
+pub fn continuum_run(
+    deposit: &Deposit,
+    h: &[f64],
+    dx: f64,
+    flux: f64,
+    v: f64,
+    front: Option<&FrontRecord>,
+) -> Findings {
+    let extent = extent(h.iter().copied()) as f64 * dx;
+    Findings::new(
+        continuum(deposit, h.len(), dx, flux),
+        front,
+        extent,
+        flux,
+        v,
+    )
+}
+
+impl Kink {
+    /// The kink of a run whose front was not recorded: no climbs, no speed.
+    pub fn unknown() -> Kink {
+        Kink {
+            climbs: Vec::new(),
+            kink_speed: f64::NAN,
+            period: f64::NAN,
+            predicted_wavelength: f64::NAN,
+        }
+    }
+}
+
+/// Runs a lattice to `stop` and analyses it as `strata run` does: the model at the end,
+/// the analysis of its pile and its kink.
 pub fn run_lattice(params: LatticeParams, stop: &LatticeStop) -> (Lattice, Analysis, Kink) {
-    let flux = f64::from(params.n1 + params.n2);
+    let flux = f64::from(params.n1) + f64::from(params.n2);
     let mut model = Lattice::new(params);
     let mut record = FrontRecord::default();
     model.run(stop, &mut record);
-    let mut analysis = lattice(model.pile());
-    let extent = extent(model.pile().heights().iter().map(|&h| f64::from(h))) as f64;
-    let kink = kink(&record.times, &record.fronts, extent, flux, 1.0);
-    analysis.confirm_with(&kink);
-    (model, analysis, kink)
+    let findings = lattice_run(model.pile(), Some(&record), flux);
+    let kink = findings.kink.unwrap_or_else(Kink::unknown);
+    (model, findings.pile, kink)
 }
 
-/// Runs a continuum model to time `time` and analyses it as `strata run` does.
-pub fn run_continuum(params: ContinuumParams, time: f64) -> (Continuum, Analysis, Kink) {
+/// Runs a continuum model to `stop` and analyses it as `strata run` does.
+pub fn run_continuum(params: ContinuumParams, stop: &ContinuumStop) -> (Continuum, Analysis, Kink) {
     let (flux, v) = (params.r1_0 + params.r2_0, params.v);
     let mut model = Continuum::new(params);
     let mut record = FrontRecord::default();
-    model.run(&ContinuumStop { time }, &mut record);
-    let dx = model.dx();
-    let mut analysis = continuum(model.deposit(), model.params().cells, dx, flux);
-    let extent = extent(model.h().iter().copied()) as f64 * dx;
-    let kink = kink(&record.times, &record.fronts, extent, flux, v);
-    analysis.confirm_with(&kink);
-    (model, analysis, kink)
+    model.run(stop, &mut record);
+    let findings = continuum_run(
+        model.deposit(),
+        model.h(),
+        model.dx(),
+        flux,
+        v,
+        Some(&record),
+    );
+    let kink = findings.kink.unwrap_or_else(Kink::unknown);
+    (model, findings.pile, kink)
 }

@@ -1,6 +1,7 @@
-//! What both models share: the two species, the flow regime and the right-hand boundary.
+//! What both models share: the two species, the flow regime, the right-hand boundary, and
+//! the error of a run description that cannot be built.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Index of the small species (species 1 of the paper) in per-species arrays.
 pub const SMALL: usize = 0;
@@ -8,7 +9,7 @@ pub const SMALL: usize = 0;
 pub const LARGE: usize = 1;
 
 /// How rolling grains meet the surface (paper sections II and IV.B).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Regime {
     /// Every rolling grain touches the surface.
@@ -19,11 +20,29 @@ pub enum Regime {
 }
 
 /// What stands at the downhill end of the system.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Boundary {
     /// A silo wall: every rolling grain that reaches it is captured there.
     Wall,
     /// A free edge: rolling grains that pass the last column leave as outflow.
     Open,
+}
+
+/// Why a run description cannot be built: the key of the `[lattice]`, `[continuum]` or
+/// `[stop]` table at fault, and what is wrong with it.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{key}` {message}")]
+pub struct InvalidParams {
+    pub key: &'static str,
+    pub message: String,
+}
+
+impl InvalidParams {
+    pub fn new(key: &'static str, message: impl Into<String>) -> Self {
+        InvalidParams {
+            key,
+            message: message.into(),
+        }
+    }
 }

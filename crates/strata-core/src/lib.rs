@@ -3,25 +3,22 @@
 //!
 //! - [`lattice`]: the cellular automaton of section II;
 //! - [`continuum`]: the surface-flow equations of sections III and IV;
-//! - [`analysis`]: layers, wavelength, segregation and a verdict, for both models;
-//! - [`config`]: run files, parsed and then validated into typed run descriptions;
-//! - [`npy`]: the NumPy writer for pile exports;
-//! - [`theory`]: the analytical results of section V (steady state, kink, wavelength);
-//! - [`sweep`]: parameter sweeps, expanded into validated runs.
+//! - [`flow`]: what both share (species, regime, boundary, the error of a bad run
+//!   description);
+//! - [`analysis`]: layers, wavelength, segregation, the kink and a verdict, for both models;
+//! - [`theory`]: the analytical results of section V (steady state, kink, wavelength).
 //!
-//! Nothing here draws, prints or parses command lines; the `strata` binary does that.
+//! Nothing here reads or writes files, draws, prints or parses command lines: run files,
+//! sweep files, `summary.json` and `.npy` arrays are the `strata-files` crate's business,
+//! the command line and the pictures the `strata` binary's (docs/architecture.md).
 
 use std::ops::ControlFlow;
 
 pub mod analysis;
-pub mod config;
 pub mod continuum;
 pub mod flow;
 pub mod lattice;
-pub mod npy;
-pub mod sweep;
 pub mod theory;
-mod toml_keys;
 
 /// Something that looks at a model after every step: progress, frames, measurements.
 pub trait Observer<Model> {
@@ -34,5 +31,15 @@ impl<Model> Observer<Model> for () {
     #[inline]
     fn after_step(&mut self, _: &Model) -> ControlFlow<()> {
         ControlFlow::Continue(())
+    }
+}
+
+/// Reading back numbers that may be NaN: serde_json writes NaN (a quantity with no value,
+/// such as the wavelength of a pile without layers) as `null`; this reads `null` as NaN.
+pub mod nan_as_null {
+    use serde::{Deserialize, Deserializer};
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
 }

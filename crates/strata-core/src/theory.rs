@@ -4,7 +4,7 @@
 //! lambda1, lambda2) and the crossover flux `R_c^0`, and the experimental scale of section
 //! V.C. `docs/theory.md` states the conventions and the paper's inconsistencies.
 //!
-//! Conventions (angles are tangents, as in the paper and `MODEL.md`):
+//! Conventions (angles are tangents, as in the paper and docs/model.md):
 //! - `psi = theta11 - theta21 > 0`, as the paper's section V.C uses it
 //!   (`tan psi = tan theta11 - tan theta21`); its section V.A prints `theta_2 - theta_1`, the
 //!   negative of that, but every formula needs `psi > 0`.
@@ -16,7 +16,7 @@
 //! - The paper's `gamma21` of eqs. steady-up and kinkComplete is the rate at which rolling
 //!   large grains set static small ones rolling, the entry `M12` of the collision matrix:
 //!   its eq. canonical2 names it `gamma21` (`x_2 = gamma21 Pi[theta - theta_2]`), its eq.
-//!   canonical1 and `MODEL.md` name it `g12`. `g12` is used: with it eq. steady-up solves
+//!   canonical1 and docs/model.md name it `g12`. `g12` is used: with it eq. steady-up solves
 //!   the spec's equations exactly.
 
 use serde::Serialize;
@@ -101,7 +101,7 @@ pub struct SiloParams {
     pub v: f64,
     /// `gamma = g11 (= g22)`.
     pub gamma: f64,
-    /// The paper's `gamma21` of eq. steady-up: `MODEL.md`'s `g12` (see the module notes).
+    /// The paper's `gamma21` of eq. steady-up: docs/model.md's `g12` (see the module notes).
     pub gamma21: f64,
     /// `R^0 = R1^0 + R2^0`.
     #[serde(rename = "R0")]

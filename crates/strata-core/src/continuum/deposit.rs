@@ -1,11 +1,7 @@
 //! The stratigraphy of a continuum pile: the static pile recorded as it is built
-//! (`MODEL.md` section 2). Where `h` grows, the material laid down carries the surface
+//! (docs/model.md). Where `h` grows, the material laid down carries the surface
 //! composition `phi1` of that moment; where it falls (amplification), material is removed
 //! from the top of the record.
-
-use std::io::{self, Write};
-
-use crate::npy;
 
 /// One layer of a column's record.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -165,10 +161,8 @@ impl Deposit {
         (top / dz).ceil() as usize
     }
 
-    /// Writes the record as `deposit.npy` (`INTERFACE.md`): `float32 [rows, cells]`, row 0
-    /// the bottom, `phi1` of the deposit, NaN where there is none.
-    pub fn write_npy(&self, dz: f64, out: &mut impl Write) -> io::Result<()> {
-        let rows = self.rows(dz);
-        npy::write_f32(out, &[rows, self.top.len()], &self.raster(dz, rows))
+    /// Cells of the record.
+    pub fn cells(&self) -> usize {
+        self.top.len()
     }
 }

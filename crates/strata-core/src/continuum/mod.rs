@@ -1,7 +1,7 @@
 //! The continuum model of paper sections III and IV: surface flows of two species in the
 //! form of Boutreux and de Gennes, with the collision matrix of eq. (canonical1) (capture,
 //! amplification, cross-amplification), thin flow, and thick flow with percolation, exactly
-//! as `MODEL.md` section 2 writes them.
+//! as docs/model.md writes them.
 //!
 //! Equations (eq. R_et_h): `dR_a/dt = -v dR_a/dx + Gamma_a`, `dh/dt = -Gamma_1 - Gamma_2`.
 //!
@@ -14,16 +14,17 @@
 
 pub mod deposit;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::flow::{Boundary, Regime};
+use crate::flow::{Boundary, InvalidParams, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use deposit::Deposit;
 
-/// A validated description of a continuum run (the `[continuum]` table of a configuration).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ContinuumParams {
+/// The parameters of a continuum run as given (the `[continuum]` table of a run file), not
+/// yet checked: [`ContinuumParams::new`] turns them into a run description.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContinuumSpec {
     /// `L`, the length of the silo, in units of `v / g`.
     pub length: f64,
     /// Grid cells.
@@ -58,40 +59,69 @@ pub struct ContinuumParams {
     pub deposit_tolerance: f64,
 }
 
+/// A checked description of a continuum run: its values are those of a [`ContinuumSpec`]
+/// (read through `Deref`, as `params.theta11`), and [`ContinuumParams::new`] is the only
+/// way to make one, so a run whose grid, speed, rates or time step would break the solver
+/// cannot be built.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ContinuumParams(ContinuumSpec);
+
 impl ContinuumParams {
-    /// The paper's Fig. 6a (thick flow, stratification) on 400 cells of a silo of length 50.
-    pub fn fig6a() -> Self {
-        ContinuumParams {
-            length: 50.0,
-            cells: 400,
-            regime: Regime::Thick,
-            r1_0: 1.0,
-            r2_0: 1.0,
-            epsilon: 0.25,
-            v: 1.0,
-            theta11: 0.5,
-            theta12: 0.9,
-            theta21: 0.2,
-            theta22: 0.6,
-            g11: 1.0,
-            g22: 1.0,
-            g12: 0.1,
-            g21: 0.1,
-            boundary: Boundary::Wall,
-            courant: 0.9,
-            deposit_dz: 0.125,
-            deposit_tolerance: 0.01,
+    /// Checks `spec`: a positive length on at least two cells, a positive speed, finite
+    /// angles, finite non-negative inflows, rates and `epsilon`, a Courant number in
+    /// `(0, 1]`, a positive `deposit_dz` and a tolerance in `[0, 1]`. (No inflow at all is a
+    /// valid model, run from an initial state.)
+    pub fn new(spec: ContinuumSpec) -> Result<Self, InvalidParams> {
+        let bad = |key, message: &str| Err(InvalidParams::new(key, message));
+        let finite_at_least_0 = [
+            ("R1_0", spec.r1_0),
+            ("R2_0", spec.r2_0),
+            ("epsilon", spec.epsilon),
+            ("g11", spec.g11),
+            ("g22", spec.g22),
+            ("g12", spec.g12),
+            ("g21", spec.g21),
+        ];
+        let finite = [
+            ("theta11", spec.theta11),
+            ("theta12", spec.theta12),
+            ("theta21", spec.theta21),
+            ("theta22", spec.theta22),
+        ];
+        if !(spec.length.is_finite() && spec.length > 0.0) {
+            return bad("length", "must be a finite number above 0");
         }
+        if spec.cells < 2 {
+            return bad("cells", "must be at least 2");
+        }
+        if !(spec.v.is_finite() && spec.v > 0.0) {
+            return bad("v", "must be a finite number above 0");
+        }
+        if let Some((key, _)) = finite.iter().find(|(_, x)| !x.is_finite()) {
+            return bad(key, "must be a finite number");
+        }
+        if let Some((key, _)) = finite_at_least_0
+            .iter()
+            .find(|(_, x)| !(x.is_finite() && *x >= 0.0))
+        {
+            return bad(key, "must be a finite number, at least 0");
+        }
+        if !(spec.courant > 0.0 && spec.courant <= 1.0) {
+            return bad("courant", "must be above 0, at most 1");
+        }
+        if !(spec.deposit_dz.is_finite() && spec.deposit_dz > 0.0) {
+            return bad("deposit_dz", "must be a finite number above 0");
+        }
+        if !(0.0..=1.0).contains(&spec.deposit_tolerance) {
+            return bad("deposit_tolerance", "must be from 0 to 1");
+        }
+        Ok(ContinuumParams(spec))
     }
 
-    /// The paper's Fig. 6b (thick flow, segregation): Fig. 6a with `theta11 = 0.7`,
-    /// `theta22 = 0.5`.
-    pub fn fig6b() -> Self {
-        ContinuumParams {
-            theta11: 0.7,
-            theta22: 0.5,
-            ..Self::fig6a()
-        }
+    /// The values, to change some and check them again.
+    pub fn to_spec(&self) -> ContinuumSpec {
+        self.0.clone()
     }
 
     /// Cell width `dx = L / cells`.
@@ -100,11 +130,37 @@ impl ContinuumParams {
     }
 }
 
+impl std::ops::Deref for ContinuumParams {
+    type Target = ContinuumSpec;
+
+    fn deref(&self) -> &ContinuumSpec {
+        &self.0
+    }
+}
+
 /// When a continuum run ends (the `[stop]` table).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ContinuumStop {
-    /// Simulated time.
-    pub time: f64,
+    time: f64,
+}
+
+impl ContinuumStop {
+    /// Stop at simulated time `time`, a finite number above 0.
+    pub fn new(time: f64) -> Result<Self, InvalidParams> {
+        if time.is_finite() && time > 0.0 {
+            Ok(ContinuumStop { time })
+        } else {
+            Err(InvalidParams::new(
+                "time",
+                "must be a finite number above 0",
+            ))
+        }
+    }
+
+    /// Simulated time at the end.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
 }
 
 /// Volumes per species (`[small, large]`): `poured + initial = static + rolling + outflow`
@@ -156,7 +212,7 @@ pub struct Exchange {
     pub slope_coupling: f64,
 }
 
-/// The collision terms of `MODEL.md` section 2, for one cell.
+/// The collision terms of docs/model.md (the continuum model), for one cell.
 impl ContinuumParams {
     /// Thick flow: percolation where `R1` exceeds this (`epsilon`); never in thin flow.
     #[inline(always)]

@@ -12,9 +12,9 @@
 pub mod pile;
 pub mod plain;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::flow::{Boundary, Regime};
+use crate::flow::{Boundary, InvalidParams, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use pile::Pile;
@@ -41,9 +41,10 @@ impl Cell {
     }
 }
 
-/// A validated description of a lattice run (the `[lattice]` table of a configuration).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
-pub struct LatticeParams {
+/// The parameters of a lattice run as given (the `[lattice]` table of a run file), not yet
+/// checked: [`LatticeParams::new`] turns them into a run description.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LatticeSpec {
     /// `L`, the number of columns.
     pub columns: usize,
     pub regime: Regime,
@@ -66,31 +67,32 @@ pub struct LatticeParams {
     pub boundary: Boundary,
 }
 
+/// Fewest columns of a lattice: the pouring column and the one it empties into.
+pub const MIN_COLUMNS: usize = 2;
+
+/// A checked description of a lattice run: its values are those of a [`LatticeSpec`]
+/// (read through `Deref`, as `params.n1`), and [`LatticeParams::new`] is the only way to
+/// make one, so a silo of fewer than two columns (whose last column would be its first)
+/// cannot be built.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(transparent)]
+pub struct LatticeParams(LatticeSpec);
+
 impl LatticeParams {
-    /// The paper's Fig. 3a (stratification), which is also `MODEL.md`'s reference vector.
-    pub fn fig3a() -> Self {
-        LatticeParams {
-            columns: 200,
-            regime: Regime::Thick,
-            n1: 10,
-            n2: 10,
-            epsilon: 1,
-            s11: 4,
-            s12: 7,
-            s21: 2,
-            s22: 5,
-            substrate: 1,
-            boundary: Boundary::Wall,
+    /// Checks `spec`: at least [`MIN_COLUMNS`] columns.
+    pub fn new(spec: LatticeSpec) -> Result<Self, InvalidParams> {
+        if spec.columns < MIN_COLUMNS {
+            return Err(InvalidParams::new(
+                "columns",
+                format!("is {}; a silo needs at least {MIN_COLUMNS}", spec.columns),
+            ));
         }
+        Ok(LatticeParams(spec))
     }
 
-    /// The paper's Fig. 3b (segregation): Fig. 3a with `s11 = 5`, `s22 = 4`.
-    pub fn fig3b() -> Self {
-        LatticeParams {
-            s11: 5,
-            s22: 4,
-            ..Self::fig3a()
-        }
+    /// The values, to change some and check them again.
+    pub fn to_spec(&self) -> LatticeSpec {
+        self.0.clone()
     }
 
     /// Repose slope of a rolling grain of `species` on a surface cell, by cell code.
@@ -110,20 +112,64 @@ impl LatticeParams {
     }
 }
 
-/// When a lattice run ends (the `[stop]` table); at least one limit is set.
+impl std::ops::Deref for LatticeParams {
+    type Target = LatticeSpec;
+
+    fn deref(&self) -> &LatticeSpec {
+        &self.0
+    }
+}
+
+/// When a lattice run ends (the `[stop]` table): at least one limit is set, which
+/// [`LatticeStop::new`] ensures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct LatticeStop {
-    /// Stop once column 1 holds this many grains (substrate included), checked before
-    /// each step's pour.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_height: Option<u32>,
-    /// Stop after this many steps.
+    max_height: Option<u32>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub steps: Option<u64>,
+    steps: Option<u64>,
+}
+
+impl LatticeStop {
+    /// Stop once column 1 holds `max_height` grains (substrate included; checked before
+    /// each step's pour), or after `steps` steps, whichever comes first.
+    pub fn new(max_height: Option<u32>, steps: Option<u64>) -> Result<Self, InvalidParams> {
+        if max_height.is_none() && steps.is_none() {
+            return Err(InvalidParams::new(
+                "steps",
+                "a lattice run needs max_height and/or steps to end",
+            ));
+        }
+        Ok(LatticeStop { max_height, steps })
+    }
+
+    /// Stop after this many steps only.
+    pub const fn after_steps(steps: u64) -> Self {
+        LatticeStop {
+            max_height: None,
+            steps: Some(steps),
+        }
+    }
+
+    /// Stop once column 1 holds this many grains only.
+    pub const fn at_height(max_height: u32) -> Self {
+        LatticeStop {
+            max_height: Some(max_height),
+            steps: None,
+        }
+    }
+
+    pub fn max_height(&self) -> Option<u32> {
+        self.max_height
+    }
+
+    pub fn steps(&self) -> Option<u64> {
+        self.steps
+    }
 }
 
 /// Why a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     MaxHeight,

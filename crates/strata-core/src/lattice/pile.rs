@@ -4,10 +4,7 @@
 //! one byte per grain. Grains are only ever added on top in the lattice model, which makes
 //! the runs an append-only list.
 
-use std::io::{self, Write};
-
 use super::Cell;
-use crate::npy;
 
 /// Bits of a run word that hold its length; the two bits above hold the cell code.
 const LEN_BITS: u32 = 30;
@@ -216,14 +213,6 @@ impl Pile {
             Ok(()) => out,
             Err(never) => match never {},
         }
-    }
-
-    /// Writes the pile as `pile.npy` (`MODEL.md` section 1): `uint8`, shape
-    /// `[max height, columns]`, row 0 the bottom, codes of [`Cell`].
-    pub fn write_npy(&self, out: &mut impl Write) -> io::Result<()> {
-        let shape = [self.max_height() as usize, self.columns()];
-        out.write_all(&npy::header(npy::Dtype::U8, &shape))?;
-        self.for_each_band(256, |rows| out.write_all(rows))
     }
 }
 

@@ -1,7 +1,26 @@
 //! The NumPy `.npy` format (version 1.0), written and read for the array types the models
-//! export (C order): `uint8` lattice piles and `float32` continuum deposits.
+//! export (C order): `uint8` lattice piles (`pile.npy`) and `float32` continuum deposits
+//! (`deposit.npy`), as docs/interface.md describes them.
 
 use std::io::{self, Read, Write};
+
+use strata_core::continuum::Deposit;
+use strata_core::lattice::Pile;
+
+/// Writes `pile` as `pile.npy`: `uint8`, shape `[max height, columns]`, row 0 the bottom,
+/// the codes of [`strata_core::lattice::Cell`]; streamed a band of rows at a time.
+pub fn write_pile(out: &mut impl Write, pile: &Pile) -> io::Result<()> {
+    let shape = [pile.max_height() as usize, pile.columns()];
+    out.write_all(&header(Dtype::U8, &shape))?;
+    pile.for_each_band(256, |rows| out.write_all(rows))
+}
+
+/// Writes the record of a continuum deposit as `deposit.npy`: `float32 [rows, cells]` of
+/// rows `dz` high, row 0 the bottom, `phi1` of the deposit, NaN where there is none.
+pub fn write_deposit(out: &mut impl Write, deposit: &Deposit, dz: f64) -> io::Result<()> {
+    let rows = deposit.rows(dz);
+    write_f32(out, &[rows, deposit.cells()], &deposit.raster(dz, rows))
+}
 
 /// Element types of the arrays this crate exports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

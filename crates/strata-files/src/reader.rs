@@ -5,7 +5,7 @@
 /// A table read key by key. Every key asked for is remembered, so that [`Keys::unread`]
 /// can name the first key of the table that nothing read. Errors are messages about the
 /// key; the reader that owns the table says which file and table it is in.
-pub(crate) struct Keys<'a> {
+pub struct Keys<'a> {
     table: &'a toml::Table,
     known: Vec<&'static str>,
 }
@@ -84,7 +84,7 @@ impl<'a> Keys<'a> {
 }
 
 /// `"a" or "b"`: the accepted strings, for a message.
-pub(crate) fn quoted(choices: &[&str]) -> String {
+pub fn quoted(choices: &[&str]) -> String {
     choices
         .iter()
         .map(|c| format!("\"{c}\""))
@@ -93,7 +93,7 @@ pub(crate) fn quoted(choices: &[&str]) -> String {
 }
 
 /// How a raw value reads in a message.
-pub(crate) fn describe(value: &toml::Value) -> String {
+pub fn describe(value: &toml::Value) -> String {
     match value {
         toml::Value::String(s) => format!("the string \"{s}\""),
         toml::Value::Integer(n) => n.to_string(),

@@ -9,7 +9,7 @@ use std::path::Path;
 use thiserror::Error;
 
 use crate::config::{ConfigError, RunConfig};
-use crate::toml_keys::{describe, Keys};
+use crate::reader::{describe, Keys};
 
 /// Most points a sweep may have.
 pub const MAX_POINTS: usize = 100_000;
@@ -245,6 +245,8 @@ pub struct Sweep {
     /// The base run table as read; not validated on its own, since the axes may supply keys
     /// it lacks.
     pub base: toml::Table,
+    /// The base run's name in messages: its file, or `FILE [base]`.
+    pub base_name: String,
     pub mode: Mode,
     /// Empty for a sweep of explicit `[[point]]` tables.
     pub axes: Vec<Axis>,
@@ -258,25 +260,19 @@ pub struct Sweep {
 
 impl Sweep {
     /// Reads and validates a sweep file; a base run file it names is read relative to it.
-    /// `memory_budget` is the number of bytes each run may use.
-    pub fn load(path: &Path, memory_budget: u64) -> Result<Sweep, SweepError> {
+    pub fn load(path: &Path) -> Result<Sweep, SweepError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
             file: file.clone(),
             source,
         })?;
         let folder = path.parent().unwrap_or(Path::new(""));
-        Self::parse(&file, &text, folder, memory_budget)
+        Self::parse(&file, &text, folder)
     }
 
     /// As [`Sweep::load`], from the text of a file named `file` in messages, with a base run
     /// file read relative to `folder`.
-    pub fn parse(
-        file: &str,
-        text: &str,
-        folder: &Path,
-        memory_budget: u64,
-    ) -> Result<Sweep, SweepError> {
+    pub fn parse(file: &str, text: &str, folder: &Path) -> Result<Sweep, SweepError> {
         let root: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| SweepError::Syntax {
@@ -392,7 +388,7 @@ impl Sweep {
             if let Some(pictures) = pictures {
                 overrides.push(format!("output.pictures={pictures}"));
             }
-            let config = RunConfig::parse(&base_name, &base_text, &overrides, memory_budget)
+            let config = RunConfig::parse(&base_name, &base_text, &overrides)
                 .map_err(|error| point_error(file, index, &assignments, error))?;
             points.push(Point {
                 coordinates,
@@ -409,6 +405,7 @@ impl Sweep {
         let mut sweep = Sweep {
             file: file.to_string(),
             base,
+            base_name,
             mode,
             axes,
             columns,
@@ -423,6 +420,23 @@ impl Sweep {
             Ok(()) => {}
         }
         Ok(sweep)
+    }
+
+    /// Refuses the sweep, naming the first point that would need more than `available`
+    /// bytes of memory (the share of each point running at once). A run step, not part of
+    /// validation: a sweep file is valid or not whatever the machine.
+    pub fn check_memory(&self, available: u64) -> Result<(), SweepError> {
+        for (index, point) in self.points.iter().enumerate() {
+            if let Some(refusal) = point.config.memory_need().refusal(available) {
+                return Err(SweepError::Point {
+                    file: self.file.clone(),
+                    point: index,
+                    values: values_of(&point.assignments),
+                    message: format!("{}: {refusal}", self.base_name),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The column named `name`.
@@ -1302,11 +1316,7 @@ fn point_error(
     assignments: &[(String, toml::Value)],
     error: ConfigError,
 ) -> SweepError {
-    let values = assignments
-        .iter()
-        .map(|(k, v)| format!("{k} = {v}"))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let values = values_of(assignments);
     let message = match &error {
         ConfigError::Key { key, message, .. } if assignments.iter().any(|(k, _)| k == key) => {
             format!("key `{key}`: {message}")
@@ -1319,6 +1329,15 @@ fn point_error(
         values,
         message,
     }
+}
+
+/// The keys a point sets, with their values, for messages: `lattice.s22 = 5, ...`.
+fn values_of(assignments: &[(String, toml::Value)]) -> String {
+    assignments
+        .iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A JSON object as `dotted.key -> value` for its leaves.

@@ -1,0 +1,780 @@
+//! Run files, in two stages: a TOML file (with `--set` overrides applied to it) is first
+//! parsed into a raw table, then validated into a typed [`RunConfig`]. No model code ever
+//! sees raw input, and every complaint names the file, the key and what is accepted.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use strata_core::continuum::{ContinuumParams, ContinuumSpec, ContinuumStop};
+use strata_core::flow::{Boundary, InvalidParams, Regime};
+use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop};
+use thiserror::Error;
+
+use crate::keys::{self, continuum as ck, lattice as lk, output as ok, Fallback};
+use crate::reader::{describe, Keys};
+
+/// A bad run file or override.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("{file}: cannot read it: {source}")]
+    Read {
+        file: String,
+        source: std::io::Error,
+    },
+    #[error("{file}: not valid TOML: {message}")]
+    Syntax { file: String, message: String },
+    #[error("{file}: key `{key}`: {message}")]
+    Key {
+        file: String,
+        key: String,
+        message: String,
+    },
+    #[error("{file}: {message}")]
+    File { file: String, message: String },
+    #[error("--set {arg}: {message}")]
+    Override { arg: String, message: String },
+}
+
+/// A validated run: the model with its parameters and stop limits, and output settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConfig {
+    pub model: Model,
+    pub output: OutputOptions,
+    /// Advice about parameters that are valid but break the paper's assumptions.
+    pub warnings: Vec<String>,
+}
+
+/// Which model a run uses, with what it needs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Model {
+    Lattice {
+        params: LatticeParams,
+        stop: LatticeStop,
+    },
+    Continuum {
+        params: ContinuumParams,
+        stop: ContinuumStop,
+    },
+}
+
+/// An interval between recordings: steps of the lattice, time of the continuum model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Every {
+    Steps(u64),
+    Time(f64),
+}
+
+/// Settings of the pictures and animations a run writes (the `[output]` table; the keys
+/// are described in [`keys::output`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OutputOptions {
+    pub stretch: f64,
+    pub picture_pixels: u32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames_every: Option<Every>,
+    pub frame_pixels: u32,
+    pub max_frames: u32,
+    pub frame_delay: u32,
+    pub frame_pngs: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile_every: Option<f64>,
+    pub pictures: bool,
+}
+
+/// The resolved configuration as `config.toml` and `summary.json` hold it: every key of the
+/// run file, defaults filled in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Resolved {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice: Option<LatticeSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuum: Option<ContinuumSpec>,
+    pub stop: ResolvedStop,
+    pub output: OutputOptions,
+}
+
+/// The `[stop]` table, resolved: the lattice's limits or the continuum's time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ResolvedStop {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_height: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
+}
+
+impl RunConfig {
+    /// Reads, overrides and validates a run file. `overrides` are `key.path=value` strings
+    /// (`--set lattice.N1=5`); the value is a TOML value, or a bare word taken as a string.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        Self::parse(&file, &text, overrides)
+    }
+
+    /// As [`RunConfig::load`], from the text of a file named `file` in messages.
+    pub fn parse(file: &str, text: &str, overrides: &[String]) -> Result<RunConfig, ConfigError> {
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                    file: file.to_string(),
+                    message: e.to_string().trim().replace('\n', " "),
+                })?;
+        let mut overridden = BTreeSet::new();
+        for arg in overrides {
+            overridden.insert(apply_override(&mut table, arg)?);
+        }
+        let source = Source {
+            file,
+            overridden: &overridden,
+        };
+        validate(&source, &table)
+    }
+
+    /// The resolved configuration: every key, defaults filled in.
+    pub fn resolved(&self) -> Resolved {
+        let (lattice, continuum, stop) = match &self.model {
+            Model::Lattice { params, stop } => (
+                Some(params.to_spec()),
+                None,
+                ResolvedStop {
+                    max_height: stop.max_height(),
+                    steps: stop.steps(),
+                    time: None,
+                },
+            ),
+            Model::Continuum { params, stop } => (
+                None,
+                Some(params.to_spec()),
+                ResolvedStop {
+                    max_height: None,
+                    steps: None,
+                    time: Some(stop.time()),
+                },
+            ),
+        };
+        Resolved {
+            lattice,
+            continuum,
+            stop,
+            output: self.output.clone(),
+        }
+    }
+
+    /// The resolved configuration as TOML. Written beside a run's outputs, it reruns the
+    /// run exactly.
+    pub fn to_toml_string(&self) -> String {
+        // Plain structs of numbers, strings and booleans always serialize, into a table
+        // whose keys are sorted.
+        match toml::Value::try_from(self.resolved()) {
+            Ok(toml::Value::Table(table)) => table.to_string(),
+            _ => String::new(),
+        }
+    }
+
+    /// The resolved configuration as JSON, for `summary.json` and sweep columns.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::to_value(self.resolved()).unwrap_or(serde_json::Value::Null)
+    }
+
+    /// An estimate of the memory the run needs, to be checked against what the machine
+    /// has before it starts (not part of validation: a file valid on one machine is valid
+    /// on every machine).
+    pub fn memory_need(&self) -> MemoryNeed {
+        match &self.model {
+            Model::Lattice { params, stop } => {
+                let per_column = 64u64;
+                let bytes = (params.columns as u64)
+                    .saturating_mul(per_column)
+                    .saturating_add(grain_bound(params, stop).saturating_mul(4));
+                MemoryNeed {
+                    bytes,
+                    what: format!(
+                        "{} columns, up to {} grains",
+                        params.columns,
+                        grain_bound(params, stop)
+                    ),
+                    advice: "make it smaller",
+                }
+            }
+            Model::Continuum { params, stop } => {
+                // The fields, and the deposit as exported: rows up to the mean height
+                // poured plus the steepest slope over the length. Per cell: the fields and
+                // scratch; per deposit row and cell, the raster and its picture (20 bytes).
+                let poured = params.v * (params.r1_0 + params.r2_0) * stop.time();
+                let steepest = params
+                    .theta11
+                    .max(params.theta12)
+                    .max(params.theta21)
+                    .max(params.theta22);
+                let top = poured / params.length + steepest * params.length;
+                let rows = top / params.deposit_dz + 1.0;
+                let bytes = params.cells as f64 * (160.0 + 20.0 * rows);
+                MemoryNeed {
+                    bytes: bytes.min(u64::MAX as f64) as u64,
+                    what: format!(
+                        "{} cells, a deposit of about {rows:.0} rows of continuum.deposit_dz = {}",
+                        params.cells, params.deposit_dz
+                    ),
+                    advice: "use fewer cells or a larger deposit_dz",
+                }
+            }
+        }
+    }
+}
+
+/// What a run needs of memory, in bytes and in words.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MemoryNeed {
+    pub bytes: u64,
+    /// What makes it that large, for the message.
+    pub what: String,
+    /// What to do if it does not fit.
+    pub advice: &'static str,
+}
+
+impl MemoryNeed {
+    /// The message when only `available` bytes can be had, or `None` if the run fits.
+    pub fn refusal(&self, available: u64) -> Option<String> {
+        (self.bytes > available).then(|| {
+            format!(
+                "this run would need about {:.1} MB ({}) but only {:.1} MB can be had; {}",
+                self.bytes as f64 / 1e6,
+                self.what,
+                available as f64 / 1e6,
+                self.advice
+            )
+        })
+    }
+}
+
+/// Applies one `key.path=value` override to the raw table; returns the dotted key.
+fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String, ConfigError> {
+    let bad = |message: &str| ConfigError::Override {
+        arg: arg.to_string(),
+        message: message.to_string(),
+    };
+    let (key, value) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected KEY=VALUE, for example lattice.N1=5"))?;
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(bad("the key must be a dotted path such as lattice.N1"));
+    }
+    let value = value.trim();
+    let value = match format!("v = {value}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.into())),
+        Err(_) => toml::Value::String(value.to_string()),
+    };
+    let (last, tables) = parts.split_last().ok_or_else(|| bad("empty key"))?;
+    let mut here = table;
+    for (depth, part) in tables.iter().enumerate() {
+        let entry = here
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        here = entry
+            .as_table_mut()
+            .ok_or_else(|| bad(&format!("`{}` is not a table", parts[..=depth].join("."))))?;
+    }
+    here.insert(last.to_string(), value);
+    Ok(key.to_string())
+}
+
+/// Where keys come from, for messages: the file, or the command line for overridden keys.
+struct Source<'a> {
+    file: &'a str,
+    overridden: &'a BTreeSet<String>,
+}
+
+impl Source<'_> {
+    fn key_error(&self, key: &str, message: String) -> ConfigError {
+        let file = if self.overridden.contains(key) {
+            format!("{} (--set {key})", self.file)
+        } else {
+            self.file.to_string()
+        };
+        ConfigError::Key {
+            file,
+            key: key.to_string(),
+            message,
+        }
+    }
+
+    fn file_error(&self, message: String) -> ConfigError {
+        ConfigError::File {
+            file: self.file.to_string(),
+            message,
+        }
+    }
+}
+
+impl Source<'_> {
+    /// A run description the model refuses, said as the key of `table` at fault.
+    fn invalid(&self, table: &str, error: InvalidParams) -> ConfigError {
+        self.key_error(&format!("{table}.{}", error.key), error.message)
+    }
+}
+
+/// One table of a run file, read key by key through the entries of [`keys`]; keys never
+/// read are errors.
+struct Section<'a> {
+    source: &'a Source<'a>,
+    name: &'static str,
+    keys: Keys<'a>,
+}
+
+impl<'a> Section<'a> {
+    fn new(source: &'a Source<'a>, name: &'static str, table: &'a toml::Table) -> Self {
+        Section {
+            source,
+            name,
+            keys: Keys::new(table),
+        }
+    }
+
+    fn error(&self, key: &str, message: String) -> ConfigError {
+        self.source
+            .key_error(&format!("{}.{key}", self.name), message)
+    }
+
+    fn missing(&self, key: &str, accepted: &str) -> ConfigError {
+        self.error(
+            key,
+            format!("is required ({accepted}) but missing from [{}]", self.name),
+        )
+    }
+
+    /// An integer key, in its range but from `min`, if given.
+    fn int_from(&mut self, key: &keys::Int, min: i64) -> Result<Option<i64>, ConfigError> {
+        match self.keys.get(key.name) {
+            None => Ok(None),
+            Some(toml::Value::Integer(n)) if (min..=key.max).contains(n) => Ok(Some(*n)),
+            Some(other) => Err(self.error(
+                key.name,
+                format!(
+                    "must be an integer from {min} to {}, got {}",
+                    key.max,
+                    describe(other)
+                ),
+            )),
+        }
+    }
+
+    /// An integer key, if given.
+    fn int(&mut self, key: &keys::Int) -> Result<Option<i64>, ConfigError> {
+        self.int_from(key, key.min)
+    }
+
+    /// An integer key, or its default.
+    fn int_value(&mut self, key: &keys::Int) -> Result<i64, ConfigError> {
+        let given = self.int(key)?;
+        self.or_default(key.name, given, key.default, || key.accepted())
+    }
+
+    /// `given`, or else the default of the key.
+    fn or_default<T>(
+        &self,
+        name: &str,
+        given: Option<T>,
+        default: Fallback<T>,
+        accepted: impl FnOnce() -> String,
+    ) -> Result<T, ConfigError> {
+        match (given, default) {
+            (Some(x), _) | (None, Fallback::Value(x)) => Ok(x),
+            (None, _) => Err(self.missing(name, &accepted())),
+        }
+    }
+
+    /// A count (an integer key whose range keeps it below 2^31), or its default.
+    fn count(&mut self, key: &keys::Int) -> Result<u32, ConfigError> {
+        self.int_value(key).map(count)
+    }
+
+    /// A number key, if given (integers are accepted as numbers).
+    fn num(&mut self, key: &keys::Num) -> Result<Option<f64>, ConfigError> {
+        let value = match self.keys.get(key.name) {
+            None => return Ok(None),
+            Some(toml::Value::Float(x)) => Some(*x),
+            Some(toml::Value::Integer(n)) => Some(*n as f64),
+            Some(_) => None,
+        };
+        match value {
+            Some(x) if key.admits(x) => Ok(Some(x)),
+            _ => {
+                let got = self.keys.peek(key.name).map(describe).unwrap_or_default();
+                Err(self.error(key.name, format!("must be {}, got {got}", key.accepted())))
+            }
+        }
+    }
+
+    /// A number key, or its default.
+    fn num_value(&mut self, key: &keys::Num) -> Result<f64, ConfigError> {
+        let given = self.num(key)?;
+        self.or_default(key.name, given, key.default, || key.accepted())
+    }
+
+    fn boolean(&mut self, key: &keys::Bool) -> Result<bool, ConfigError> {
+        let value = self
+            .keys
+            .boolean(key.name)
+            .map_err(|m| self.error(key.name, m))?;
+        Ok(value.unwrap_or(key.default))
+    }
+
+    /// A string key, one of its choices, or its default.
+    fn choice(&mut self, key: &keys::Choice) -> Result<&'static str, ConfigError> {
+        let value = self
+            .keys
+            .choice(key.name, key.choices)
+            .map_err(|m| self.error(key.name, m))?;
+        Ok(value.unwrap_or(key.default))
+    }
+
+    /// The `regime` key.
+    fn regime(&mut self) -> Result<Regime, ConfigError> {
+        Ok(match self.choice(&keys::REGIME)? {
+            "thin" => Regime::Thin,
+            _ => Regime::Thick,
+        })
+    }
+
+    /// The `boundary` key.
+    fn boundary(&mut self) -> Result<Boundary, ConfigError> {
+        Ok(match self.choice(&keys::BOUNDARY)? {
+            "open" => Boundary::Open,
+            _ => Boundary::Wall,
+        })
+    }
+
+    /// Fails on the first key of the table that was never read.
+    fn finish(self) -> Result<(), ConfigError> {
+        match self.keys.unread() {
+            None => Ok(()),
+            Some((key, hint)) => Err(self.error(
+                key,
+                format!(
+                    "unknown key{hint}; [{}] accepts {}",
+                    self.name,
+                    self.keys.known().join(", ")
+                ),
+            )),
+        }
+    }
+}
+
+/// The second stage: a raw table into a typed run.
+fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigError> {
+    const TABLES: [&str; 4] = ["lattice", "continuum", "stop", "output"];
+    for (key, value) in root {
+        if !TABLES.contains(&key.as_str()) {
+            return Err(source.key_error(
+                key,
+                "unknown table; a run file holds [lattice] or [continuum], [stop], and \
+                 optionally [output]"
+                    .to_string(),
+            ));
+        }
+        if !value.is_table() {
+            return Err(source.key_error(key, format!("must be a table, got {}", describe(value))));
+        }
+    }
+    let table = |name: &str| root.get(name).and_then(toml::Value::as_table);
+    let empty = toml::Table::new();
+    let mut warnings = Vec::new();
+    let stop = table("stop")
+        .ok_or_else(|| source.file_error("no [stop] table: say when the run ends".into()))?;
+    let (model, lattice) = match (table("lattice"), table("continuum")) {
+        (Some(_), Some(_)) => {
+            return Err(source.file_error(
+                "holds both [lattice] and [continuum]: a run file describes one model".into(),
+            ))
+        }
+        (None, None) => {
+            return Err(source.file_error(
+                "no [lattice] or [continuum] table: a run file must describe a model".into(),
+            ))
+        }
+        (Some(lattice), None) => {
+            let (params, stop) = validate_lattice(source, lattice, stop, &mut warnings)?;
+            (Model::Lattice { params, stop }, true)
+        }
+        (None, Some(continuum)) => {
+            let (params, stop) = validate_continuum(source, continuum, stop, &mut warnings)?;
+            (Model::Continuum { params, stop }, false)
+        }
+    };
+    let output = validate_output(source, table("output").unwrap_or(&empty), lattice)?;
+    Ok(RunConfig {
+        model,
+        output,
+        warnings,
+    })
+}
+
+/// Warnings for valid runs outside the paper's assumptions: `epsilon` given in thin flow
+/// (`thin_epsilon`), and each of the paper's inequalities (`where` it states them) that
+/// does not hold.
+fn warn_unmet_assumptions(
+    warnings: &mut Vec<String>,
+    table: &str,
+    thin_epsilon: bool,
+    inequalities: [(bool, &str); 2],
+    place: &str,
+) {
+    if thin_epsilon {
+        warnings.push(format!(
+            "{table}.epsilon is ignored in thin flow (it sets percolation in thick flow)"
+        ));
+    }
+    for (holds, text) in inequalities {
+        if !holds {
+            warnings.push(format!(
+                "the paper assumes {text} ({place}); this run does not"
+            ));
+        }
+    }
+}
+
+fn count(n: i64) -> u32 {
+    // Validated ranges keep every count below 2^31.
+    u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+fn validate_lattice(
+    source: &Source,
+    table: &toml::Table,
+    stop_table: &toml::Table,
+    warnings: &mut Vec<String>,
+) -> Result<(LatticeParams, LatticeStop), ConfigError> {
+    let mut t = Section::new(source, "lattice", table);
+    let columns = t.int_value(&lk::COLUMNS)? as usize;
+    let regime = t.regime()?;
+    let n1 = t.count(&lk::N1)?;
+    let n2 = t.count(&lk::N2)?;
+    let epsilon_given = t.int(&lk::EPSILON)?;
+    let epsilon = count(
+        t.or_default("epsilon", epsilon_given, lk::EPSILON.default, || {
+            lk::EPSILON.accepted()
+        })?,
+    );
+    let s11 = t.count(&lk::S11)?;
+    let s12 = t.count(&lk::S12)?;
+    let s21 = t.count(&lk::S21)?;
+    let s22 = t.count(&lk::S22)?;
+    let substrate = t.count(&lk::SUBSTRATE)?;
+    let boundary = t.boundary()?;
+    t.finish()?;
+    if n1 == 0 && n2 == 0 {
+        return Err(source.key_error(
+            "lattice.N2",
+            "N1 and N2 are both 0: nothing would be poured; set at least one to 1 or more".into(),
+        ));
+    }
+    let params = LatticeParams::new(LatticeSpec {
+        columns,
+        regime,
+        n1,
+        n2,
+        epsilon,
+        s11,
+        s12,
+        s21,
+        s22,
+        substrate,
+        boundary,
+    })
+    .map_err(|e| source.invalid("lattice", e))?;
+    warn_unmet_assumptions(
+        warnings,
+        "lattice",
+        regime == Regime::Thin && epsilon_given.is_some(),
+        [
+            (
+                s21 < s11,
+                "s21 < s11: large grains roll more easily than small ones on small grains",
+            ),
+            (
+                s22 < s12,
+                "s22 < s12: large grains roll more easily than small ones on large grains",
+            ),
+        ],
+        "eqs. t2, t3",
+    );
+
+    let mut t = Section::new(source, "stop", stop_table);
+    let max_height = t.int_from(&lk::MAX_HEIGHT, i64::from(substrate) + 1)?;
+    let steps = t.int(&lk::STEPS)?;
+    t.finish()?;
+    let stop = LatticeStop::new(max_height.map(count), steps.map(|s| s as u64)).map_err(|_| {
+        source.file_error(format!(
+            "[stop] needs max_height ({}) and/or steps ({})",
+            lk::MAX_HEIGHT.accepted(),
+            lk::STEPS.accepted()
+        ))
+    })?;
+    if let (Boundary::Open, Some(h), None) = (boundary, max_height, steps) {
+        // With a free edge, h_i <= h_{i+1} + max s + 1 and the last column sits on the floor,
+        // so column 1 can never exceed this: the run would not end.
+        let reachable = i64::from(substrate) + columns as i64 * (i64::from(params.max_slope()) + 1);
+        if h > reachable {
+            return Err(source.key_error(
+                "stop.max_height",
+                format!(
+                    "is {h}, but with boundary = \"open\" column 1 can never exceed {reachable} \
+                     (substrate + columns * (largest s + 1)); lower it or set stop.steps"
+                ),
+            ));
+        }
+    }
+    if grain_bound(&params, &stop) > u64::from(u32::MAX) {
+        return Err(source.file_error(format!(
+            "this run could pour up to {} grains, more than the {} a column's height can \
+             count; lower stop.steps or stop.max_height",
+            grain_bound(&params, &stop),
+            u32::MAX
+        )));
+    }
+    Ok((params, stop))
+}
+
+/// An upper estimate of the grains a run can leave in the pile.
+fn grain_bound(params: &LatticeParams, stop: &LatticeStop) -> u64 {
+    let per_step = u64::from(params.n1) + u64::from(params.n2);
+    let by_steps = stop.steps().map(|s| s.saturating_mul(per_step));
+    // Stopped by height, columns stay below about max_height plus one pour.
+    let by_height = stop
+        .max_height()
+        .map(|h| (params.columns as u64).saturating_mul(u64::from(h) + per_step + 2));
+    match (by_steps, by_height) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => 0,
+    }
+}
+
+fn validate_output(
+    source: &Source,
+    table: &toml::Table,
+    lattice: bool,
+) -> Result<OutputOptions, ConfigError> {
+    let mut t = Section::new(source, "output", table);
+    let stretch = if lattice {
+        t.num_value(&ok::STRETCH_LATTICE)?
+    } else {
+        t.num_value(&ok::STRETCH_CONTINUUM)?
+    };
+    let picture_pixels = t.count(&ok::PICTURE_PIXELS)?;
+    let frames_every = if lattice {
+        t.int(&ok::FRAMES_EVERY_LATTICE)?
+            .map(|k| Every::Steps(k as u64))
+    } else {
+        t.num(&ok::FRAMES_EVERY_CONTINUUM)?.map(Every::Time)
+    };
+    let options = OutputOptions {
+        stretch,
+        picture_pixels,
+        frames_every,
+        frame_pixels: t.count(&ok::FRAME_PIXELS)?,
+        max_frames: t.count(&ok::MAX_FRAMES)?,
+        frame_delay: t.count(&ok::FRAME_DELAY)?,
+        frame_pngs: t.boolean(&ok::FRAME_PNGS)?,
+        profile_every: if lattice {
+            None
+        } else {
+            t.num(&ok::PROFILE_EVERY)?
+        },
+        pictures: t.boolean(&ok::PICTURES)?,
+    };
+    t.finish()?;
+    Ok(options)
+}
+
+fn validate_continuum(
+    source: &Source,
+    table: &toml::Table,
+    stop_table: &toml::Table,
+    warnings: &mut Vec<String>,
+) -> Result<(ContinuumParams, ContinuumStop), ConfigError> {
+    let mut t = Section::new(source, "continuum", table);
+    let length = t.num_value(&ck::LENGTH)?;
+    let cells = t.int_value(&ck::CELLS)? as usize;
+    let regime = t.regime()?;
+    let r1_0 = t.num_value(&ck::R1_0)?;
+    let r2_0 = t.num_value(&ck::R2_0)?;
+    let epsilon_given = t.num(&ck::EPSILON)?;
+    let epsilon = t.or_default("epsilon", epsilon_given, ck::EPSILON.default, || {
+        ck::EPSILON.accepted()
+    })?;
+    let v = t.num_value(&ck::V)?;
+    let theta11 = t.num_value(&ck::THETA11)?;
+    let theta12 = t.num_value(&ck::THETA12)?;
+    let theta21 = t.num_value(&ck::THETA21)?;
+    let theta22 = t.num_value(&ck::THETA22)?;
+    let g11 = t.num_value(&ck::G11)?;
+    let g22 = t.num_value(&ck::G22)?;
+    let g12 = t.num_value(&ck::G12)?;
+    let g21 = t.num_value(&ck::G21)?;
+    let boundary = t.boundary()?;
+    let courant = t.num_value(&ck::COURANT)?;
+    // The default row of the deposit is a cell's width.
+    let deposit_dz = t.num(&ck::DEPOSIT_DZ)?.unwrap_or(length / cells as f64);
+    let deposit_tolerance = t.num_value(&ck::DEPOSIT_TOLERANCE)?;
+    t.finish()?;
+    if r1_0 == 0.0 && r2_0 == 0.0 {
+        return Err(source.key_error(
+            "continuum.R2_0",
+            "R1_0 and R2_0 are both 0: nothing would be poured; set at least one above 0".into(),
+        ));
+    }
+    let params = ContinuumParams::new(ContinuumSpec {
+        length,
+        cells,
+        regime,
+        r1_0,
+        r2_0,
+        epsilon,
+        v,
+        theta11,
+        theta12,
+        theta21,
+        theta22,
+        g11,
+        g22,
+        g12,
+        g21,
+        boundary,
+        courant,
+        deposit_dz,
+        deposit_tolerance,
+    })
+    .map_err(|e| source.invalid("continuum", e))?;
+    warn_unmet_assumptions(
+        warnings,
+        "continuum",
+        regime == Regime::Thin && epsilon_given.is_some(),
+        [
+            (
+                theta21 < theta11,
+                "theta21 < theta11: large grains roll more easily on small grains than small ones do",
+            ),
+            (
+                theta22 < theta12,
+                "theta22 < theta12: large grains roll more easily on large grains than small ones do",
+            ),
+        ],
+        "section IV.A",
+    );
+
+    let mut t = Section::new(source, "stop", stop_table);
+    let time = t.num_value(&ck::TIME)?;
+    t.finish()?;
+    let stop = ContinuumStop::new(time).map_err(|e| source.invalid("stop", e))?;
+    Ok((params, stop))
+}

@@ -1,0 +1,628 @@
+//! Every key of a run file, once: its name, type, accepted range, default and meaning.
+//! The validation ([`crate::config`]) reads each key through its entry here, and the key
+//! tables of docs/configuration.md are written from the same entries
+//! ([`update_reference`]; a test keeps the two equal), so a range or a default is stated
+//! in one place only.
+
+/// Largest number of lattice columns accepted.
+pub const MAX_COLUMNS: i64 = 100_000_000;
+/// Largest per-step pour, repose slope, substrate depth or `epsilon` accepted.
+pub const MAX_COUNT: i64 = 1_000_000;
+/// Largest `max_height` accepted (heights are stored as 32-bit counts).
+pub const MAX_HEIGHT: i64 = 2_000_000_000;
+/// Largest number of steps accepted.
+pub const MAX_STEPS: i64 = 1_000_000_000_000;
+/// Largest simulated time or length accepted by the continuum model.
+pub const MAX_TIME: f64 = 1e9;
+/// Largest continuum inflow thickness, rate, speed or `epsilon` accepted.
+pub const MAX_RATE: f64 = 1e6;
+/// Largest continuum repose angle (a tangent) accepted.
+pub const MAX_ANGLE: f64 = 1e3;
+/// Largest number of continuum cells accepted.
+pub const MAX_CELLS: i64 = 10_000_000;
+
+/// What a key falls back to when a run file leaves it out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fallback<T: 'static> {
+    /// The key must be given.
+    Required,
+    /// This value.
+    Value(T),
+    /// No value of the key's type: the run does without, or derives one (said in words).
+    Otherwise(&'static str),
+}
+
+/// An integer key in `min..=max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Int {
+    pub name: &'static str,
+    pub min: i64,
+    pub max: i64,
+    pub default: Fallback<i64>,
+    pub meaning: &'static str,
+    /// The lower end in words where it depends on another key (`max_height`).
+    pub min_in_words: Option<&'static str>,
+}
+
+/// A finite number in `min..=max`, or above `min` when `above` (integers are accepted).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num {
+    pub name: &'static str,
+    pub min: f64,
+    pub max: f64,
+    pub above: bool,
+    pub default: Fallback<f64>,
+    pub meaning: &'static str,
+}
+
+/// One of a few strings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Choice {
+    pub name: &'static str,
+    pub choices: &'static [&'static str],
+    pub default: &'static str,
+    pub meaning: &'static str,
+}
+
+/// `true` or `false`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bool {
+    pub name: &'static str,
+    pub default: bool,
+    pub meaning: &'static str,
+}
+
+/// A key of any type, for listing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Key {
+    Int(&'static Int),
+    Num(&'static Num),
+    Choice(&'static Choice),
+    Bool(&'static Bool),
+}
+
+impl Int {
+    /// What is accepted, in words, for messages and the reference.
+    pub fn accepted(&self) -> String {
+        match self.min_in_words {
+            Some(min) => format!("an integer from {min} to {}", self.max),
+            None => format!("an integer from {} to {}", self.min, self.max),
+        }
+    }
+}
+
+impl Num {
+    pub fn accepted(&self) -> String {
+        if self.above {
+            format!("a number above {}, at most {}", self.min, self.max)
+        } else {
+            format!("a number from {} to {}", self.min, self.max)
+        }
+    }
+
+    /// Whether `x` is in range.
+    pub fn admits(&self, x: f64) -> bool {
+        x.is_finite()
+            && x <= self.max
+            && if self.above {
+                x > self.min
+            } else {
+                x >= self.min
+            }
+    }
+}
+
+impl Key {
+    pub fn name(self) -> &'static str {
+        match self {
+            Key::Int(k) => k.name,
+            Key::Num(k) => k.name,
+            Key::Choice(k) => k.name,
+            Key::Bool(k) => k.name,
+        }
+    }
+
+    fn meaning(self) -> &'static str {
+        match self {
+            Key::Int(k) => k.meaning,
+            Key::Num(k) => k.meaning,
+            Key::Choice(k) => k.meaning,
+            Key::Bool(k) => k.meaning,
+        }
+    }
+
+    fn accepted(self) -> String {
+        match self {
+            Key::Int(k) => k.accepted(),
+            Key::Num(k) => k.accepted(),
+            Key::Choice(k) => k
+                .choices
+                .iter()
+                .map(|c| format!("`\"{c}\"`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            Key::Bool(_) => "true or false".to_string(),
+        }
+    }
+
+    fn default(self) -> String {
+        fn fallback<T: std::fmt::Display>(f: Fallback<T>) -> String {
+            match f {
+                Fallback::Required => "required".to_string(),
+                Fallback::Value(v) => format!("`{v}`"),
+                Fallback::Otherwise(words) => words.to_string(),
+            }
+        }
+        match self {
+            Key::Int(k) => fallback(k.default),
+            Key::Num(k) => fallback(k.default),
+            Key::Choice(k) => format!("`\"{}\"`", k.default),
+            Key::Bool(k) => format!("`{}`", k.default),
+        }
+    }
+}
+
+/// A table of a run file, for one model, with its keys in the order they are read.
+#[derive(Clone, Copy, Debug)]
+pub struct Section {
+    pub table: &'static str,
+    /// `Some("lattice")` or `Some("continuum")` where the table's keys depend on the model.
+    pub model: Option<&'static str>,
+    pub keys: &'static [Key],
+}
+
+macro_rules! int {
+    ($name:literal, $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+        Int {
+            name: $name,
+            min: $min,
+            max: $max,
+            default: $default,
+            meaning: $meaning,
+            min_in_words: None,
+        }
+    };
+}
+
+macro_rules! num {
+    ($name:literal, $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+        Num {
+            name: $name,
+            min: $min,
+            max: $max,
+            above: false,
+            default: $default,
+            meaning: $meaning,
+        }
+    };
+    ($name:literal, above $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+        Num {
+            name: $name,
+            min: $min,
+            max: $max,
+            above: true,
+            default: $default,
+            meaning: $meaning,
+        }
+    };
+}
+
+use Fallback::{Otherwise, Required, Value};
+
+/// `regime`, in both models.
+pub const REGIME: Choice = Choice {
+    name: "regime",
+    choices: &["thin", "thick"],
+    default: "thick",
+    meaning: "`\"thin\"`: every rolling grain meets the surface; `\"thick\"`: percolation, \
+              small rolling grains screen the large ones from the surface",
+};
+/// `boundary`, in both models.
+pub const BOUNDARY: Choice = Choice {
+    name: "boundary",
+    choices: &["wall", "open"],
+    default: "wall",
+    meaning: "`\"wall\"`: a silo, grains that reach the last column or `x = L` stop there; \
+              `\"open\"`: a free edge, grains leave",
+};
+
+/// The `[lattice]` table.
+pub mod lattice {
+    use super::*;
+
+    pub const COLUMNS: Int = int!(
+        "columns",
+        2,
+        MAX_COLUMNS,
+        Required,
+        "`L`, columns of the silo"
+    );
+    pub const N1: Int = int!(
+        "N1",
+        0,
+        MAX_COUNT,
+        Required,
+        "small grains poured at column 1 each step (`N1` and `N2` not both 0)"
+    );
+    pub const N2: Int = int!(
+        "N2",
+        0,
+        MAX_COUNT,
+        Required,
+        "large grains poured at column 1 each step"
+    );
+    pub const EPSILON: Int = int!("epsilon", 0, MAX_COUNT, Value(1), "thick flow: a large grain meets the surface only if fewer than `epsilon` small grains were in its packet at the start of the step (ignored in thin flow)");
+    pub const S11: Int = int!(
+        "s11",
+        0,
+        MAX_COUNT,
+        Required,
+        "repose slope `s_11` of a rolling small grain on small grains, in cells per column"
+    );
+    pub const S12: Int = int!(
+        "s12",
+        0,
+        MAX_COUNT,
+        Required,
+        "`s_12`: a rolling small grain on large grains"
+    );
+    pub const S21: Int = int!(
+        "s21",
+        0,
+        MAX_COUNT,
+        Required,
+        "`s_21`: a rolling large grain on small grains"
+    );
+    pub const S22: Int = int!(
+        "s22",
+        0,
+        MAX_COUNT,
+        Required,
+        "`s_22`: a rolling large grain on large grains"
+    );
+    pub const SUBSTRATE: Int = int!(
+        "substrate",
+        0,
+        MAX_COUNT,
+        Value(1),
+        "layers of substrate (behaving as large grains) under every column"
+    );
+
+    pub const SECTION: Section = Section {
+        table: "lattice",
+        model: None,
+        keys: &[
+            Key::Int(&COLUMNS),
+            Key::Choice(&REGIME),
+            Key::Int(&N1),
+            Key::Int(&N2),
+            Key::Int(&EPSILON),
+            Key::Int(&S11),
+            Key::Int(&S12),
+            Key::Int(&S21),
+            Key::Int(&S22),
+            Key::Int(&SUBSTRATE),
+            Key::Choice(&BOUNDARY),
+        ],
+    };
+
+    /// `[stop]` of a lattice run: at least one of the two.
+    pub const MAX_HEIGHT: Int = Int {
+        min_in_words: Some("substrate + 1"),
+        ..int!("max_height", 2, super::MAX_HEIGHT, Otherwise("none"), "stop once column 1 holds this many grains, substrate included (checked before each pour)")
+    };
+    pub const STEPS: Int = int!(
+        "steps",
+        1,
+        MAX_STEPS,
+        Otherwise("none"),
+        "stop after this many steps"
+    );
+
+    pub const STOP: Section = Section {
+        table: "stop",
+        model: Some("lattice"),
+        keys: &[Key::Int(&MAX_HEIGHT), Key::Int(&STEPS)],
+    };
+}
+
+/// The `[continuum]` table.
+pub mod continuum {
+    use super::*;
+
+    pub const LENGTH: Num =
+        num!("length", above 0.0, MAX_TIME, Required, "`L`, the silo, in units of `v / g`");
+    pub const CELLS: Int = int!(
+        "cells",
+        2,
+        MAX_CELLS,
+        Required,
+        "grid cells (`dx = L / cells`)"
+    );
+    pub const R1_0: Num = num!(
+        "R1_0",
+        0.0,
+        MAX_RATE,
+        Required,
+        "inflow thickness `R1^0` of small rolling grains at `x = 0` (`R1_0` and `R2_0` not both 0)"
+    );
+    pub const R2_0: Num = num!(
+        "R2_0",
+        0.0,
+        MAX_RATE,
+        Required,
+        "inflow thickness `R2^0` of large rolling grains"
+    );
+    pub const EPSILON: Num = num!("epsilon", 0.0, MAX_RATE, Value(0.25), "thick flow: percolation (only small grains meet the surface) where `R1 > epsilon` (ignored in thin flow)");
+    pub const V: Num = num!("v", above 0.0, MAX_RATE, Required, "rolling speed");
+    pub const THETA11: Num = num!(
+        "theta11",
+        0.0,
+        MAX_ANGLE,
+        Required,
+        "repose angle (a tangent) `theta_11` of a rolling small grain on small grains"
+    );
+    pub const THETA12: Num = num!(
+        "theta12",
+        0.0,
+        MAX_ANGLE,
+        Required,
+        "`theta_12`: a rolling small grain on large grains"
+    );
+    pub const THETA21: Num = num!(
+        "theta21",
+        0.0,
+        MAX_ANGLE,
+        Required,
+        "`theta_21`: a rolling large grain on small grains"
+    );
+    pub const THETA22: Num = num!(
+        "theta22",
+        0.0,
+        MAX_ANGLE,
+        Required,
+        "`theta_22`: a rolling large grain on large grains"
+    );
+    pub const G11: Num = num!(
+        "g11",
+        0.0,
+        MAX_RATE,
+        Required,
+        "collision rate `gamma_11` (capture and amplification of small grains)"
+    );
+    pub const G22: Num = num!("g22", 0.0, MAX_RATE, Required, "`gamma_22` (large grains)");
+    pub const G12: Num = num!(
+        "g12",
+        0.0,
+        MAX_RATE,
+        Required,
+        "cross-amplification `gamma_12`: static small grains set rolling by rolling large ones"
+    );
+    pub const G21: Num = num!(
+        "g21",
+        0.0,
+        MAX_RATE,
+        Required,
+        "cross-amplification `gamma_21`: static large grains set rolling by rolling small ones"
+    );
+    pub const COURANT: Num = num!(
+        "courant",
+        0.01,
+        1.0,
+        Value(0.9),
+        "fraction of the largest stable time step taken (docs/numerics.md)"
+    );
+    pub const DEPOSIT_DZ: Num = num!("deposit_dz", above 0.0, MAX_TIME, Otherwise("`length / cells`"), "height of a row of `deposit.npy` and of the pictures");
+    pub const DEPOSIT_TOLERANCE: Num = num!(
+        "deposit_tolerance",
+        0.0,
+        1.0,
+        Value(0.01),
+        "deposits whose `phi1` differ by at most this merge into one layer of the record"
+    );
+
+    pub const SECTION: Section = Section {
+        table: "continuum",
+        model: None,
+        keys: &[
+            Key::Num(&LENGTH),
+            Key::Int(&CELLS),
+            Key::Choice(&REGIME),
+            Key::Num(&R1_0),
+            Key::Num(&R2_0),
+            Key::Num(&EPSILON),
+            Key::Num(&V),
+            Key::Num(&THETA11),
+            Key::Num(&THETA12),
+            Key::Num(&THETA21),
+            Key::Num(&THETA22),
+            Key::Num(&G11),
+            Key::Num(&G22),
+            Key::Num(&G12),
+            Key::Num(&G21),
+            Key::Choice(&BOUNDARY),
+            Key::Num(&COURANT),
+            Key::Num(&DEPOSIT_DZ),
+            Key::Num(&DEPOSIT_TOLERANCE),
+        ],
+    };
+
+    /// `[stop]` of a continuum run.
+    pub const TIME: Num =
+        num!("time", above 0.0, MAX_TIME, Required, "the simulated time at which the run ends");
+
+    pub const STOP: Section = Section {
+        table: "stop",
+        model: Some("continuum"),
+        keys: &[Key::Num(&TIME)],
+    };
+}
+
+/// The `[output]` table; a few keys differ between the models.
+pub mod output {
+    use super::*;
+
+    pub const STRETCH_LATTICE: Num = num!("stretch", 0.01, 100.0, Value(8.0), "horizontal stretch of pictures: a lattice column is drawn `stretch` rows wide; a continuum pile is drawn to scale times `stretch`");
+    pub const STRETCH_CONTINUUM: Num = Num {
+        default: Value(1.0),
+        ..STRETCH_LATTICE
+    };
+    pub const PICTURE_PIXELS: Int = int!(
+        "picture_pixels",
+        16,
+        16384,
+        Value(2400),
+        "longest side of `pile.png` or `deposit.png`, in pixels (larger piles are downsampled)"
+    );
+    pub const FRAMES_EVERY_LATTICE: Int = int!("frames_every", 1, MAX_STEPS, Otherwise("none"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`");
+    pub const FRAMES_EVERY_CONTINUUM: Num = num!("frames_every", above 0.0, MAX_TIME, Otherwise("none"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`");
+    pub const FRAME_PIXELS: Int = int!(
+        "frame_pixels",
+        16,
+        4096,
+        Value(1000),
+        "longest side of an animation frame"
+    );
+    pub const MAX_FRAMES: Int = int!(
+        "max_frames",
+        1,
+        100_000,
+        Value(600),
+        "frames recorded at most (a warning says when it is reached)"
+    );
+    pub const FRAME_DELAY: Int = int!(
+        "frame_delay",
+        1,
+        1000,
+        Value(5),
+        "time a frame is shown, in hundredths of a second"
+    );
+    pub const FRAME_PNGS: Bool = Bool {
+        name: "frame_pngs",
+        default: false,
+        meaning: "also write every frame as `frames/NNNNN.png`",
+    };
+    pub const PROFILE_EVERY: Num = num!("profile_every", above 0.0, MAX_TIME, Otherwise("none"), "continuum only: write the profiles every this many time units into `profiles.csv` (`t,x,h,R1,R2,phi1,theta`), after the first step at or past each multiple (`t` is that step's time; no step is shortened, so recording does not change the run)");
+    pub const PICTURES: Bool = Bool {
+        name: "pictures",
+        default: true,
+        meaning: "`false`: write no pictures, plots or animation (`pile.png` or `deposit.png`, `phi1.svg`, `kink.svg`, `dynamics.gif`; `frames_every` is then ignored), only the data files, `summary.json` and `config.toml`; for sweeps of many runs",
+    };
+
+    pub const LATTICE: Section = Section {
+        table: "output",
+        model: Some("lattice"),
+        keys: &[
+            Key::Num(&STRETCH_LATTICE),
+            Key::Int(&PICTURE_PIXELS),
+            Key::Int(&FRAMES_EVERY_LATTICE),
+            Key::Int(&FRAME_PIXELS),
+            Key::Int(&MAX_FRAMES),
+            Key::Int(&FRAME_DELAY),
+            Key::Bool(&FRAME_PNGS),
+            Key::Bool(&PICTURES),
+        ],
+    };
+    pub const CONTINUUM: Section = Section {
+        table: "output",
+        model: Some("continuum"),
+        keys: &[
+            Key::Num(&STRETCH_CONTINUUM),
+            Key::Int(&PICTURE_PIXELS),
+            Key::Num(&FRAMES_EVERY_CONTINUUM),
+            Key::Int(&FRAME_PIXELS),
+            Key::Int(&MAX_FRAMES),
+            Key::Int(&FRAME_DELAY),
+            Key::Bool(&FRAME_PNGS),
+            Key::Num(&PROFILE_EVERY),
+            Key::Bool(&PICTURES),
+        ],
+    };
+}
+
+/// Every section, in the order of the reference.
+pub const SECTIONS: [Section; 6] = [
+    lattice::SECTION,
+    continuum::SECTION,
+    lattice::STOP,
+    continuum::STOP,
+    output::LATTICE,
+    output::CONTINUUM,
+];
+
+/// The reference table of one run-file table (`lattice`, `continuum`, `stop` or
+/// `output`), in Markdown: a row per key, with what each model accepts where they differ.
+pub fn reference_table(table: &str) -> String {
+    let sections: Vec<&Section> = SECTIONS.iter().filter(|s| s.table == table).collect();
+    let mut names: Vec<&str> = Vec::new();
+    for section in &sections {
+        for key in section.keys {
+            if !names.contains(&key.name()) {
+                names.push(key.name());
+            }
+        }
+    }
+    let mut out =
+        String::from("| key | meaning | accepted | default |\n| --- | --- | --- | --- |\n");
+    for name in names {
+        // The key in each section that has it, labelled by model where they differ.
+        let entries: Vec<(Option<&str>, Key)> = sections
+            .iter()
+            .filter_map(|s| {
+                s.keys
+                    .iter()
+                    .find(|k| k.name() == name)
+                    .map(|k| (s.model, *k))
+            })
+            .collect();
+        let column = |f: &dyn Fn(Key) -> String| -> String {
+            let values: Vec<String> = entries.iter().map(|(_, k)| f(*k)).collect();
+            if values.iter().all(|v| *v == values[0]) {
+                return values[0].clone();
+            }
+            entries
+                .iter()
+                .zip(&values)
+                .map(|((model, _), v)| format!("{v} ({})", model.unwrap_or_default()))
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let only = match (entries.as_slice(), sections.len()) {
+            ([(Some(model), _)], n) if n > 1 => format!(" ({model} only)"),
+            _ => String::new(),
+        };
+        out.push_str(&format!(
+            "| `{name}`{only} | {} | {} | {} |\n",
+            entries[0].1.meaning(),
+            column(&|k| k.accepted()),
+            column(&|k| k.default()),
+        ));
+    }
+    out
+}
+
+/// Opening and closing marks of a generated table in docs/configuration.md:
+/// `<!-- keys: lattice -->` ... `<!-- end of keys -->`.
+const OPEN: &str = "<!-- keys: ";
+const CLOSE: &str = "<!-- end of keys -->";
+
+/// `text` (docs/configuration.md) with every marked table written anew from this module.
+pub fn update_reference(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(OPEN) {
+        let after = &rest[start + OPEN.len()..];
+        let (Some(name_end), Some(close)) = (after.find(" -->"), after.find(CLOSE)) else {
+            break;
+        };
+        let table = &after[..name_end];
+        out.push_str(&rest[..start]);
+        out.push_str(&format!(
+            "{OPEN}{table} -->\n{}{CLOSE}",
+            reference_table(table)
+        ));
+        rest = &after[close + CLOSE.len()..];
+    }
+    out.push_str(rest);
+    out
+}

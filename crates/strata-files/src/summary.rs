@@ -1,0 +1,223 @@
+//! `summary.json`, the record of a finished run: written by `strata run`, read back by
+//! `strata analyze`, `strata sweep`, `strata validate` and the tests, always through
+//! [`Summary`], so that a renamed key fails to compile instead of reading as nothing.
+//! The keys are listed in docs/interface.md.
+//!
+//! The file is written with its keys in alphabetical order at every level (as a JSON
+//! object without a fixed order is printed), NaN as `null`.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use strata_core::analysis::{Findings, Verdict};
+use strata_core::lattice::StopReason;
+use strata_core::nan_as_null;
+
+use crate::config::{Every, Resolved};
+
+/// The file name of the summary in a run folder.
+pub const SUMMARY: &str = "summary.json";
+
+/// Everything a run's folder says about it in `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The model's own record, with `model` ("lattice" or "continuum") naming it.
+    #[serde(flatten)]
+    pub run: ModelRecord,
+    /// The verdict on the pile, confirmed by the kink: "stratified", "segregated" or
+    /// "mixed".
+    pub verdict: Verdict,
+    /// Layer-pair thickness, measured vertically (`null` without layer pairs).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
+    pub wavelength: f64,
+    /// Complete layer pairs crossed per vertical.
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
+    pub layer_pairs: f64,
+    /// `v_up`, the uphill speed of the kink (`null` without climbs).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
+    pub kink_speed: f64,
+    /// The whole analysis of the pile, with the kink as `analysis.kink`.
+    pub analysis: Findings,
+    /// The size of the picture, when one was drawn.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub picture: Option<Size>,
+    /// The animation, when one was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<Frames>,
+    /// The files of the folder, in the order they were written.
+    pub files: Vec<String>,
+    /// The resolved configuration (as `config.toml` holds it).
+    pub config: Resolved,
+    /// The run file, as given on the command line.
+    pub config_file: String,
+    /// Advice about parameters outside the paper's assumptions.
+    pub warnings: Vec<String>,
+    /// The version of strata that ran it, and its command line.
+    pub version: String,
+    pub command: Vec<String>,
+    /// Seconds of the simulation alone, and of the whole run with its outputs.
+    pub simulation_time: f64,
+    pub wall_time: f64,
+}
+
+/// What only one of the models records.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "lowercase")]
+pub enum ModelRecord {
+    Lattice(LatticeRecord),
+    Continuum(ContinuumRecord),
+}
+
+/// Amounts of the two species.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Species<T> {
+    pub small: T,
+    pub large: T,
+}
+
+impl<T: Copy> Species<T> {
+    /// From `[small, large]`, the models' order.
+    pub fn of(values: [T; 2]) -> Self {
+        Species {
+            small: values[0],
+            large: values[1],
+        }
+    }
+}
+
+/// Where the grains are: `poured = static + rolling + outflow` for each species (counts of
+/// grains in the lattice, exactly; volumes in the continuum model, to rounding).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grains<T> {
+    pub poured: Species<T>,
+    #[serde(rename = "static")]
+    pub static_: Species<T>,
+    pub rolling: Species<T>,
+    pub outflow: Species<T>,
+}
+
+/// A lattice run's own record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LatticeRecord {
+    pub steps: u64,
+    pub stop_reason: StopReason,
+    pub grains: Grains<u64>,
+    /// Grains of substrate (`columns * substrate`), in none of the counts above.
+    pub substrate_grains: u64,
+    pub pile: PileRecord,
+}
+
+/// The size of a lattice pile.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PileRecord {
+    pub columns: usize,
+    /// The tallest column, substrate included: the rows of `pile.npy`.
+    pub height: u32,
+    pub height_at_column_1: u32,
+    /// Runs of one species the pile is stored as.
+    pub runs: usize,
+}
+
+/// A continuum run's own record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContinuumRecord {
+    pub steps: u64,
+    /// Simulated time at the end.
+    pub time: f64,
+    pub grains: Grains<f64>,
+    pub conservation: Conservation,
+    /// Height of a row of `deposit.npy`.
+    pub deposit_dz: f64,
+    pub deposit: DepositRecord,
+    /// The shortest and the longest time step taken.
+    pub dt: Range,
+    /// Cells updated, over all steps (idle cells are skipped).
+    pub cell_updates: u64,
+}
+
+/// How well the run kept its grains.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Conservation {
+    /// The largest of the two species' `|poured - held| / poured`.
+    pub relative_imbalance: f64,
+}
+
+/// The size of a continuum deposit.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DepositRecord {
+    /// Rows of `deposit.npy`.
+    pub rows: usize,
+    pub cells: usize,
+    /// Layers of the record (before it is rasterized).
+    pub layers: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The size of a picture, in pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Size {
+    pub width: u32,
+    pub height: u32,
+}
+
+/// The animation of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Frames {
+    /// Steps (lattice) or time (continuum) between frames.
+    pub every: Option<Every>,
+    pub count: u32,
+}
+
+/// A summary that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum SummaryError {
+    #[error("cannot read {file}: {source}")]
+    Read {
+        file: String,
+        source: std::io::Error,
+    },
+    #[error("{file}: not a strata summary: {source}")]
+    Parse {
+        file: String,
+        source: serde_json::Error,
+    },
+}
+
+impl Summary {
+    /// Steps the run took.
+    pub fn steps(&self) -> u64 {
+        match &self.run {
+            ModelRecord::Lattice(r) => r.steps,
+            ModelRecord::Continuum(r) => r.steps,
+        }
+    }
+
+    /// The text of `summary.json`: pretty JSON, keys in alphabetical order, a final newline.
+    pub fn to_json_string(&self) -> Result<String, serde_json::Error> {
+        // Through a `Value`, whose objects keep their keys sorted.
+        let mut text = serde_json::to_string_pretty(&serde_json::to_value(self)?)?;
+        text.push('\n');
+        Ok(text)
+    }
+
+    /// Reads a summary from its text.
+    pub fn from_json(text: &str) -> Result<Summary, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+
+    /// Reads `summary.json` of the run folder `folder`.
+    pub fn read(folder: &Path) -> Result<Summary, SummaryError> {
+        let path = folder.join(SUMMARY);
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|source| SummaryError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        Self::from_json(&text).map_err(|source| SummaryError::Parse { file, source })
+    }
+}
