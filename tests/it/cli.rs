@@ -5,10 +5,18 @@
 use std::path::Path;
 
 use serde_json::Value;
+use strata_core::analysis::Verdict;
+use strata_files::summary::{ModelRecord, Summary};
 
 use super::common::{expected_error, scratch, strata, text};
 
-fn summary(folder: &Path) -> Value {
+/// The summary of a run folder, read through the typed [`Summary`].
+fn summary(folder: &Path) -> Summary {
+    Summary::read(folder).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The summary as raw JSON: for the keys the interface promises, by name.
+fn raw_summary(folder: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap()
 }
 
@@ -35,10 +43,16 @@ fn every_example_runs_and_leaves_its_outputs() {
         assert!(result.status.success(), "{name}: {}", text(&result.stderr));
         assert!(text(&result.stdout).contains(&out.display().to_string()));
         let s = summary(&out);
-        let (model, data) = match s["model"].as_str() {
-            Some("lattice") => ("lattice", "pile.npy"),
-            Some("continuum") => ("continuum", "deposit.npy"),
-            other => panic!("{name}: model {other:?}"),
+        // Read back and written again, the summary is the same bytes: the type holds all
+        // the file says.
+        assert_eq!(
+            s.to_json_string().unwrap(),
+            std::fs::read_to_string(out.join("summary.json")).unwrap(),
+            "{name}: summary.json does not read back whole"
+        );
+        let (model, data) = match &s.run {
+            ModelRecord::Lattice(_) => ("lattice", "pile.npy"),
+            ModelRecord::Continuum(_) => ("continuum", "deposit.npy"),
         };
         let pictures = if model == "lattice" {
             &["pile.npy", "pile.png"][..]
@@ -48,19 +62,26 @@ fn every_example_runs_and_leaves_its_outputs() {
         for file in ["summary.json", "config.toml"].iter().chain(pictures) {
             assert!(out.join(file).is_file(), "{name}: no {file}");
         }
-        assert_eq!(s["version"], env!("CARGO_PKG_VERSION"));
-        assert!(s["command"].as_array().is_some_and(|c| c.len() >= 3));
-        assert!(
-            s["config"][model].is_object(),
+        assert_eq!(s.version, env!("CARGO_PKG_VERSION"));
+        assert!(s.command.len() >= 3);
+        assert_eq!(
+            (s.config.lattice.is_some(), s.config.continuum.is_some()),
+            (model == "lattice", model == "continuum"),
             "{name}: config has no [{model}]"
         );
-        for species in ["small", "large"] {
-            let n = |key: &str| s["grains"][key][species].as_f64().unwrap();
-            let held = n("static") + n("rolling") + n("outflow");
+        let grains: Vec<[f64; 4]> = match &s.run {
+            ModelRecord::Lattice(r) => [r.grains.map(|n| n.small), r.grains.map(|n| n.large)]
+                .map(|g| g.map(|n| n as f64))
+                .to_vec(),
+            ModelRecord::Continuum(r) => {
+                vec![r.grains.map(|n| n.small), r.grains.map(|n| n.large)]
+            }
+        };
+        for [poured, static_, rolling, outflow] in grains {
+            let held = static_ + rolling + outflow;
             assert!(
-                (n("poured") - held).abs() <= 1e-9 * n("poured"),
-                "{name}: {species} poured {} but {held} accounted for",
-                n("poured")
+                (poured - held).abs() <= 1e-9 * poured,
+                "{name}: poured {poured} but {held} accounted for"
             );
         }
         // The resolved configuration reruns the run.
@@ -88,7 +109,9 @@ fn reference_vector_through_the_command_line() {
     let out = dir.join("fig3a");
     let result = strata(&["run", &example("fig3a"), "--out", &out.to_string_lossy()]);
     assert!(result.status.success(), "{}", text(&result.stderr));
-    let s = summary(&out);
+    // The keys the interface promises, by name (docs/interface.md).
+    let s = raw_summary(&out);
+    assert_eq!(s["model"], "lattice");
     assert_eq!(s["steps"], 3694);
     assert_eq!(s["stop_reason"], "max_height");
     assert_eq!(s["grains"]["static"]["small"], 36881);
@@ -170,7 +193,7 @@ fn results_are_not_overwritten_without_force() {
     again.push("--force");
     let forced = strata(&again);
     assert!(forced.status.success(), "{}", text(&forced.stderr));
-    assert_eq!(summary(&out)["steps"], 200);
+    assert_eq!(summary(&out).steps(), 200);
 
     // A folder that is not a strata output is never replaced, even with --force.
     let other = dir.join("other");
@@ -254,9 +277,9 @@ fn demo_writes_both_figures() {
             assert!(out.join(name).join(file).is_file(), "{name}/{file}");
         }
     }
-    assert_eq!(summary(&out.join("fig3a"))["steps"], 3694);
-    assert_eq!(summary(&out.join("fig3a"))["verdict"], "stratified");
-    assert_eq!(summary(&out.join("fig3b"))["verdict"], "segregated");
+    assert_eq!(summary(&out.join("fig3a")).steps(), 3694);
+    assert_eq!(summary(&out.join("fig3a")).verdict, Verdict::Stratified);
+    assert_eq!(summary(&out.join("fig3b")).verdict, Verdict::Segregated);
     let again = strata(&["demo", "--out", &out.to_string_lossy()]);
     assert!(
         !again.status.success(),
@@ -276,7 +299,7 @@ fn analyze_reads_saved_piles() {
             .status
             .success()
     );
-    let s = summary(&out);
+    let s = raw_summary(&out);
     let analyze = |path: &Path| -> Value {
         let result = strata(&["analyze", &path.to_string_lossy()]);
         assert!(result.status.success(), "{}", text(&result.stderr));
@@ -350,7 +373,7 @@ fn recording_frames_and_profiles_does_not_change_a_continuum_run() {
             "{file} differs"
         );
     }
-    assert_eq!(summary(&plain)["steps"], summary(&recorded)["steps"]);
+    assert_eq!(summary(&plain).steps(), summary(&recorded).steps());
     let profiles = std::fs::read_to_string(recorded.join("profiles.csv")).unwrap();
     let times: std::collections::BTreeSet<&str> = profiles
         .lines()

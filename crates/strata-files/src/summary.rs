@@ -96,6 +96,13 @@ pub struct Grains<T> {
     pub outflow: Species<T>,
 }
 
+impl<T: Copy> Grains<T> {
+    /// One species' `[poured, static, rolling, outflow]`, picked by `species`.
+    pub fn map<U>(&self, species: impl Fn(Species<T>) -> U) -> [U; 4] {
+        [self.poured, self.static_, self.rolling, self.outflow].map(species)
+    }
+}
+
 /// A lattice run's own record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LatticeRecord {
