@@ -327,6 +327,33 @@ fn every_bad_sweep_file_gives_its_stated_error_and_runs_nothing() {
 }
 
 #[test]
+fn a_sweep_whose_point_needs_more_memory_than_any_machine_is_refused_before_it_runs() {
+    let dir = scratch("memory");
+    let base = root().join("tests/inputs/too-big/continuum-huge-deposit.toml");
+    let file = write(
+        &dir,
+        "huge.toml",
+        &format!(
+            "[sweep]\nbase = \"{}\"\n\n[[axis]]\nkey = \"continuum.g12\"\nvalues = [0.1, 0.2]\n",
+            base.display()
+        ),
+    );
+    // Valid: the sweep file and its points are fine on any machine.
+    let sweep = Sweep::load(&file).unwrap_or_else(|e| panic!("{e}"));
+    assert!(sweep.check_memory(u64::MAX).is_ok());
+    let out = dir.join("out");
+    let result = strata(&["sweep", &path(&file), "--out", &path(&out)]);
+    let stderr = text(&result.stderr);
+    assert!(!result.status.success());
+    assert!(
+        stderr.contains("point 0 (continuum.g12 = 0.1)") && stderr.contains("would need about"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "left {}", out.display());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn bad_shards_and_thread_counts_are_refused() {
     let dir = scratch("bad-args");
     let file = write(
