@@ -3,7 +3,8 @@
 
 mod analyze;
 mod cli;
-mod deposit_picture;
+/// The continuum deposit pictures, now in `render`, under the path `run` and `validate` use.
+use render::deposit as deposit_picture;
 mod output;
 mod plots;
 mod progress;

@@ -5,7 +5,6 @@
 mod folder;
 mod plots;
 mod progress;
-mod raster;
 mod table;
 
 use std::panic::{self, AssertUnwindSafe};

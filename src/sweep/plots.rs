@@ -14,9 +14,8 @@ use plotters::prelude::*;
 use strata_core::sweep::{Colour, Format, LinePlot, PhasePlot, Sweep};
 
 use super::folder;
-use super::raster::Raster;
 use super::table::Outcome;
-use crate::render::{self, Image};
+use crate::render::{self, Image, Raster};
 
 /// Colours of the verdicts, and of failed points and points without a value.
 const STRATIFIED: RGBColor = RGBColor(31, 119, 180);
@@ -87,16 +86,11 @@ fn save(chart: &impl Chart, path: &Path, format: Format, (w, h): (u32, u32)) -> 
             root.present().map_err(|e| failed(&e))?;
         }
         Format::Png => {
-            let mut rgb = vec![255u8; w as usize * h as usize * 3];
+            let mut image = Image::filled(w, h, [255; 3]);
             {
-                let root = Raster::new(w, h, &mut rgb).into_drawing_area();
+                let root = Raster::new(&mut image).into_drawing_area();
                 chart.paint(&root).map_err(|e| failed(&e))?;
             }
-            let image = Image {
-                width: w,
-                height: h,
-                rgb,
-            };
             render::write_png(&temporary, &image)?;
         }
     }

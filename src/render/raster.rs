@@ -1,4 +1,4 @@
-//! A plotters backend that paints into an RGB buffer, for PNG plots: the same charts the SVG
+//! A plotters backend that paints into an [`Image`], for PNG plots: the same charts the SVG
 //! backend draws, rasterized by plotters' own pixel routines, with text in a built-in 5x7
 //! bitmap font (plotters' bitmap backend would need a font library to draw text).
 
@@ -10,6 +10,8 @@ use plotters_backend::text_anchor::{HPos, VPos};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
 };
+
+use super::Image;
 
 /// Glyphs of printable ASCII, 5 columns wide, rows top down (`#` ink): 7 rows from the cap
 /// line to the baseline, and up to two rows of descender.
@@ -158,28 +160,31 @@ fn scale(size: f64, text: &str, width: u32) -> i32 {
     wanted.min(width as i32 * 4 / 5 / (n * ADVANCE)).max(1)
 }
 
-/// An RGB buffer (3 bytes a pixel, rows top down) that plotters draws into.
+/// A picture that plotters draws into.
 pub struct Raster<'a> {
-    width: u32,
-    height: u32,
-    rgb: &'a mut [u8],
+    image: &'a mut Image,
 }
 
 impl<'a> Raster<'a> {
-    /// A backend over `rgb`, which holds `width * height` pixels.
-    pub fn new(width: u32, height: u32, rgb: &'a mut [u8]) -> Raster<'a> {
-        debug_assert_eq!(rgb.len(), width as usize * height as usize * 3);
-        Raster { width, height, rgb }
+    /// A backend that draws over `image`.
+    pub fn new(image: &'a mut Image) -> Raster<'a> {
+        Raster { image }
     }
 
+    /// Blends `color` over pixel `(x, y)`, if it lies in the picture.
     fn blend(&mut self, (x, y): BackendCoord, color: BackendColor) {
-        if x < 0 || y < 0 || x >= self.width as i32 || y >= self.height as i32 {
+        let (width, height) = (self.image.width as i32, self.image.height as i32);
+        if x < 0 || y < 0 || x >= width || y >= height {
             return;
         }
-        let at = (y as usize * self.width as usize + x as usize) * 3;
         let alpha = color.alpha.clamp(0.0, 1.0);
         let (r, g, b) = color.rgb;
-        for (dst, src) in self.rgb[at..at + 3].iter_mut().zip([r, g, b]) {
+        for (dst, src) in self
+            .image
+            .pixel_mut(x as u32, y as u32)
+            .iter_mut()
+            .zip([r, g, b])
+        {
             *dst = (f64::from(src) * alpha + f64::from(*dst) * (1.0 - alpha)).round() as u8;
         }
     }
@@ -189,7 +194,7 @@ impl DrawingBackend for Raster<'_> {
     type ErrorType = Infallible;
 
     fn get_size(&self) -> (u32, u32) {
-        (self.width, self.height)
+        (self.image.width, self.image.height)
     }
 
     fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<Infallible>> {
@@ -234,7 +239,7 @@ impl DrawingBackend for Raster<'_> {
         text: &str,
         style: &TStyle,
     ) -> Result<(u32, u32), DrawingErrorKind<Infallible>> {
-        let s = scale(style.size(), text, self.width);
+        let s = scale(style.size(), text, self.image.width);
         let n = text.chars().count() as i32;
         Ok((((n * ADVANCE - 1).max(0) * s) as u32, (ROWS * s) as u32))
     }
@@ -246,7 +251,7 @@ impl DrawingBackend for Raster<'_> {
         pos: BackendCoord,
     ) -> Result<(), DrawingErrorKind<Infallible>> {
         let color = style.color();
-        let s = scale(style.size(), text, self.width);
+        let s = scale(style.size(), text, self.image.width);
         let (w, h) = self.estimate_text_size(text, style)?;
         let (w, h) = (w as i32, h as i32);
         let anchor = style.anchor();

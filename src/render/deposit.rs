@@ -4,7 +4,7 @@
 
 use strata_core::continuum::{Continuum, ContinuumParams};
 
-use crate::render::{
+use super::{
     canvas_size, Image, PictureOptions, EMPTY_COLOUR, LARGE_COLOUR, ROLLING_LARGE_COLOUR,
     ROLLING_SMALL_COLOUR, SMALL_COLOUR,
 };
@@ -45,7 +45,8 @@ pub fn render_deposit(
                 } else if z < h[i] + r1[i] + r2[i] {
                     ROLLING_LARGE_COLOUR
                 } else {
-                    continue;
+                    // Above both layers, as every row higher up is.
+                    break;
                 };
                 raster[row * cells + i] = colour.map(f32::from);
             }
@@ -72,13 +73,21 @@ pub fn deposit_size(
 
 /// Box-filter resampling of a raster (`rows` rows of `cells`, row 0 at the bottom) to an
 /// image of `width x height` (row 0 at the top): each pixel the area-weighted mean of the
-/// raster cells it covers.
+/// raster cells it covers. In `f32`, unlike the exact fixed point of the lattice pictures
+/// (`resample`): a deposit is shades of a continuous fraction, not a few pure colours.
 fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height: usize) -> Image {
     let across = taps(cells, width);
     let down = taps(rows, height);
-    let mut rgb = Vec::with_capacity(width * height * 3);
+    let stride = width * 3;
+    let mut rgb = Vec::with_capacity(stride * height);
     let mut line = vec![[0f32; 3]; cells];
-    for row_taps in &down {
+    // A pixel row (or a pixel) with the taps of the one before it is that one again: an
+    // upscaled picture is mostly copies.
+    for (y, row_taps) in down.iter().enumerate() {
+        if y > 0 && *row_taps == down[y - 1] {
+            rgb.extend_from_within(rgb.len() - stride..);
+            continue;
+        }
         // Vertical: the raster rows under this pixel row (row 0 of the image is the top).
         line.fill([0.0; 3]);
         for &(row, w) in row_taps {
@@ -90,14 +99,18 @@ fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height
             }
         }
         // Horizontal.
-        for pixel_taps in &across {
+        for (x, pixel_taps) in across.iter().enumerate() {
+            if x > 0 && *pixel_taps == across[x - 1] {
+                rgb.extend_from_within(rgb.len() - 3..);
+                continue;
+            }
             let mut c = [0f32; 3];
             for &(i, w) in pixel_taps {
                 for k in 0..3 {
                     c[k] += w * line[i][k];
                 }
             }
-            rgb.extend(c.map(|v| v.round().clamp(0.0, 255.0) as u8));
+            rgb.extend(c.map(channel));
         }
     }
     Image {
@@ -105,6 +118,18 @@ fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height
         height: height as u32,
         rgb,
     }
+}
+
+/// `v.round().clamp(0.0, 255.0) as u8` (checked for every `f32`), without a call to
+/// `roundf`: below 255, `v - trunc(v)` is the exact fraction. The truncation saturates,
+/// so NaN and negative values give 0.
+#[inline]
+fn channel(v: f32) -> u8 {
+    if v >= 255.0 {
+        return 255;
+    }
+    let t = v as u32;
+    t as u8 + u8::from(v - t as f32 >= 0.5)
 }
 
 /// For each of `m` output pixels over `n` source cells, the cells it overlaps and their
@@ -130,6 +155,7 @@ fn taps(n: usize, m: usize) -> Vec<Vec<(usize, f32)>> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::pixel;
     use super::*;
 
     #[test]
@@ -149,12 +175,30 @@ mod tests {
         let grey = SMALL_COLOUR.map(f32::from);
         let raster = vec![black, black, grey, grey];
         let image = resample(&raster, 2, 2, 8, 8);
-        let pixel = |x: usize, y: usize| &image.rgb[(y * 8 + x) * 3..(y * 8 + x) * 3 + 3];
-        assert_eq!(pixel(0, 0), SMALL_COLOUR); // top
-        assert_eq!(pixel(7, 7), LARGE_COLOUR); // bottom
-                                               // Downsampled to one pixel: the mean of the two.
+        // The top half grey, the bottom half black.
+        for y in 0..8 {
+            let colour = if y < 4 { SMALL_COLOUR } else { LARGE_COLOUR };
+            for x in 0..8 {
+                assert_eq!(pixel(&image, x, y), colour, "pixel ({x}, {y})");
+            }
+        }
+        // Downsampled to one pixel: the mean of the two.
         let one = resample(&raster, 2, 2, 1, 1);
         assert_eq!(one.rgb, vec![80, 80, 80]);
+    }
+
+    #[test]
+    fn channels_round_as_f32_round_does() {
+        // Every step of 1/1024 from -2 to 258, and the floats either side of it.
+        for k in -2048..=258 * 1024 {
+            let bits = (k as f32 / 1024.0).to_bits();
+            for v in [bits.wrapping_sub(1), bits, bits + 1].map(f32::from_bits) {
+                assert_eq!(channel(v), v.round().clamp(0.0, 255.0) as u8, "{v:e}");
+            }
+        }
+        for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::MAX, -0.0] {
+            assert_eq!(channel(v), v.round().clamp(0.0, 255.0) as u8, "{v:e}");
+        }
     }
 
     #[test]

@@ -1,0 +1,199 @@
+//! Pictures: lattice piles and their animation frames ([`render_pile`]), continuum
+//! deposits ([`deposit::render_deposit`]) and the PNG versions of sweep plots
+//! ([`Raster`]), all [`Image`]s, written as PNG ([`write_png`]) or as an animated GIF
+//! ([`GifWriter`]).
+//!
+//! Here: the colours, the picture type, the rule for picture sizes and the errors of the
+//! writers. `pile` (with `resample`) draws a lattice pile, `deposit` a continuum deposit,
+//! `raster` a plot; `png` and `gif` write the files.
+
+pub(crate) mod deposit;
+mod gif;
+mod pile;
+mod png;
+mod raster;
+mod resample;
+
+use std::io;
+use std::path::Path;
+
+use strata_core::lattice::Cell;
+
+pub use self::gif::GifWriter;
+pub use self::png::write_png;
+pub use pile::render_pile;
+pub use raster::Raster;
+
+/// Colour of an empty cell (and of the canvas above the pile).
+pub const EMPTY_COLOUR: [u8; 3] = [255, 255, 255];
+/// Colour of a static small grain.
+pub const SMALL_COLOUR: [u8; 3] = [160, 160, 160];
+/// Colour of a static large grain.
+pub const LARGE_COLOUR: [u8; 3] = [0, 0, 0];
+/// Colour of the substrate.
+pub const SUBSTRATE_COLOUR: [u8; 3] = [140, 90, 40];
+/// Colour of rolling small grains.
+pub const ROLLING_SMALL_COLOUR: [u8; 3] = [40, 110, 230];
+/// Colour of rolling large grains.
+pub const ROLLING_LARGE_COLOUR: [u8; 3] = [215, 30, 30];
+
+/// The colour a static cell is drawn in.
+pub const fn cell_colour(cell: Cell) -> [u8; 3] {
+    match cell {
+        Cell::Empty => EMPTY_COLOUR,
+        Cell::Small => SMALL_COLOUR,
+        Cell::Large => LARGE_COLOUR,
+        Cell::Substrate => SUBSTRATE_COLOUR,
+    }
+}
+
+/// The colours of a lattice picture that are no mixture, in the order of their colour
+/// codes in `pile`: first in the GIF palette, so that they map exactly to themselves.
+const PURE_COLOURS: [[u8; 3]; 6] = [
+    EMPTY_COLOUR,
+    SMALL_COLOUR,
+    LARGE_COLOUR,
+    SUBSTRATE_COLOUR,
+    ROLLING_SMALL_COLOUR,
+    ROLLING_LARGE_COLOUR,
+];
+
+/// Picture settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PictureOptions {
+    /// Width of one column in units of the height of one row (horizontal stretch), > 0. A
+    /// lattice pile has slopes of 2 to 7 rows per column; stretching by ~8 makes it look
+    /// like the experiment's pile.
+    pub stretch: f64,
+    /// Longest side of the picture in pixels, at most (larger piles are downsampled).
+    pub max_pixels: u32,
+    /// Smallest long side: small piles are scaled up to at least this (so a 50-column pile
+    /// is legible).
+    pub min_pixels: u32,
+}
+
+/// An RGB picture, row 0 at the top.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    /// `width * height` pixels, row-major, 3 bytes (R, G, B) each.
+    pub rgb: Vec<u8>,
+}
+
+impl Image {
+    /// A `width x height` picture all of `colour` (a blank canvas).
+    pub fn filled(width: u32, height: u32, colour: [u8; 3]) -> Image {
+        let rgb = colour.repeat(width as usize * height as usize);
+        Image { width, height, rgb }
+    }
+
+    /// The three bytes of pixel `(x, y)`, which must lie in the picture.
+    fn pixel_mut(&mut self, x: u32, y: u32) -> &mut [u8] {
+        let at = (y as usize * self.width as usize + x as usize) * 3;
+        &mut self.rgb[at..at + 3]
+    }
+
+    /// Checks that the picture holds `width * height` RGB pixels, before it is written to
+    /// `path` (named in the error).
+    fn check(&self, path: &Path) -> io::Result<()> {
+        let expected = (self.width as usize)
+            .checked_mul(self.height as usize)
+            .and_then(|n| n.checked_mul(3));
+        if self.width == 0 || self.height == 0 || expected != Some(self.rgb.len()) {
+            return Err(path_error(
+                path,
+                io::ErrorKind::InvalidInput,
+                format_args!(
+                    "image of {} x {} pixels has {} bytes of RGB",
+                    self.width,
+                    self.height,
+                    self.rgb.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Size `(width, height)` in pixels of the picture of `columns` columns and `rows` rows
+/// (the size of every frame of an animation whose canvas holds `rows` rows).
+pub fn canvas_size(columns: usize, rows: u32, opts: &PictureOptions) -> (u32, u32) {
+    picture_size(columns as f64 * opts.stretch, f64::from(rows.max(1)), opts)
+}
+
+/// Output size `(width, height)` of a logical picture `w0 x h0` under `opts`.
+fn picture_size(w0: f64, h0: f64, opts: &PictureOptions) -> (u32, u32) {
+    let long = w0.max(h0);
+    let scale = if long > f64::from(opts.max_pixels) {
+        f64::from(opts.max_pixels) / long
+    } else if long < f64::from(opts.min_pixels) && long > 0.0 {
+        f64::from(opts.min_pixels) / long
+    } else {
+        1.0
+    };
+    let side = |v: f64| (v * scale).round().clamp(1.0, f64::from(u32::MAX)) as u32;
+    (side(w0), side(h0))
+}
+
+/// An `io::Error` of `kind` whose message names `path`.
+fn path_error(path: &Path, kind: io::ErrorKind, what: impl std::fmt::Display) -> io::Error {
+    io::Error::new(kind, format!("{}: {what}", path.display()))
+}
+
+/// `e`, its message prefixed with `path`.
+fn with_path(path: &Path, e: io::Error) -> io::Error {
+    path_error(path, e.kind(), e)
+}
+
+#[cfg(test)]
+pub(super) mod tests {
+    use std::path::PathBuf;
+
+    use super::*;
+
+    /// The colour of pixel `(x, y)`.
+    pub(super) fn pixel(image: &Image, x: u32, y: u32) -> [u8; 3] {
+        let o = ((y * image.width + x) * 3) as usize;
+        [image.rgb[o], image.rgb[o + 1], image.rgb[o + 2]]
+    }
+
+    /// Picture settings: a horizontal `stretch`, a long side of `min_pixels` to
+    /// `max_pixels`.
+    pub(super) fn options(stretch: f64, max_pixels: u32, min_pixels: u32) -> PictureOptions {
+        PictureOptions {
+            stretch,
+            max_pixels,
+            min_pixels,
+        }
+    }
+
+    /// No scaling at all: one pixel per cell.
+    pub(super) fn unscaled() -> PictureOptions {
+        options(1.0, 10_000, 1)
+    }
+
+    /// A fresh path in the temporary folder, for a test's file.
+    pub(super) fn temp_path(name: &str) -> PathBuf {
+        use std::sync::atomic::{AtomicU32, Ordering};
+        static NEXT: AtomicU32 = AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        std::env::temp_dir().join(format!(
+            "strata-render-test-{}-{n}-{name}",
+            std::process::id()
+        ))
+    }
+
+    #[test]
+    fn picture_sizes() {
+        let opts = options(8.0, 2000, 400);
+        // 2000 columns x 9000 rows: 16000 x 9000 logical, scaled by 1/8.
+        assert_eq!(picture_size(16000.0, 9000.0, &opts), (2000, 1125));
+        // 50 columns x 30 rows: 400 x 30 logical, already at the minimum.
+        assert_eq!(picture_size(400.0, 30.0, &opts), (400, 30));
+        // 10 columns x 5 rows: 80 x 5, scaled up by 5.
+        assert_eq!(picture_size(80.0, 5.0, &opts), (400, 25));
+        // Very flat: the short side is at least one pixel.
+        assert_eq!(picture_size(16000.0, 1.0, &opts), (2000, 1));
+    }
+}

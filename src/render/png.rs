@@ -1,0 +1,53 @@
+//! Writing a picture as a PNG file.
+
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::Path;
+
+use super::{with_path, Image};
+
+/// Writes an RGB PNG (8-bit, fast compression) atomically enough: to `path` directly;
+/// errors as io::Error with the path in the message.
+pub fn write_png(path: &Path, image: &Image) -> io::Result<()> {
+    image.check(path)?;
+    let file = File::create(path).map_err(|e| with_path(path, e))?;
+    let mut encoder = ::png::Encoder::new(BufWriter::new(file), image.width, image.height);
+    encoder.set_color(::png::ColorType::Rgb);
+    encoder.set_depth(::png::BitDepth::Eight);
+    encoder.set_compression(::png::Compression::Fast);
+    let png_error = |e: ::png::EncodingError| with_path(path, e.into());
+    let mut writer = encoder.write_header().map_err(png_error)?;
+    writer.write_image_data(&image.rgb).map_err(png_error)?;
+    writer.finish().map_err(png_error)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use strata_core::lattice::{Cell, Pile};
+
+    use super::super::render_pile;
+    use super::super::tests::{temp_path, unscaled};
+    use super::*;
+
+    #[test]
+    fn png_decodes_back() {
+        let path = temp_path("pile.png");
+        let mut pile = Pile::new(30, 2);
+        pile.push(3, Cell::Small, 7);
+        let image = render_pile(&pile, None, None, &unscaled());
+        write_png(&path, &image).unwrap();
+        let decoder = ::png::Decoder::new(File::open(&path).unwrap());
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (image.width, image.height));
+        assert_eq!(info.color_type, ::png::ColorType::Rgb);
+        assert_eq!(&buf[..info.buffer_size()], image.rgb.as_slice());
+        std::fs::remove_file(&path).unwrap();
+
+        let missing = temp_path("no-such-dir").join("pile.png");
+        let err = write_png(&missing, &image).unwrap_err();
+        assert!(err.to_string().contains("no-such-dir"), "{err}");
+    }
+}
