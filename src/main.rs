@@ -4,7 +4,6 @@
 
 mod analyze;
 mod cli;
-mod deposit_picture;
 mod output;
 mod plots;
 mod progress;

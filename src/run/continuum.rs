@@ -16,9 +16,9 @@ use strata_files::summary::{
 };
 
 use super::{picture_options, write_file, Frames, ModelRun};
-use crate::deposit_picture::{deposit_size, render_deposit};
 use crate::output::OutputDir;
 use crate::progress::Progress;
+use crate::render::deposit::{deposit_size, render_deposit};
 
 /// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
 const PROFILE_HEADER: &str = "x,h,R1,R2,phi1,theta";

@@ -9,8 +9,8 @@ use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_files::config::{Model, RunConfig};
 
 use super::{num, Case, Check, Figure, Workspace};
-use crate::deposit_picture::render_deposit;
 use crate::plots::{chart, Series};
+use crate::render::deposit::render_deposit;
 
 pub const FIG6A: &str = include_str!("../../examples/fig6a.toml");
 pub const FIG6B: &str = include_str!("../../examples/fig6b.toml");
