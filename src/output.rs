@@ -9,6 +9,23 @@ use anyhow::{bail, Context, Result};
 /// The file every strata output folder holds; a folder without it is not replaced.
 pub use strata_files::summary::SUMMARY;
 
+/// The output folder of `--out`, or by default `runs/<stem of file>`.
+pub fn folder_for(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
+    let out = match out {
+        Some(out) => out,
+        None => {
+            let stem = file
+                .file_stem()
+                .with_context(|| format!("{}: has no file name", file.display()))?;
+            Path::new("runs").join(stem)
+        }
+    };
+    if out.as_os_str().is_empty() {
+        bail!("--out: the output folder must not be empty");
+    }
+    Ok(out)
+}
+
 /// A run's output folder while it is being written.
 pub struct OutputDir {
     target: PathBuf,

@@ -12,7 +12,7 @@ use strata_core::Observer;
 use strata_files::config::{Every, OutputOptions};
 use strata_files::npy;
 use strata_files::summary::{
-    self, Conservation, ContinuumRecord, DepositRecord, Grains, ModelRecord, Range, Size, Species,
+    self, Conservation, ContinuumRecord, DepositRecord, Grains, ModelRecord, Range, Size,
 };
 
 use super::{picture_options, write_file, Frames, ModelRun};
@@ -130,12 +130,12 @@ pub fn run(
     let record = ContinuumRecord {
         steps: model.steps(),
         time: model.time(),
-        grains: Grains {
-            poured: Species::of(volumes.poured),
-            static_: Species::of(volumes.static_),
-            rolling: Species::of(volumes.rolling),
-            outflow: Species::of(volumes.outflow),
-        },
+        grains: Grains::of(
+            volumes.poured,
+            volumes.static_,
+            volumes.rolling,
+            volumes.outflow,
+        ),
         conservation: Conservation {
             relative_imbalance: volumes.imbalance(),
         },
@@ -204,12 +204,10 @@ pub fn run(
 /// mean height), plus the inflow thickness.
 fn canvas_rows(params: &ContinuumParams, stop: &ContinuumStop) -> usize {
     let poured = params.v * (params.r1_0 + params.r2_0) * stop.time();
-    let steepest = params
-        .theta11
-        .max(params.theta12)
-        .max(params.theta21)
-        .max(params.theta22);
-    let top = poured / params.length + steepest * params.length / 2.0 + params.r1_0 + params.r2_0;
+    let top = poured / params.length
+        + params.steepest_angle() * params.length / 2.0
+        + params.r1_0
+        + params.r2_0;
     (top / params.deposit_dz).ceil().max(1.0) as usize
 }
 

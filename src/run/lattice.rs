@@ -11,7 +11,7 @@ use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason, LARG
 use strata_core::Observer;
 use strata_files::config::{Every, OutputOptions};
 use strata_files::npy;
-use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size, Species};
+use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
 
 use super::{picture_options, write_file, Frames, ModelRun};
 use crate::output::OutputDir;
@@ -80,12 +80,12 @@ pub fn run(
     let record = LatticeRecord {
         steps: lattice.steps(),
         stop_reason: reason,
-        grains: Grains {
-            poured: Species::of(census.poured),
-            static_: Species::of(census.static_),
-            rolling: Species::of(census.rolling),
-            outflow: Species::of(census.outflow),
-        },
+        grains: Grains::of(
+            census.poured,
+            census.static_,
+            census.rolling,
+            census.outflow,
+        ),
         substrate_grains: params.columns as u64 * u64::from(params.substrate),
         pile: PileRecord {
             columns: params.columns,

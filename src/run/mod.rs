@@ -37,22 +37,10 @@ impl Settings {
         overrides: &[String],
     ) -> Result<Settings> {
         let config = RunConfig::load(config_file, overrides)?;
-        let out = match out {
-            Some(out) => out,
-            None => {
-                let stem = config_file
-                    .file_stem()
-                    .with_context(|| format!("{}: has no file name", config_file.display()))?;
-                Path::new("runs").join(stem)
-            }
-        };
-        if out.as_os_str().is_empty() {
-            bail!("--out: the output folder must not be empty");
-        }
         Ok(Settings {
             config,
             config_file: config_file.to_path_buf(),
-            out,
+            out: crate::output::folder_for(config_file, out)?,
             force,
         })
     }

@@ -43,18 +43,7 @@ pub fn main(args: Request, command: &[String]) -> Result<()> {
         Some(n) => n,
         None => rayon::current_num_threads(),
     };
-    let out = match args.out {
-        Some(out) if out.as_os_str().is_empty() => {
-            bail!("--out: the output folder must not be empty")
-        }
-        Some(out) => out,
-        None => {
-            let stem = file
-                .file_stem()
-                .with_context(|| format!("{}: has no file name", file.display()))?;
-            Path::new("runs").join(stem)
-        }
-    };
+    let out = crate::output::folder_for(&file, args.out)?;
     sweep(&file, &out, args.force, threads, shard, command)
 }
 

@@ -208,12 +208,7 @@ impl RunConfig {
                 // poured plus the steepest slope over the length. Per cell: the fields and
                 // scratch; per deposit row and cell, the raster and its picture (20 bytes).
                 let poured = params.v * (params.r1_0 + params.r2_0) * stop.time();
-                let steepest = params
-                    .theta11
-                    .max(params.theta12)
-                    .max(params.theta21)
-                    .max(params.theta22);
-                let top = poured / params.length + steepest * params.length;
+                let top = poured / params.length + params.steepest_angle() * params.length;
                 let rows = top / params.deposit_dz + 1.0;
                 let bytes = params.cells as f64 * (160.0 + 20.0 * rows);
                 MemoryNeed {

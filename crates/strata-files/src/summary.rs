@@ -97,6 +97,16 @@ pub struct Grains<T> {
 }
 
 impl<T: Copy> Grains<T> {
+    /// From the models' `[small, large]` arrays of each.
+    pub fn of(poured: [T; 2], static_: [T; 2], rolling: [T; 2], outflow: [T; 2]) -> Self {
+        Grains {
+            poured: Species::of(poured),
+            static_: Species::of(static_),
+            rolling: Species::of(rolling),
+            outflow: Species::of(outflow),
+        }
+    }
+
     /// One species' `[poured, static, rolling, outflow]`, picked by `species`.
     pub fn map<U>(&self, species: impl Fn(Species<T>) -> U) -> [U; 4] {
         [self.poured, self.static_, self.rolling, self.outflow].map(species)

@@ -130,6 +130,16 @@ impl ContinuumParams {
     }
 }
 
+impl ContinuumSpec {
+    /// The steepest of the four repose angles: no surface stays steeper for long.
+    pub fn steepest_angle(&self) -> f64 {
+        self.theta11
+            .max(self.theta12)
+            .max(self.theta21)
+            .max(self.theta22)
+    }
+}
+
 impl std::ops::Deref for ContinuumParams {
     type Target = ContinuumSpec;
 
