@@ -174,13 +174,24 @@ fn open_edge_lets_grains_out_and_wall_keeps_them() {
     assert_eq!(walled.census().outflow, [0, 0]);
 }
 
-/// Any lattice parameters, kept small so that the plain rule is quick.
+/// Column counts to draw from: any up to 200, and more often one next to a multiple of 64,
+/// where the fast lattice's column sets carry from one 64-bit word to the next.
+fn any_columns() -> impl Strategy<Value = usize> {
+    prop_oneof![
+        2usize..=200,
+        prop::sample::select(vec![63, 64, 65, 127, 128, 129, 191, 192, 193]),
+    ]
+}
+
+/// Any lattice parameters: both boundaries and regimes, `epsilon` 0 (large grains always
+/// screened in thick flow), 1 or more, fluxes often 0, on up to 200 columns.
 fn any_params() -> impl Strategy<Value = LatticeParams> {
+    let flux = || prop_oneof![1 => Just(0u32), 3 => 1u32..8];
     (
-        2usize..40,
+        any_columns(),
         prop_oneof![Just(Regime::Thin), Just(Regime::Thick)],
-        (0u32..7, 0u32..7),
-        0u32..4,
+        (flux(), flux()),
+        prop_oneof![Just(0u32), Just(1), 2u32..12],
         (0u32..9, 0u32..9, 0u32..9, 0u32..9),
         0u32..3,
         prop_oneof![Just(Boundary::Wall), Just(Boundary::Open)],
@@ -205,12 +216,13 @@ fn any_params() -> impl Strategy<Value = LatticeParams> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
 
     /// poured = static + rolling + outflow for each species after every step, and the fast
-    /// lattice is the plain rule, cell for cell and grain for grain.
+    /// lattice is the plain rule, cell for cell and grain for grain. Runs are long enough
+    /// for packets to roll past column 64 and beyond.
     #[test]
-    fn grains_are_conserved_and_fast_equals_plain(params in any_params(), steps in 1u64..400) {
+    fn grains_are_conserved_and_fast_equals_plain(params in any_params(), steps in 1u64..5000) {
         let mut fast = Lattice::new(params.clone());
         let mut plain = PlainLattice::new(params.clone());
         for _ in 0..steps {
@@ -236,6 +248,85 @@ proptest! {
         prop_assert_eq!(census[Cell::Small as usize], c.static_[SMALL]);
         prop_assert_eq!(census[Cell::Large as usize], c.static_[LARGE]);
     }
+}
+
+/// The cells of `pile` counted off its `pile.npy` raster, by code (`Cell as usize`), after
+/// checking that every column holds as many cells as its height says, with no gap.
+fn cells_in_raster(pile: &Pile) -> [u64; 4] {
+    let raster = pile.to_raster();
+    let l = pile.columns();
+    for (i, &height) in pile.heights().iter().enumerate() {
+        let column: Vec<u8> = raster.iter().skip(i).step_by(l).copied().collect();
+        let filled = column
+            .iter()
+            .take_while(|&&c| c != Cell::Empty as u8)
+            .count();
+        assert_eq!(filled, height as usize, "column {i}");
+        assert!(column[filled..].iter().all(|&c| c == Cell::Empty as u8));
+    }
+    let mut cells = [0u64; 4];
+    for &code in &raster {
+        cells[usize::from(code)] += 1;
+    }
+    cells
+}
+
+/// Conservation counted in the pile itself, not in the lattice's own counters: the small
+/// and large cells of the raster are the census's static grains, the substrate is where it
+/// started, and every grain poured (steps x flux) is in the pile, rolling, or gone out.
+/// Shallow slopes on 100 columns, so that the grains reach the edge and, open, leave.
+#[test]
+fn grains_are_conserved_in_the_pile_itself() {
+    let mut outflow_seen = false;
+    for boundary in [Boundary::Wall, Boundary::Open] {
+        for regime in [Regime::Thin, Regime::Thick] {
+            for (n1, n2, epsilon) in [(10, 10, 1), (7, 3, 0), (0, 5, 2), (4, 0, 3), (6, 9, 5)] {
+                let params = LatticeParams {
+                    columns: 100,
+                    regime,
+                    n1,
+                    n2,
+                    epsilon,
+                    s11: 2,
+                    s12: 4,
+                    s21: 1,
+                    s22: 3,
+                    substrate: 2,
+                    boundary,
+                };
+                let case = format!("{boundary:?} {regime:?} N1 {n1} N2 {n2} epsilon {epsilon}");
+                let mut lattice = Lattice::new(params);
+                for _ in 0..8 {
+                    for _ in 0..500 {
+                        lattice.step();
+                    }
+                    let cells = cells_in_raster(lattice.pile());
+                    let census = lattice.census();
+                    let in_pile = [cells[Cell::Small as usize], cells[Cell::Large as usize]];
+                    assert_eq!(in_pile, census.static_, "{case}");
+                    assert_eq!(cells[Cell::Substrate as usize], 100 * 2, "{case}");
+                    let poured = [n1, n2].map(|n| lattice.steps() * u64::from(n));
+                    for s in [SMALL, LARGE] {
+                        let rolling: u64 = lattice
+                            .rolling_packets()
+                            .iter()
+                            .map(|p| u64::from(p[s]))
+                            .sum();
+                        assert_eq!(
+                            poured[s],
+                            in_pile[s] + rolling + census.outflow[s],
+                            "{case}, species {s}"
+                        );
+                    }
+                    if boundary == Boundary::Wall {
+                        assert_eq!(census.outflow, [0, 0], "{case}");
+                    }
+                    outflow_seen |= census.outflow != [0, 0];
+                }
+            }
+        }
+    }
+    assert!(outflow_seen, "no grain reached the open edge");
 }
 
 #[test]

@@ -14,7 +14,10 @@ pub enum Regime {
     /// Every rolling grain touches the surface.
     Thin,
     /// Percolation: small rolling grains sink to the bottom of the flow and screen the
-    /// large ones from the surface while more than `epsilon` of them roll.
+    /// large ones from the surface. In the lattice, a packet's large grains are screened
+    /// when it held at least `epsilon` small grains at the start of the step (`r1 >=
+    /// epsilon`; `epsilon = 0` screens always); in the continuum model, where the rolling
+    /// thickness of small grains exceeds `epsilon` (`R1 > epsilon`).
     Thick,
 }
 

@@ -142,43 +142,51 @@ pub struct Census {
     pub outflow: [u64; 2],
 }
 
-/// How one packet meets the surface of its column (`MODEL.md` section 1, step 2).
+/// How one packet meets the surface of its column (`MODEL.md` section 1, step 2): the one
+/// place the capture and screening rules are written, for every column but a wall.
 #[derive(Clone, Copy, Debug)]
 struct CaptureRule {
-    s1: [u32; 4],
-    s2: [u32; 4],
+    /// `slopes[species][code]`: repose slope of a rolling grain of `species` on a surface
+    /// cell of that code.
+    slopes: [[u32; 4]; 2],
     thick: bool,
     epsilon: u32,
 }
 
 impl CaptureRule {
-    /// One small grain, then one large grain (seeing the surface the small one left), try
-    /// to stop on column `i` whose downhill neighbour had height `below` at the start of the
-    /// step. Returns what is left of the packet.
-    #[inline(always)]
-    fn apply(
-        &self,
-        pile: &mut Pile,
-        i: usize,
-        below: u32,
-        [r1, r2]: [u32; 2],
-        captured: &mut [u64; 2],
-    ) -> [u32; 2] {
-        let mut left = [r1, r2];
-        if r1 > 0 && pile.heights()[i] <= below + self.s1[pile.top(i) as usize] {
-            pile.push(i, Cell::Small, 1);
-            left[SMALL] -= 1;
-            captured[SMALL] += 1;
+    fn new(params: &LatticeParams) -> Self {
+        CaptureRule {
+            slopes: [params.slopes_by_code(SMALL), params.slopes_by_code(LARGE)],
+            thick: params.regime == Regime::Thick,
+            epsilon: params.epsilon,
         }
-        // Percolation: in thick flow the packet's small grains screen the large ones.
-        let screened = self.thick && r1 >= self.epsilon;
-        if r2 > 0 && !screened && pile.heights()[i] <= below + self.s2[pile.top(i) as usize] {
-            pile.push(i, Cell::Large, 1);
-            left[LARGE] -= 1;
-            captured[LARGE] += 1;
-        }
-        left
     }
+
+    /// Percolation: whether a packet that held `r1` small grains at the start of the step
+    /// screens its large grains from the surface (thick flow, `r1 >= epsilon`).
+    #[inline(always)]
+    fn screens(&self, r1: u32) -> bool {
+        self.thick && r1 >= self.epsilon
+    }
+
+    /// Whether a column of height `h` and top cell code `top`, whose downhill neighbour had
+    /// height `below` at the start of the step, stops a rolling grain of `species`:
+    /// `h - below <= s_{species, top}`.
+    #[inline(always)]
+    fn traps(&self, species: usize, h: u32, below: u32, top: u8) -> bool {
+        h <= below + self.slopes[species][usize::from(top)]
+    }
+}
+
+/// The cell a grain of `species` makes in the pile.
+const GRAIN: [Cell; 2] = [Cell::Small, Cell::Large];
+
+/// Height of the floor downhill of column `i`, `h_{i+1}`, from heights that run to the
+/// edge ([`Pile::heights_to_edge`]): 0 past the last column (an open edge; a wall column
+/// never asks).
+#[inline(always)]
+fn below(heights_to_edge: &[u32], i: usize) -> u32 {
+    heights_to_edge[i + 1]
 }
 
 /// Rolling packets in a frame that moves with the flow: column `i` lives at
@@ -226,21 +234,21 @@ impl Packets {
 
 /// A set of columns, one bit each, for skipping columns where nothing can happen.
 #[derive(Clone, Debug)]
-struct Columns {
+struct ColumnSet {
     words: Vec<u64>,
 }
 
-impl Columns {
-    fn new(columns: usize) -> Self {
-        Columns {
-            words: vec![0; columns.div_ceil(64)],
+impl ColumnSet {
+    fn new(len: usize) -> Self {
+        ColumnSet {
+            words: vec![0; len.div_ceil(64)],
         }
     }
 
     #[inline(always)]
     fn set(&mut self, i: usize, on: bool) {
         let (w, b) = (i / 64, i % 64);
-        self.words[w] = (self.words[w] & !(1 << b)) | (u64::from(on) << b);
+        self.words[w] = set_bit(self.words[w], 1 << b, on);
     }
 
     /// Moves every member one column up (`i` to `i + 1`), in the first `words` words.
@@ -268,13 +276,14 @@ pub struct Lattice {
     pile: Pile,
     packets: Packets,
     rule: CaptureRule,
-    /// Columns whose packet holds small grains, large grains, or `>= epsilon` small grains.
-    has_small: Columns,
-    has_large: Columns,
-    screens: Columns,
-    /// Columns whose surface would stop a small grain, a large grain, now.
-    traps_small: Columns,
-    traps_large: Columns,
+    /// `rolling[species]`: columns whose packet holds grains of `species`.
+    rolling: [ColumnSet; 2],
+    /// Columns whose packet screens its large grains ([`CaptureRule::screens`]).
+    screened: ColumnSet,
+    /// `traps[species]`: columns whose surface would stop a grain of `species` now
+    /// ([`CaptureRule::traps`]). A wall column is never one: it captures everything, and is
+    /// handled on its own.
+    traps: [ColumnSet; 2],
     /// Words of the column sets that may hold a rolling packet.
     active_words: usize,
     steps: u64,
@@ -287,20 +296,14 @@ impl Lattice {
     /// The initial state: substrate only, nothing rolling.
     pub fn new(params: LatticeParams) -> Self {
         let l = params.columns;
+        let set = || ColumnSet::new(l);
         let mut lattice = Lattice {
             pile: Pile::new(l, params.substrate),
             packets: Packets::new(l),
-            rule: CaptureRule {
-                s1: params.slopes_by_code(SMALL),
-                s2: params.slopes_by_code(LARGE),
-                thick: params.regime == Regime::Thick,
-                epsilon: params.epsilon,
-            },
-            has_small: Columns::new(l),
-            has_large: Columns::new(l),
-            screens: Columns::new(l),
-            traps_small: Columns::new(l),
-            traps_large: Columns::new(l),
+            rule: CaptureRule::new(&params),
+            rolling: [set(), set()],
+            screened: set(),
+            traps: [set(), set()],
             active_words: 0,
             steps: 0,
             poured: [0; 2],
@@ -335,8 +338,9 @@ impl Lattice {
     /// The last column (index from 0) holding rolling grains: the downstream end of the
     /// rolling stream, where the kink is. Read off the packet sets, a word at a time.
     pub fn front(&self) -> Option<usize> {
+        let [small, large] = &self.rolling;
         (0..self.active_words).rev().find_map(|w| {
-            let bits = self.has_small.words[w] | self.has_large.words[w];
+            let bits = small.words[w] | large.words[w];
             (bits != 0).then(|| w * 64 + 63 - bits.leading_zeros() as usize)
         })
     }
@@ -380,39 +384,32 @@ impl Lattice {
         }
     }
 
-    /// Height of the floor downhill of column `i`: column `i + 1`, or 0 past an open edge.
-    #[inline(always)]
-    fn below(&self, i: usize) -> u32 {
-        self.pile.heights().get(i + 1).copied().unwrap_or(0)
-    }
-
-    /// Recomputes whether column `i` is a trap for small and for large grains. The wall
-    /// column is never marked: it captures everything, and is handled on its own.
+    /// Recomputes whether column `i` is a trap for small and for large grains (never, for a
+    /// wall column).
     #[inline(always)]
     fn refresh_traps(&mut self, i: usize) {
         let wall = self.params.boundary == Boundary::Wall && i + 1 == self.params.columns;
-        let h = self.pile.heights()[i];
-        let below = self.below(i);
-        let top = self.pile.top(i) as usize;
-        self.traps_small
-            .set(i, !wall && h <= below + self.rule.s1[top]);
-        self.traps_large
-            .set(i, !wall && h <= below + self.rule.s2[top]);
+        let heights = self.pile.heights_to_edge();
+        let (h, below) = (heights[i], below(heights, i));
+        let top = self.pile.top(i) as u8;
+        for species in [SMALL, LARGE] {
+            let trap = !wall && self.rule.traps(species, h, below, top);
+            self.traps[species].set(i, trap);
+        }
     }
 
     /// Records the packet now at column `i` in the column sets.
     #[inline(always)]
-    fn mark_packet(&mut self, i: usize, [r1, r2]: [u32; 2]) {
-        self.has_small.set(i, r1 > 0);
-        self.has_large.set(i, r2 > 0);
-        self.screens
-            .set(i, self.rule.thick && r1 >= self.rule.epsilon);
+    fn mark_packet(&mut self, i: usize, packet: [u32; 2]) {
+        for species in [SMALL, LARGE] {
+            self.rolling[species].set(i, packet[species] > 0);
+        }
+        self.screened.set(i, self.rule.screens(packet[SMALL]));
     }
 
     /// One time step: pour, capture, advect (`MODEL.md` section 1).
     pub fn step(&mut self) {
-        let l = self.params.columns;
-        let last = l - 1;
+        let last = self.params.columns - 1;
 
         // 1. Pour.
         let (n1, n2) = (self.params.n1, self.params.n2);
@@ -426,105 +423,103 @@ impl Lattice {
         self.active_words = self.active_words.max(1);
 
         // 2. Capture, uphill to downhill, at the columns where a grain stops.
-        let captured = self.capture_interior();
-        let mut captured_last = [0u64; 2];
+        let captured = self.capture();
+        for species in [SMALL, LARGE] {
+            self.static_[species] += captured[species];
+        }
 
-        // The last column: a wall captures everything, an open edge (floor height 0 beyond
-        // it) lets what is left go.
+        // The last column: a wall captures what is left of its packet (small first), an
+        // open edge lets it go.
         let packet = self.packets.window()[last];
         if packet != [0, 0] {
             match self.params.boundary {
                 Boundary::Wall => {
-                    self.pile.push(last, Cell::Small, packet[SMALL]);
-                    self.pile.push(last, Cell::Large, packet[LARGE]);
-                    captured_last = packet.map(u64::from);
+                    for species in [SMALL, LARGE] {
+                        self.pile.push(last, GRAIN[species], packet[species]);
+                        self.static_[species] += u64::from(packet[species]);
+                    }
+                    if last > 0 {
+                        self.refresh_traps(last - 1);
+                    }
                 }
                 Boundary::Open => {
-                    let left = self
-                        .rule
-                        .apply(&mut self.pile, last, 0, packet, &mut captured_last);
-                    self.outflow[SMALL] += u64::from(left[SMALL]);
-                    self.outflow[LARGE] += u64::from(left[LARGE]);
+                    for species in [SMALL, LARGE] {
+                        self.outflow[species] += u64::from(packet[species]);
+                    }
                 }
             }
             self.packets.window_mut()[last] = [0; 2];
             self.mark_packet(last, [0, 0]);
-            self.refresh_traps(last);
-            if last > 0 {
-                self.refresh_traps(last - 1);
-            }
-        }
-        for species in [SMALL, LARGE] {
-            self.static_[species] += captured[species] + captured_last[species];
         }
 
         // 3. Advect: the packets' frame moves, and so do the packet sets.
         self.packets.advect();
         let words = self.active_words;
-        self.has_small.shift_up(words);
-        self.has_large.shift_up(words);
-        self.screens.shift_up(words);
+        for set in self.rolling.iter_mut().chain([&mut self.screened]) {
+            set.shift_up(words);
+        }
         self.steps += 1;
     }
 
-    /// Step 2 on every column but the last: visits only the columns whose packet holds a
+    /// Step 2 on every column but a wall: visits only the columns whose packet holds a
     /// species the surface traps (large grains only when not screened), a word of 64
     /// columns at a time. Returns the grains captured, and leaves `active_words` covering
-    /// the packets after advection.
+    /// the packets after advection. An open last column is one of them, its floor downhill
+    /// at height 0; what its packet keeps is the outflow.
     ///
     /// Going uphill to downhill, column `i + 1` is still as it was at the start of the step
     /// when column `i` reads its height; capturing on column `i` changes the traps of
-    /// columns `i` and `i - 1` only, which the sweep has passed. The small grain's capture
-    /// is read straight off the sets; the large grain's is decided after it.
+    /// columns `i` and `i - 1` only, which the sweep has passed. A wall column never traps,
+    /// so it is never visited.
     #[inline(always)]
-    fn capture_interior(&mut self) -> [u64; 2] {
+    fn capture(&mut self) -> [u64; 2] {
         let l = self.params.columns;
-        let last = l - 1;
-        let CaptureRule { s1, s2, .. } = self.rule;
-        // Screening ends once fewer than epsilon small grains are left (never set in thin
-        // flow, so clearing it there changes nothing).
-        let epsilon = self.rule.epsilon;
+        let rule = self.rule;
         let base = self.packets.base;
         let packets = &mut self.packets.buf[base..base + l];
         let surface = self.pile.surface();
-        let (heights, top_runs) = (&mut surface.heights[..l], &mut surface.top_runs[..l]);
+        let (heights, top_runs) = (&mut surface.heights[..=l], &mut surface.top_runs[..l]);
         let runs = surface.runs;
-        let words = self.has_small.words.len();
-        let has_small = &mut self.has_small.words[..words];
-        let has_large = &mut self.has_large.words[..words];
-        let screens = &mut self.screens.words[..words];
-        let traps_small = &mut self.traps_small.words[..words];
-        let traps_large = &mut self.traps_large.words[..words];
-        // Repose slopes by run word: the code is the word's top two bits.
-        let slope = |s: &[u32; 4], run: u32| s[usize::from(pile::run_code(run))];
+        let words = self.screened.words.len();
+        let [rolling_small, rolling_large] = &mut self.rolling;
+        let rolling = [
+            &mut rolling_small.words[..words],
+            &mut rolling_large.words[..words],
+        ];
+        let screened = &mut self.screened.words[..words];
+        let [traps_small, traps_large] = &mut self.traps;
+        let traps = [
+            &mut traps_small.words[..words],
+            &mut traps_large.words[..words],
+        ];
         let mut captured = [0u64; 2];
         let mut highest = 0; // last word holding a rolling packet
         for w in 0..self.active_words.min(words) {
-            let (mut hs, mut hl, mut sc) = (has_small[w], has_large[w], screens[w]);
-            let (mut t1, mut t2) = (traps_small[w], traps_large[w]);
-            let mut stops = (hs & t1) | (hl & !sc & t2);
-            if w == last / 64 {
-                stops &= !(1 << (last % 64)); // the last column is handled on its own
-            }
+            let mut has = [rolling[SMALL][w], rolling[LARGE][w]];
+            let mut sc = screened[w];
+            let mut trap = [traps[SMALL][w], traps[LARGE][w]];
+            // Where a grain stops: a small one on a small trap, a large one on a large trap
+            // unless its packet screens it.
+            let mut stops = (has[SMALL] & trap[SMALL]) | (has[LARGE] & !sc & trap[LARGE]);
             while stops != 0 {
                 let b = stops.trailing_zeros();
                 stops &= stops - 1;
                 let bit = 1u64 << b;
                 let i = w * 64 + b as usize;
-                if i >= last {
-                    break; // cannot happen: the last column is masked out above
+                if i >= l {
+                    break; // cannot happen: no set holds a column past the last
                 }
                 let [mut r1, mut r2] = packets[i];
-                let below = heights[i + 1];
-                let mut h = heights[i];
-                let mut top = top_runs[i];
-                if hs & t1 & bit != 0 {
+                let below = below(heights, i);
+                let (mut h, mut top) = (heights[i], top_runs[i]);
+                // One small grain, then one large grain on the surface the small one left.
+                if has[SMALL] & bit != 0 && rule.traps(SMALL, h, below, pile::run_code(top)) {
                     top = pile::stack_one(runs, i, top, Cell::Small);
                     h += 1;
                     r1 -= 1;
                     captured[SMALL] += 1;
                 }
-                if hl & !sc & bit != 0 && h <= below + slope(&s2, top) {
+                if has[LARGE] & !sc & bit != 0 && rule.traps(LARGE, h, below, pile::run_code(top)) {
                     top = pile::stack_one(runs, i, top, Cell::Large);
                     h += 1;
                     r2 -= 1;
@@ -534,37 +529,34 @@ impl Lattice {
                 top_runs[i] = top;
                 packets[i] = [r1, r2];
                 // A packet only loses grains: its bits can only go off.
-                if r1 == 0 {
-                    hs &= !bit;
+                let code = pile::run_code(top);
+                let left = [r1, r2];
+                for species in [SMALL, LARGE] {
+                    has[species] = set_bit(has[species], bit, left[species] > 0);
+                    trap[species] =
+                        set_bit(trap[species], bit, rule.traps(species, h, below, code));
                 }
-                if r2 == 0 {
-                    hl &= !bit;
-                }
-                if r1 < epsilon {
-                    sc &= !bit;
-                }
-                t1 = set_bit(t1, bit, h <= below + slope(&s1, top));
-                t2 = set_bit(t2, bit, h <= below + slope(&s2, top));
+                // What the packet holds now is what it holds at the start of the next step.
+                sc = set_bit(sc, bit, rule.screens(r1));
                 if i > 0 {
                     // Column i - 1 now has a higher neighbour: its traps can only open.
-                    let (hp, tp) = (heights[i - 1], top_runs[i - 1]);
-                    let trap1 = u64::from(hp <= h + slope(&s1, tp));
-                    let trap2 = u64::from(hp <= h + slope(&s2, tp));
-                    if b > 0 {
-                        t1 |= trap1 << (b - 1);
-                        t2 |= trap2 << (b - 1);
-                    } else {
-                        traps_small[w - 1] |= trap1 << 63;
-                        traps_large[w - 1] |= trap2 << 63;
+                    let (hp, code) = (heights[i - 1], pile::run_code(top_runs[i - 1]));
+                    for species in [SMALL, LARGE] {
+                        let opens = u64::from(rule.traps(species, hp, h, code));
+                        if b > 0 {
+                            trap[species] |= opens << (b - 1);
+                        } else {
+                            traps[species][w - 1] |= opens << 63;
+                        }
                     }
                 }
             }
-            has_small[w] = hs;
-            has_large[w] = hl;
-            screens[w] = sc;
-            traps_small[w] = t1;
-            traps_large[w] = t2;
-            if hs | hl != 0 {
+            for species in [SMALL, LARGE] {
+                rolling[species][w] = has[species];
+                traps[species][w] = trap[species];
+            }
+            screened[w] = sc;
+            if has[SMALL] | has[LARGE] != 0 {
                 highest = w;
             }
         }

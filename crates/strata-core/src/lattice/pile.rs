@@ -21,6 +21,8 @@ const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
 pub struct Pile {
     /// `runs[i]`: the runs of column `i` below its top run, bottom first.
     runs: Vec<Vec<u32>>,
+    /// Height of every column, then a 0 that is never written: the floor beyond the last
+    /// column, `h_{L+1}` of an open edge.
     heights: Vec<u32>,
     /// The top run of every column (`0`, an empty run, for a bare floor).
     top_runs: Vec<u32>,
@@ -37,7 +39,7 @@ impl Pile {
     pub fn new(columns: usize, substrate: u32) -> Self {
         let mut pile = Pile {
             runs: vec![Vec::new(); columns],
-            heights: vec![0; columns],
+            heights: vec![0; columns + 1],
             top_runs: vec![0; columns],
         };
         for i in 0..columns {
@@ -69,6 +71,13 @@ impl Pile {
     /// Height of every column (static grains, substrate included).
     #[inline]
     pub fn heights(&self) -> &[u32] {
+        &self.heights[..self.columns()]
+    }
+
+    /// The heights and, after them, the floor beyond the last column (0): the downhill
+    /// neighbour of column `i` is entry `i + 1`.
+    #[inline]
+    pub(super) fn heights_to_edge(&self) -> &[u32] {
         &self.heights
     }
 
@@ -80,7 +89,7 @@ impl Pile {
 
     /// Height of the tallest column.
     pub fn max_height(&self) -> u32 {
-        self.heights.iter().copied().max().unwrap_or(0)
+        self.heights().iter().copied().max().unwrap_or(0)
     }
 
     /// Stacks `count` grains of `cell` on column `i`.
@@ -229,6 +238,7 @@ impl Pile {
 
 /// The pile's surface, borrowed for the inner loop of a lattice step.
 pub(super) struct Surface<'a> {
+    /// As [`Pile::heights_to_edge`]: the last entry, the floor beyond the edge, stays 0.
     pub heights: &'a mut [u32],
     pub top_runs: &'a mut [u32],
     pub runs: &'a mut [Vec<u32>],
