@@ -1,4 +1,4 @@
-//! The lattice model against MODEL.md section 1: the reference vector, the plain
+//! The lattice model against docs/model.md: the reference vector, the plain
 //! implementation, conservation of grains, the format of the pile export, and the physics
 //! of Fig. 3 (layers when s22 > s11, none when s22 < s11).
 
@@ -21,7 +21,7 @@ fn run(params: LatticeParams, stop: LatticeStop) -> (Lattice, StopReason) {
 const FIG3_STOP: LatticeStop = LatticeStop::at_height(900);
 
 #[test]
-fn reference_vector_of_model_md() {
+fn reference_vector_of_docs_model_md() {
     let (lattice, reason) = run(fig3a(), FIG3_STOP);
     assert_eq!(reason, StopReason::MaxHeight);
     assert_eq!(lattice.steps(), 3694);
@@ -280,7 +280,7 @@ fn grains_are_conserved_in_the_pile_itself() {
     for boundary in [Boundary::Wall, Boundary::Open] {
         for regime in [Regime::Thin, Regime::Thick] {
             for (n1, n2, epsilon) in [(10, 10, 1), (7, 3, 0), (0, 5, 2), (4, 0, 3), (6, 9, 5)] {
-                let params = LatticeParams {
+                let params = LatticeParams::new(LatticeSpec {
                     columns: 100,
                     regime,
                     n1,
@@ -292,7 +292,8 @@ fn grains_are_conserved_in_the_pile_itself() {
                     s22: 3,
                     substrate: 2,
                     boundary,
-                };
+                })
+                .unwrap();
                 let case = format!("{boundary:?} {regime:?} N1 {n1} N2 {n2} epsilon {epsilon}");
                 let mut lattice = Lattice::new(params);
                 for _ in 0..8 {

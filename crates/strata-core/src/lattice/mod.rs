@@ -1,4 +1,4 @@
-//! The cellular automaton of paper section II, exactly as `MODEL.md` section 1 pins it down.
+//! The cellular automaton of paper section II, exactly as docs/model.md pins it down.
 //!
 //! Grains are poured at column 1 (index 0 here); each step every packet of rolling grains
 //! meets the surface of its column once, then moves one column downhill. A rolling grain of
@@ -188,7 +188,7 @@ pub struct Census {
     pub outflow: [u64; 2],
 }
 
-/// How one packet meets the surface of its column (`MODEL.md` section 1, step 2): the one
+/// How one packet meets the surface of its column (docs/model.md, the step's capture): the one
 /// place the capture and screening rules are written, for every column but a wall.
 #[derive(Clone, Copy, Debug)]
 struct CaptureRule {
@@ -453,7 +453,7 @@ impl Lattice {
         self.screened.set(i, self.rule.screens(packet[SMALL]));
     }
 
-    /// One time step: pour, capture, advect (`MODEL.md` section 1).
+    /// One time step: pour, capture, advect (docs/model.md).
     pub fn step(&mut self) {
         let last = self.params.columns - 1;
 

@@ -7,7 +7,7 @@
 use super::{Cell, LatticeParams, LatticeStop, LARGE, SMALL};
 use crate::flow::{Boundary, Regime};
 
-/// A direct implementation of `MODEL.md` section 1.
+/// A direct implementation of the lattice rule of docs/model.md.
 #[derive(Clone, Debug)]
 pub struct PlainLattice {
     params: LatticeParams,
