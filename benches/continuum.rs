@@ -15,10 +15,8 @@ fn main() {
 #[divan::bench(sample_count = 10)]
 fn fig6a_400_cells(bencher: Bencher) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/fig6a.toml");
-    let Ok(RunConfig {
-        model: Model::Continuum { params, stop },
-        ..
-    }) = RunConfig::load(&path, &[])
+    let Ok(Model::Continuum { params, stop }) =
+        RunConfig::load(&path, &[]).map(RunConfig::into_model)
     else {
         panic!("examples/fig6a.toml: not a valid continuum run");
     };

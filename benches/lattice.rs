@@ -18,7 +18,7 @@ fn main() {
 /// The lattice of a run file of the repository.
 fn load(file: &str) -> (LatticeParams, LatticeStop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
-    match RunConfig::load(&path, &[]).map(|c| c.model) {
+    match RunConfig::load(&path, &[]).map(RunConfig::into_model) {
         Ok(Model::Lattice { params, stop }) => (params, stop),
         _ => panic!("{file}: not a valid lattice run"),
     }

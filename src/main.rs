@@ -97,7 +97,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
         },
         Some(Command::Check { config, overrides }) => {
             let checked = RunConfig::load(&config, &overrides)?;
-            for warning in &checked.warnings {
+            for warning in checked.warnings() {
                 eprintln!("strata: warning: {}: {warning}", config.display());
             }
             println!("{}: valid; resolved configuration:", config.display());

@@ -37,10 +37,10 @@ pub fn run(args: &Request) -> Result<()> {
         Some(path) => {
             let file = path.display().to_string();
             let config = RunConfig::load(path, &args.overrides)?;
-            for warning in &config.warnings {
+            for warning in config.warnings() {
                 eprintln!("strata: warning: {file}: {warning}");
             }
-            match &config.model {
+            match config.model() {
                 Model::Continuum { params, .. } => {
                     let options = TheoryOptions {
                         theta0: args.theta0,

@@ -70,7 +70,7 @@ pub struct Finished {
 
 /// Runs one configuration and writes its output folder.
 pub fn run(settings: &Settings, label: &str, command: &[String]) -> Result<Finished> {
-    for warning in &settings.config.warnings {
+    for warning in settings.config.warnings() {
         eprintln!(
             "strata: warning: {}: {warning}",
             settings.config_file.display()
@@ -98,8 +98,8 @@ fn run_with(
     }
     let dir = OutputDir::prepare(&settings.out, settings.force)?;
     let start = Instant::now();
-    let output = &config.output;
-    let model = match &config.model {
+    let output = config.output();
+    let model = match config.model() {
         Model::Lattice { params, stop } => lattice::run(&dir, params, stop, output, progress)?,
         Model::Continuum { params, stop } => continuum::run(&dir, params, stop, output, progress)?,
     };
@@ -119,7 +119,7 @@ fn run_with(
         files: model.files.clone(),
         config: config.resolved(),
         config_file: settings.config_file.display().to_string(),
-        warnings: config.warnings.clone(),
+        warnings: config.warnings().to_vec(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         command: command.to_vec(),
         simulation_time: model.simulation_time,

@@ -158,7 +158,7 @@ fn sweep(
 fn report_warnings(sweep: &Sweep) {
     let mut counts: Vec<(&str, usize)> = Vec::new();
     for point in &sweep.points {
-        for warning in &point.config.warnings {
+        for warning in point.config.warnings() {
             match counts.iter_mut().find(|(w, _)| *w == warning.as_str()) {
                 Some((_, n)) => *n += 1,
                 None => counts.push((warning, 1)),

@@ -18,7 +18,7 @@ pub const THIN: &str = include_str!("../../examples/thin-flow-stratification.tom
 
 /// The continuum parameters and stop of a built-in file with overrides.
 pub fn params(file: &str, text: &str, overrides: &[String]) -> Result<(ContinuumParams, f64)> {
-    match RunConfig::parse(file, text, overrides)?.model {
+    match RunConfig::parse(file, text, overrides)?.into_model() {
         Model::Continuum { params, stop } => Ok((params, stop.time())),
         Model::Lattice { .. } => bail!("{file}: not a continuum run"),
     }
@@ -56,7 +56,7 @@ fn deposit_figure(
     } else {
         ("examples/fig6b.toml", FIG6B)
     };
-    let output = RunConfig::parse(file, text, &[])?.output;
+    let output = RunConfig::parse(file, text, &[])?.output().clone();
     let model = &runs
         .iter()
         .find(|r| r.0 == 400 && r.1 == a)

@@ -118,7 +118,8 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
 /// The lattice wavelength against `N1 = N2 = N`, and against the conservation law.
 pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     let flux: Vec<u32> = (3..=20).collect();
-    let Model::Lattice { params, .. } = RunConfig::parse("examples/fig3a.toml", FIG3A, &[])?.model
+    let Model::Lattice { params, .. } =
+        RunConfig::parse("examples/fig3a.toml", FIG3A, &[])?.into_model()
     else {
         anyhow::bail!("examples/fig3a.toml: not a lattice run");
     };

@@ -107,7 +107,7 @@ fn continuum(example: &str, cells: usize) -> analysis::Analysis {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(example);
     let overrides = [format!("continuum.cells={cells}")];
     let config = RunConfig::load(&path, &overrides).unwrap();
-    let Model::Continuum { params, stop } = config.model else {
+    let Model::Continuum { params, stop } = config.into_model() else {
         panic!("{example} is not a continuum run");
     };
     analysis::run_continuum(params, &stop).1

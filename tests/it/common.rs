@@ -60,7 +60,7 @@ pub fn lattice_example(
     strata_core::lattice::LatticeParams,
     strata_core::lattice::LatticeStop,
 ) {
-    match example(name).model {
+    match example(name).into_model() {
         strata_files::config::Model::Lattice { params, stop } => (params, stop),
         _ => panic!("examples/{name}.toml is not a lattice run"),
     }
@@ -73,7 +73,7 @@ pub fn continuum_example(
     strata_core::continuum::ContinuumParams,
     strata_core::continuum::ContinuumStop,
 ) {
-    match example(name).model {
+    match example(name).into_model() {
         strata_files::config::Model::Continuum { params, stop } => (params, stop),
         _ => panic!("examples/{name}.toml is not a continuum run"),
     }

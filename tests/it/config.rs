@@ -42,10 +42,10 @@ fn every_example_is_valid() {
         let config =
             RunConfig::load(&path, &[]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(
-            config.warnings.is_empty(),
+            config.warnings().is_empty(),
             "{}: {:?}",
             path.display(),
-            config.warnings
+            config.warnings()
         );
     }
 }
@@ -61,7 +61,7 @@ fn overrides_change_keys_and_are_validated() {
         "lattice.regime=thin".to_string(),
     ];
     let config = RunConfig::load(&fig3a(), &overrides).unwrap();
-    let Model::Lattice { params, .. } = &config.model else {
+    let Model::Lattice { params, .. } = config.model() else {
         panic!("fig3a is a lattice run")
     };
     assert_eq!(params.n1, 5);
@@ -111,12 +111,12 @@ fn warnings_for_the_papers_inequalities() {
     ];
     let config = RunConfig::load(&fig3a(), &overrides).unwrap();
     assert!(
-        config.warnings.iter().any(|w| w.contains("s21 < s11")),
+        config.warnings().iter().any(|w| w.contains("s21 < s11")),
         "{:?}",
-        config.warnings
+        config.warnings()
     );
     assert!(config
-        .warnings
+        .warnings()
         .iter()
         .any(|w| w.contains("epsilon is ignored")));
 }

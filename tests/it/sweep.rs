@@ -127,7 +127,7 @@ step = 1
         [(3., 4.), (3., 5.), (3., 6.), (4., 4.), (4., 5.), (4., 6.)]
     );
     // Each point is a validated run with the values set.
-    let Model::Lattice { params, .. } = &sweep.points[4].config.model else {
+    let Model::Lattice { params, .. } = sweep.points[4].config.model() else {
         panic!("a lattice sweep")
     };
     assert_eq!((params.s11, params.s22, params.columns), (4, 5, 60));
@@ -277,7 +277,7 @@ y = \"wavelength\"
 fit = true
 ";
     let sweep = parse(body);
-    assert!(sweep.points.iter().all(|p| !p.config.output.pictures));
+    assert!(sweep.points.iter().all(|p| !p.config.output().pictures));
     let resolved = sweep.to_toml_string();
     let again = Sweep::parse("resolved.toml", &resolved, Path::new("/nonexistent"))
         .unwrap_or_else(|e| panic!("{e}\n{resolved}"));

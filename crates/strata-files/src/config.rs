@@ -37,12 +37,12 @@ pub enum ConfigError {
 }
 
 /// A validated run: the model with its parameters and stop limits, and output settings.
+/// Only [`RunConfig::load`] and [`RunConfig::parse`] make one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunConfig {
-    pub model: Model,
-    pub output: OutputOptions,
-    /// Advice about parameters that are valid but break the paper's assumptions.
-    pub warnings: Vec<String>,
+    model: Model,
+    output: OutputOptions,
+    warnings: Vec<String>,
 }
 
 /// Which model a run uses, with what it needs.
@@ -135,6 +135,25 @@ impl RunConfig {
             overridden: &overridden,
         };
         validate(&source, &table)
+    }
+
+    /// The model, with its parameters and stop.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn into_model(self) -> Model {
+        self.model
+    }
+
+    /// The `[output]` table.
+    pub fn output(&self) -> &OutputOptions {
+        &self.output
+    }
+
+    /// Advice about parameters that are valid but break the paper's assumptions.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The resolved configuration: every key, defaults filled in.
