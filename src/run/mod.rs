@@ -113,6 +113,8 @@ fn run_with(
             .kink
             .as_ref()
             .map_or(f64::NAN, |k| k.kink_speed),
+        phi1_by_tenth: model.findings.pile.profile.phi1_by_tenth,
+        layered_band: model.findings.pile.profile.layered_band,
         analysis: model.findings,
         picture: model.picture,
         frames: model.frames,
@@ -224,6 +226,13 @@ fn describe(findings: &Findings) -> String {
             "stratified (wavelength {:.3})",
             analysis.layering.wavelength
         ),
+        Verdict::Banded => match analysis.profile.layered_band {
+            Some(band) => format!(
+                "banded: layered from {:.1} to {:.1} of L (wavelength {:.3})",
+                band.from, band.to, analysis.layering.wavelength
+            ),
+            None => "banded".to_string(),
+        },
         Verdict::Segregated => format!("segregated (index {:.2})", analysis.segregation.index),
         Verdict::Mixed => "mixed".to_string(),
     }

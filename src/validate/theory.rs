@@ -378,8 +378,8 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
             Check::new(
                 "delta > 0: it grows into layers",
                 format!("{:?}, {} climbs", unstable.verdict, unstable.climbs).to_lowercase(),
-                "stratified".into(),
-                unstable.verdict == Verdict::Stratified,
+                "layered (stratified or banded)".into(),
+                unstable.verdict.is_layered(),
             ),
         ],
         notes: vec![format!(

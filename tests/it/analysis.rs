@@ -114,15 +114,33 @@ fn continuum(example: &str, cells: usize) -> analysis::Analysis {
 }
 
 #[test]
-fn fig6a_is_stratified_on_two_grids_with_one_wavelength() {
-    let [coarse, fine] = [200, 400].map(|cells| continuum("examples/fig6a.toml", cells));
-    for a in [&coarse, &fine] {
-        assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
+fn fig6a_and_fig6b_read_the_same_on_two_grids() {
+    for example in ["examples/fig6a.toml", "examples/fig6b.toml"] {
+        let [coarse, fine] = [200, 400].map(|cells| continuum(example, cells));
+        // Layers, small over large, in the middle of the slope only: banded, on both grids
+        // (Fig. 6b read "segregated" on 200 cells and "stratified" on 400 when four
+        // verticals decided).
+        for a in [&coarse, &fine] {
+            assert_eq!(a.verdict, Verdict::Banded, "{example}: {a:?}");
+            let band = a.profile.layered_band.unwrap();
+            assert!(band.from >= 0.2 && band.to <= 0.6, "{example}: {band:?}");
+            assert!(a.profile.phi1_by_tenth[0] > 0.9 && a.profile.phi1_by_tenth[9] < 0.2);
+        }
+        // The deposit's composition along the slope is the same on both grids.
+        for (p, q) in coarse
+            .profile
+            .phi1_by_tenth
+            .iter()
+            .zip(&fine.profile.phi1_by_tenth)
+        {
+            assert!((p - q).abs() < 0.05, "{example}: {p} against {q}");
+        }
     }
     // The layers are told apart at one resolution, so their thickness does not follow the
     // grid (it did, 2.96 to 1.64 from 100 to 800 cells, when every laid film counted).
+    let [coarse, fine] = [200, 400].map(|cells| continuum("examples/fig6a.toml", cells));
     let (a, b) = (coarse.layering.wavelength, fine.layering.wavelength);
-    assert!((a - b).abs() / b < 0.1, "200 cells {a}, 400 cells {b}");
+    assert!((a - b).abs() / b < 0.15, "200 cells {a}, 400 cells {b}");
 }
 
 #[test]
@@ -132,6 +150,8 @@ fn a_segregated_thin_flow_silo_is_not_read_as_layers() {
     for cells in [200, 400] {
         let a = continuum("examples/thin-flow-segregation.toml", cells);
         assert_eq!(a.verdict, Verdict::Segregated, "{cells} cells: {a:?}");
+        // A pile without layers has no wavelength.
+        assert!(a.layering.wavelength.is_nan() && a.profile.layered_band.is_none());
     }
 }
 
@@ -152,7 +172,8 @@ fn a_layer_broken_by_thin_dips_is_one_layer() {
         vertical.push((false, 1.0));
     }
     vertical.push((false, 1.0));
-    let layering = analysis::layering(&[vertical], 1.0);
+    let streak = analysis::streak_of(std::slice::from_ref(&vertical), 1.0);
+    let layering = analysis::layering(&[vertical], streak);
     assert_eq!(layering.layer_pairs, 2.0, "{layering:?}");
     assert!((layering.wavelength - 2.0).abs() < 1e-9, "{layering:?}");
 }

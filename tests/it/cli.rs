@@ -330,7 +330,7 @@ fn analyze_reads_saved_piles() {
         &deposit.to_string_lossy(),
     ];
     assert!(strata(&args).status.success());
-    assert_eq!(analyze(&deposit)["verdict"], "stratified");
+    assert_eq!(analyze(&deposit)["verdict"], "banded");
     assert_eq!(analyze(&deposit)["model"], "continuum");
     // Not a pile.
     let bad = strata(&["analyze", &dir.join("nothing-here").to_string_lossy()]);

@@ -17,19 +17,24 @@ use crate::Observer;
 /// length scale if that is larger, are streaks, not layers: they are merged into the layers
 /// around them.
 pub const STREAK: f64 = 0.1;
-/// Where the verticals stand, as fractions of the pile's extent from the pouring point.
+/// Where the lines perpendicular to the layers start, as fractions of the pile's extent
+/// from the pouring point.
 pub const VERTICALS: [f64; 4] = [0.3, 0.4, 0.5, 0.6];
-/// A pile is stratified when the verticals cross at least this many complete layer pairs
-/// on average.
-pub const STRATIFIED_PAIRS: f64 = 2.0;
-/// A stratified pile's run shows at least this many climbs of the kink.
+/// A tenth of the slope is layered when its verticals cross at least this many complete
+/// layer pairs on average.
+pub const BAND_PAIRS: f64 = 1.0;
+/// A pile is stratified when its layered band covers at least this fraction of its
+/// extent; a narrower band makes it banded.
+pub const STRATIFIED_SPAN: f64 = 0.5;
+/// A stratified or banded pile's run shows at least this many climbs of the kink.
 pub const STRATIFIED_CLIMBS: usize = 1;
 /// A pile without layers is segregated when its segregation index is at least this.
 pub const SEGREGATED_INDEX: f64 = 0.5;
-/// A continuum layer changes from small-rich to large-rich (or back) only where its `phi1`
-/// crosses the column's mean composition by more than this: smaller swings are
-/// fluctuations of one layer, not new layers.
-pub const CONTRAST: f64 = 0.1;
+/// A layer is a run where one species is the majority beyond this dead band about
+/// `phi1 = 1/2`: small-rich above `1/2 + MAJORITY_BAND`, large-rich below
+/// `1/2 - MAJORITY_BAND`; a slice inside the band belongs to the run below it. A mixture
+/// that never changes its majority species is modulated, not layered.
+pub const MAJORITY_BAND: f64 = 0.1;
 
 /// A vertical line through the static pile, bottom first: `(small-rich, thickness)` runs.
 pub type Vertical = Vec<(bool, f64)>;
@@ -97,9 +102,58 @@ pub struct Repose {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Verdict {
+    /// Layer pairs over at least [`STRATIFIED_SPAN`] of the pile, laid by a climbing kink.
     Stratified,
+    /// Layer pairs over a narrower band of the slope only (see [`Profile::layered_band`]),
+    /// laid by a climbing kink; segregated or modulated elsewhere.
+    Banded,
+    /// No layers, and a segregation index of at least [`SEGREGATED_INDEX`].
     Segregated,
     Mixed,
+}
+
+impl Verdict {
+    /// Whether the pile has layers laid by the kink, over all of it or over a band.
+    pub fn is_layered(self) -> bool {
+        matches!(self, Verdict::Stratified | Verdict::Banded)
+    }
+
+    /// The word `summary.json` uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Stratified => "stratified",
+            Verdict::Banded => "banded",
+            Verdict::Segregated => "segregated",
+            Verdict::Mixed => "mixed",
+        }
+    }
+}
+
+/// A stretch of the slope, as fractions of `L` from the pouring point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Band {
+    pub from: f64,
+    pub to: f64,
+}
+
+/// The pile tenth by tenth along the slope (tenths of `L`, the first at the pouring point).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    /// The deposit's mean `phi1` in each tenth (NaN where it holds nothing).
+    #[serde(with = "nan_as_null::tenths")]
+    pub phi1_by_tenth: [f64; 10],
+    /// Complete layer pairs per vertical in each tenth.
+    #[serde(with = "nan_as_null::tenths")]
+    pub pairs_by_tenth: [f64; 10],
+    /// How much the composition swings along the verticals of each tenth: half the range
+    /// from the 10th to the 90th percentile of `phi1`, at the resolution of the layering
+    /// (0 for a uniform mixture; up to 1/2 for pure layers). Beside a layer count of 0 it
+    /// says how strongly a mixture is modulated.
+    #[serde(with = "nan_as_null::tenths")]
+    pub modulation_by_tenth: [f64; 10],
+    /// The longest stretch of consecutive tenths whose verticals cross at least
+    /// [`BAND_PAIRS`] complete layer pairs on average (`None`: no layers).
+    pub layered_band: Option<Band>,
 }
 
 /// Everything measured on a pile.
@@ -111,14 +165,24 @@ pub struct Analysis {
     /// The same along lines perpendicular to the mean surface, from the surface at the
     /// verticals' positions into the pile: thicknesses perpendicular to the layers.
     pub perpendicular: Layering,
+    #[serde(flatten)]
+    pub profile: Profile,
     pub segregation: Segregation,
     pub repose: Repose,
+    /// The fraction of `L` the pile extends over (1 in a silo).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
+    pub extent: f64,
 }
 
 impl Analysis {
     /// The verdict once the kink of the pile's run is known (see [`verdict`]).
     pub fn confirm_with(&mut self, kink: &Kink) {
-        self.verdict = verdict(&self.layering, &self.segregation, Some(kink.climbs.len()));
+        self.verdict = verdict(
+            &self.profile,
+            self.extent,
+            &self.segregation,
+            Some(kink.climbs.len()),
+        );
     }
 }
 
@@ -144,14 +208,19 @@ pub fn repose(h: &[f64], surface: &[f64], dx: f64) -> Repose {
     }
 }
 
-/// Layer statistics of some verticals through a pile of length scale `scale` (a grain for
-/// the lattice; the inflow thickness `R^0` for the continuum model, below which eq. conser,
-/// `lambda = R^0 (v + v_up)/v_up`, allows no layer pair).
-pub fn layering(verticals: &[Vertical], scale: f64) -> Layering {
-    // The streak rule needs the pair thickness: a first pass without it gives that.
+/// The streak threshold of some verticals through a pile of length scale `scale` (a grain
+/// for the lattice; the inflow thickness `R^0` for the continuum model, below which eq.
+/// conser, `lambda = R^0 (v + v_up)/v_up`, allows no layer pair): [`STREAK`] times the
+/// larger of `scale` and the mean pair thickness before streaks are removed.
+pub fn streak_of(verticals: &[Vertical], scale: f64) -> f64 {
     let first = pairs_of(verticals, 0.0);
     let pair = mean(first.iter().map(|p| p.0 + p.1));
-    let pairs = pairs_of(verticals, STREAK * pair.max(scale).max(0.0));
+    STREAK * pair.max(scale).max(0.0)
+}
+
+/// Layer statistics of some verticals, runs thinner than `streak` removed.
+pub fn layering(verticals: &[Vertical], streak: f64) -> Layering {
+    let pairs = pairs_of(verticals, streak);
     let thickness: Vec<f64> = pairs.iter().map(|p| p.0 + p.1).collect();
     let wavelength = mean(thickness.iter().copied());
     let spread = mean(thickness.iter().map(|t| (t - wavelength).powi(2))).sqrt();
@@ -167,22 +236,23 @@ pub fn layering(verticals: &[Vertical], scale: f64) -> Layering {
 /// The complete layer pairs `(small-rich thickness, large-rich thickness)` of verticals,
 /// after removing the streaks thinner than `streak`.
 fn pairs_of(verticals: &[Vertical], streak: f64) -> Vec<(f64, f64)> {
-    let mut pairs = Vec::new();
-    for vertical in verticals {
-        let runs = without_streaks(vertical, streak);
-        if runs.len() < 4 {
-            continue;
-        }
-        // The first and the last run are cut by the floor and the surface.
-        let inner = &runs[1..runs.len() - 1];
-        pairs.extend(
-            inner
-                .windows(2)
-                .filter(|w| w[0].0 && !w[1].0)
-                .map(|w| (w[0].1, w[1].1)),
-        );
+    verticals
+        .iter()
+        .flat_map(|v| complete_pairs(&without_streaks(v, streak)))
+        .collect()
+}
+
+/// The complete layer pairs of one vertical's runs: a small-rich run and the large-rich run
+/// on it, neither the first nor the last run (cut by the floor and the surface).
+fn complete_pairs(runs: &[(bool, f64)]) -> Vec<(f64, f64)> {
+    if runs.len() < 4 {
+        return Vec::new();
     }
-    pairs
+    runs[1..runs.len() - 1]
+        .windows(2)
+        .filter(|w| w[0].0 && !w[1].0)
+        .map(|w| (w[0].1, w[1].1))
+        .collect()
 }
 
 /// The runs of one kind of a vertical, with the streaks removed: the thinnest run under
@@ -278,23 +348,34 @@ pub fn segregation(small: &[f64], large: &[f64], surface: &[f64], dx: f64) -> Se
     }
 }
 
-/// The verdict from the layers and the segregation, and, where the run's front was
-/// recorded, the number of climbs of its kink: stratified when the verticals cross at least
-/// [`STRATIFIED_PAIRS`] layer pairs, laid by a kink that climbed at least
-/// [`STRATIFIED_CLIMBS`] times (section II.B, Fig. 4: the layers of stratification are laid
-/// by the kink; without one, stripes are the texture of a mixed region).
-pub fn verdict(layering: &Layering, segregation: &Segregation, climbs: Option<usize>) -> Verdict {
-    if layering.layer_pairs >= STRATIFIED_PAIRS && climbs.is_none_or(|n| n >= STRATIFIED_CLIMBS) {
-        Verdict::Stratified
-    } else if segregation.index >= SEGREGATED_INDEX {
-        Verdict::Segregated
-    } else {
-        Verdict::Mixed
+/// The verdict from the layered band and the segregation, and, where the run's front was
+/// recorded, the number of climbs of its kink: stratified when the band covers at least
+/// [`STRATIFIED_SPAN`] of the pile's extent (a fraction `extent` of `L`), banded when it
+/// is narrower, laid by a kink that climbed at least [`STRATIFIED_CLIMBS`] times (section
+/// II.B, Fig. 4: the layers of stratification are laid by the kink; without one, stripes
+/// are the texture of a mixed region).
+pub fn verdict(
+    profile: &Profile,
+    extent: f64,
+    segregation: &Segregation,
+    climbs: Option<usize>,
+) -> Verdict {
+    let laid_by_kink = climbs.is_none_or(|n| n >= STRATIFIED_CLIMBS);
+    match profile.layered_band {
+        Some(band) if laid_by_kink => {
+            if band.to - band.from >= STRATIFIED_SPAN * extent - 1e-9 {
+                Verdict::Stratified
+            } else {
+                Verdict::Banded
+            }
+        }
+        _ if segregation.index >= SEGREGATED_INDEX => Verdict::Segregated,
+        _ => Verdict::Mixed,
     }
 }
 
-/// The columns the verticals go through: fractions [`VERTICALS`] of the extent of the pile
-/// (the columns holding more than the lowest column does, plus one).
+/// The columns the perpendicular lines start above: fractions [`VERTICALS`] of the extent
+/// of the pile (the columns holding more than the lowest column does, plus one).
 fn vertical_columns(heights: impl Iterator<Item = f64> + Clone) -> Vec<usize> {
     let extent = extent(heights);
     VERTICALS
@@ -303,71 +384,231 @@ fn vertical_columns(heights: impl Iterator<Item = f64> + Clone) -> Vec<usize> {
         .collect()
 }
 
+/// Whether a slice of composition `phi1` is small-rich, the slice below it having been
+/// `below`: beyond the dead band of [`MAJORITY_BAND`] the majority species decides; inside
+/// it the slice belongs to the run below it (the first slice of a column to its majority).
+fn small_rich(phi1: f64, below: Option<bool>) -> bool {
+    if phi1 > 0.5 + MAJORITY_BAND {
+        true
+    } else if phi1 < 0.5 - MAJORITY_BAND {
+        false
+    } else {
+        below.unwrap_or(phi1 >= 0.5)
+    }
+}
+
+/// The runs of a vertical from the compositions of its slices, bottom first, each
+/// `thickness` thick.
+fn vertical(slices: impl Iterator<Item = (f64, f64)>) -> Vertical {
+    let mut runs: Vertical = Vec::new();
+    let mut below = None;
+    for (phi1, thickness) in slices {
+        let small = small_rich(phi1, below);
+        below = Some(small);
+        match runs.last_mut() {
+            Some(last) if last.0 == small => last.1 += thickness,
+            _ => runs.push((small, thickness)),
+        }
+    }
+    runs
+}
+
+/// The swing of the compositions of a vertical's slices (thickness-weighted): half the
+/// range from the 10th to the 90th percentile, leaving out the first and the last slice
+/// (cut by the floor and the surface); NaN with fewer than three slices.
+fn modulation(slices: &[(f64, f64)]) -> f64 {
+    if slices.len() < 3 {
+        return f64::NAN;
+    }
+    let mut inner: Vec<(f64, f64)> = slices[1..slices.len() - 1].to_vec();
+    inner.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = inner.iter().map(|s| s.1).sum();
+    let at = |q: f64| {
+        let mut seen = 0.0;
+        for &(phi1, thickness) in &inner {
+            seen += thickness;
+            if seen >= q * total {
+                return phi1;
+            }
+        }
+        inner[inner.len() - 1].0
+    };
+    0.5 * (at(0.9) - at(0.1))
+}
+
+/// Which tenth of `L` column `i` of `columns` is in.
+fn tenth(i: usize, columns: usize) -> usize {
+    (i * 10 / columns.max(1)).min(9)
+}
+
+/// Everything but the verdict's confirmation by the kink, from every column's slices
+/// (`(phi1, thickness)`, bottom first) and the amounts of small and large grains per
+/// column: the layers over the layered band (over the whole pile when there is none, with
+/// no wavelength), the profile by tenths, the segregation and the slopes. `scale` is the
+/// streak rule's length scale (see [`layering`]).
+struct Columns {
+    slices: Vec<Vec<(f64, f64)>>,
+    small: Vec<f64>,
+    large: Vec<f64>,
+    h: Vec<f64>,
+    /// The composition of each column's surface.
+    surface: Vec<f64>,
+    dx: f64,
+    scale: f64,
+}
+
+fn analyse(columns: Columns, perpendicular: Vec<Vertical>) -> Analysis {
+    let n = columns.h.len();
+    let reach = extent(columns.h.iter().copied()).max(1).min(n);
+    let verticals: Vec<Vertical> = columns.slices[..reach]
+        .iter()
+        .map(|s| vertical(s.iter().copied()))
+        .collect();
+    // The streak rule's pair thickness, from all the verticals.
+    let streak = streak_of(&verticals, columns.scale);
+    let mut pairs_by_tenth = [f64::NAN; 10];
+    let mut modulation_by_tenth = [f64::NAN; 10];
+    let mut phi1_by_tenth = [f64::NAN; 10];
+    for t in 0..10 {
+        let here: Vec<usize> = (0..reach).filter(|&i| tenth(i, n) == t).collect();
+        if !here.is_empty() {
+            let count: usize = here
+                .iter()
+                .map(|&i| complete_pairs(&without_streaks(&verticals[i], streak)).len())
+                .sum();
+            pairs_by_tenth[t] = count as f64 / here.len() as f64;
+            modulation_by_tenth[t] = mean(
+                here.iter()
+                    .map(|&i| modulation(&columns.slices[i]))
+                    .filter(|m| !m.is_nan()),
+            );
+        }
+        let all: Vec<usize> = (0..n).filter(|&i| tenth(i, n) == t).collect();
+        let small: f64 = all.iter().map(|&i| columns.small[i]).sum();
+        let total: f64 = all
+            .iter()
+            .map(|&i| columns.small[i] + columns.large[i])
+            .sum();
+        if total > 0.0 {
+            phi1_by_tenth[t] = small / total;
+        }
+    }
+    // The longest run of layered tenths.
+    let mut layered_band = None;
+    let mut best = 0;
+    let mut start = None;
+    for t in 0..=10 {
+        let layered = t < 10 && pairs_by_tenth[t] >= BAND_PAIRS;
+        match (layered, start) {
+            (true, None) => start = Some(t),
+            (false, Some(a)) => {
+                if t - a > best {
+                    best = t - a;
+                    layered_band = Some(Band {
+                        from: a as f64 / 10.0,
+                        to: t as f64 / 10.0,
+                    });
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    let mut layering = match layered_band {
+        Some(band) => {
+            let inside: Vec<Vertical> = (0..reach)
+                .filter(|&i| {
+                    let x = tenth(i, n) as f64 / 10.0;
+                    x >= band.from - 1e-9 && x < band.to - 1e-9
+                })
+                .map(|i| verticals[i].clone())
+                .collect();
+            self::layering(&inside, streak)
+        }
+        None => self::layering(&verticals, streak),
+    };
+    if layered_band.is_none() {
+        // No layers: whatever pairs a few verticals cross are no wavelength of the pile.
+        layering.wavelength = f64::NAN;
+        layering.wavelength_spread = f64::NAN;
+    }
+    let profile = Profile {
+        phi1_by_tenth,
+        pairs_by_tenth,
+        modulation_by_tenth,
+        layered_band,
+    };
+    let segregation = segregation(&columns.small, &columns.large, &columns.surface, columns.dx);
+    let repose = repose(&columns.h, &columns.surface, columns.dx);
+    let extent = reach as f64 / n as f64;
+    Analysis {
+        verdict: verdict(&profile, extent, &segregation, None),
+        layering,
+        perpendicular: self::layering(&perpendicular, streak_of(&perpendicular, columns.scale)),
+        profile,
+        segregation,
+        repose,
+        extent,
+    }
+}
+
 /// The analysis of a lattice pile: runs of small and large grains (substrate left out).
 pub fn lattice(pile: &Pile) -> Analysis {
-    let heights = pile.heights().iter().map(|&h| f64::from(h));
-    let verticals: Vec<Vertical> = vertical_columns(heights)
-        .into_iter()
+    let n = pile.columns();
+    let slices: Vec<Vec<(f64, f64)>> = (0..n)
         .map(|i| {
             pile.column_runs(i)
                 .filter(|(cell, _)| matches!(cell, Cell::Small | Cell::Large))
-                .map(|(cell, n)| (cell == Cell::Small, f64::from(n)))
+                .map(|(cell, k)| (f64::from(u8::from(cell == Cell::Small)), f64::from(k)))
                 .collect()
         })
         .collect();
     let count = |i: usize, which: Cell| {
         pile.column_runs(i)
             .filter(|(cell, _)| *cell == which)
-            .map(|(_, n)| f64::from(n))
+            .map(|(_, k)| f64::from(k))
             .sum::<f64>()
     };
-    let columns = pile.columns();
-    let small: Vec<f64> = (0..columns).map(|i| count(i, Cell::Small)).collect();
-    let large: Vec<f64> = (0..columns).map(|i| count(i, Cell::Large)).collect();
     let h: Vec<f64> = pile.heights().iter().map(|&h| f64::from(h)).collect();
-    let surface: Vec<f64> = (0..columns)
+    let surface: Vec<f64> = (0..n)
         .map(|i| f64::from(u8::from(pile.top(i) == Cell::Small)))
         .collect();
     let repose = repose(&h, &surface, 1.0);
     let across = perpendiculars(&h, 1.0, &repose, 0.5, |x, z| {
-        if x < 0.0 || z < 0.0 || x >= columns as f64 {
+        if x < 0.0 || z < 0.0 || x >= n as f64 {
             return None;
         }
         match pile.cell(x as usize, z as u32) {
-            Cell::Small => Some((1.0, 0.5)),
-            Cell::Large => Some((0.0, 0.5)),
+            Cell::Small => Some(1.0),
+            Cell::Large => Some(0.0),
             Cell::Empty | Cell::Substrate => None,
         }
     });
-    finish(
-        &verticals,
-        &across,
-        segregation(&small, &large, &surface, 1.0),
-        repose,
-        1.0,
+    analyse(
+        Columns {
+            slices,
+            small: (0..n).map(|i| count(i, Cell::Small)).collect(),
+            large: (0..n).map(|i| count(i, Cell::Large)).collect(),
+            h,
+            surface,
+            dx: 1.0,
+            scale: 1.0,
+        },
+        across,
     )
 }
 
 /// The analysis of a continuum deposit on cells of width `dx`, poured with an inflow of
-/// thickness `flux` (`R1^0 + R2^0`; the streak rule's length scale). A layer of the record
-/// is small-rich when its `phi1` is above the mean composition of its column (the layers of
-/// the model are mixtures), with the dead band of [`CONTRAST`].
+/// thickness `flux` (`R1^0 + R2^0`): the record of each column is averaged over slices of
+/// `STREAK * flux` before its layers are told apart ([`binned`]), so that they are told
+/// apart at one resolution whatever the grid laid them down at; a slice is small-rich or
+/// large-rich by its majority species ([`MAJORITY_BAND`]).
 pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysis {
-    let heights = (0..cells).map(|i| deposit.thickness(i));
-    let verticals: Vec<Vertical> = vertical_columns(heights)
-        .into_iter()
+    let slices: Vec<Vec<(f64, f64)>> = (0..cells)
         .map(|i| {
-            let thickness = deposit.thickness(i);
-            let small: f64 = deposit.layers(i).map(|l| l.thickness * l.phi1).sum();
-            let mean = small / thickness;
-            let mut below = None;
             binned(deposit.layers(i), STREAK * flux)
                 .into_iter()
-                .map(|l| {
-                    let small = small_rich(l.phi1, mean, below);
-                    below = Some(small);
-                    (small, l.thickness)
-                })
+                .map(|l| (l.phi1, l.thickness))
                 .collect()
         })
         .collect();
@@ -377,48 +618,48 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysi
             .map(|l| l.thickness * if small { l.phi1 } else { 1.0 - l.phi1 })
             .sum()
     };
-    let small: Vec<f64> = (0..cells).map(|i| amount(i, true)).collect();
-    let large: Vec<f64> = (0..cells).map(|i| amount(i, false)).collect();
     let h: Vec<f64> = (0..cells).map(|i| deposit.thickness(i)).collect();
     let surface: Vec<f64> = (0..cells)
         .map(|i| deposit.layers(i).last().map_or(f64::NAN, |l| l.phi1))
         .collect();
     let repose = repose(&h, &surface, dx);
-    let means: Vec<f64> = small.iter().zip(&h).map(|(s, h)| s / h).collect();
     let across = perpendiculars(&h, dx, &repose, 0.5 * dx, |x, z| {
         let i = (x / dx).floor();
         if i < 0.0 || z < 0.0 || i >= cells as f64 {
             return None;
         }
-        let i = i as usize;
         let mut base = 0.0;
-        for layer in deposit.layers(i) {
+        for layer in deposit.layers(i as usize) {
             if z < base + layer.thickness {
-                return Some((layer.phi1, means[i]));
+                return Some(layer.phi1);
             }
             base += layer.thickness;
         }
         None
     });
-    finish(
-        &verticals,
-        &across,
-        segregation(&small, &large, &surface, dx),
-        repose,
-        flux,
+    analyse(
+        Columns {
+            slices,
+            small: (0..cells).map(|i| amount(i, true)).collect(),
+            large: (0..cells).map(|i| amount(i, false)).collect(),
+            h,
+            surface,
+            dx,
+            scale: flux,
+        },
+        across,
     )
 }
 
 /// Lines from the surface into the pile, perpendicular to its mean slope `repose.mean`,
-/// starting above the verticals' columns; `sample(x, z)` gives the composition `phi1` of
-/// the pile at `(x, z)` and the mean composition of its column (`None` outside the pile),
-/// classified as in [`small_rich`]. Steps of `step` along the line.
+/// starting above the columns of [`VERTICALS`]; `sample(x, z)` gives the composition
+/// `phi1` of the pile at `(x, z)` (`None` outside the pile). Steps of `step` along the line.
 fn perpendiculars(
     h: &[f64],
     dx: f64,
     repose: &Repose,
     step: f64,
-    sample: impl Fn(f64, f64) -> Option<(f64, f64)>,
+    sample: impl Fn(f64, f64) -> Option<f64>,
 ) -> Vec<Vertical> {
     let m = if repose.mean.is_finite() {
         repose.mean
@@ -431,21 +672,11 @@ fn perpendiculars(
         .into_iter()
         .map(|i| {
             let (x0, z0) = ((i as f64 + 0.5) * dx, h[i]);
-            let mut line: Vertical = Vec::new();
-            let mut below = None;
-            for k in 1.. {
+            let line = (1..).map_while(|k| {
                 let t = k as f64 * step;
-                let Some((phi1, mean)) = sample(x0 + t * ux, z0 + t * uz) else {
-                    break;
-                };
-                let small = small_rich(phi1, mean, below);
-                below = Some(small);
-                match line.last_mut() {
-                    Some(last) if last.0 == small => last.1 += step,
-                    _ => line.push((small, step)),
-                }
-            }
-            line
+                sample(x0 + t * ux, z0 + t * uz).map(|phi1| (phi1, step))
+            });
+            vertical(line)
         })
         .collect()
 }
@@ -477,33 +708,6 @@ fn binned(layers: impl Iterator<Item = Layer>, bin: f64) -> Vec<Layer> {
         });
     }
     slices
-}
-
-/// Whether a layer of composition `phi1` is small-rich in a column of composition `mean`,
-/// the layer below it having been `below`: inside the dead band of [`CONTRAST`] about the
-/// mean a layer belongs to the run below it (the first layer of a column has no band).
-fn small_rich(phi1: f64, mean: f64, below: Option<bool>) -> bool {
-    match below {
-        Some(below) if (phi1 - mean).abs() <= CONTRAST => below,
-        _ => phi1 > mean,
-    }
-}
-
-fn finish(
-    verticals: &[Vertical],
-    perpendicular: &[Vertical],
-    segregation: Segregation,
-    repose: Repose,
-    scale: f64,
-) -> Analysis {
-    let layering = layering(verticals, scale);
-    Analysis {
-        verdict: verdict(&layering, &segregation, None),
-        layering,
-        perpendicular: self::layering(perpendicular, scale),
-        segregation,
-        repose,
-    }
 }
 
 /// One climb of the kink: the downstream end of the rolling stream moving uphill.

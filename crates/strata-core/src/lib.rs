@@ -42,4 +42,18 @@ pub mod nan_as_null {
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
+
+    /// Ten numbers, one per tenth of the slope, any of which may be NaN.
+    pub mod tenths {
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        pub fn serialize<S: Serializer>(values: &[f64; 10], s: S) -> Result<S::Ok, S::Error> {
+            values.serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 10], D::Error> {
+            let values = <[Option<f64>; 10]>::deserialize(d)?;
+            Ok(values.map(|v| v.unwrap_or(f64::NAN)))
+        }
+    }
 }

@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use strata_core::analysis::{Findings, Verdict};
+use strata_core::analysis::{Band, Findings, Verdict};
 use strata_core::lattice::StopReason;
 use strata_core::nan_as_null;
 
@@ -36,6 +36,11 @@ pub struct Summary {
     /// `v_up`, the uphill speed of the kink (`null` without climbs).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub kink_speed: f64,
+    /// The deposit's mean `phi1` in each tenth of the slope.
+    #[serde(with = "nan_as_null::tenths")]
+    pub phi1_by_tenth: [f64; 10],
+    /// The stretch of the slope that is layered, as fractions of `L` (`null`: no layers).
+    pub layered_band: Option<Band>,
     /// The whole analysis of the pile, with the kink as `analysis.kink`.
     pub analysis: Findings,
     /// The size of the picture, when one was drawn.
