@@ -497,8 +497,8 @@ fn analyse(columns: Columns, perpendicular: Vec<Vertical>) -> Analysis {
     let mut layered_band = None;
     let mut best = 0;
     let mut start = None;
-    for t in 0..=10 {
-        let layered = t < 10 && pairs_by_tenth[t] >= BAND_PAIRS;
+    let layered = pairs_by_tenth.iter().map(|p| *p >= BAND_PAIRS).chain([false]);
+    for (t, layered) in layered.enumerate() {
         match (layered, start) {
             (true, None) => start = Some(t),
             (false, Some(a)) => {
