@@ -331,11 +331,28 @@ pub fn fig5_and_fig6(work: &Workspace) -> Result<Vec<Case>> {
     Ok(vec![fig5, fig6])
 }
 
-/// Thin flow: stratification for `delta > 0`, and the transition's shift to `delta_c < 0`
-/// with the cross rates.
-pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
-    let rates = [0.0, 0.01, 0.02, 0.05, 0.1];
-    let deltas: Vec<f64> = (0..=14).map(|k| -0.5 + 0.05 * f64::from(k)).collect();
+/// The verdicts of a scan over `delta = theta22 - theta11` (about `centre`) and the cross
+/// rates `g12 = g21`, on 200 cells of a built-in run file, and per rate the boundary
+/// `delta_c` between two deltas of the scan that the fewest runs contradict (layered below
+/// it, or not layered above it; of equals, the highest), with the number of runs on the
+/// wrong side.
+struct Scan {
+    points: Vec<(f64, f64)>,
+    verdicts: Vec<Verdict>,
+    delta_c: Vec<(f64, f64)>,
+    contradicting: Vec<usize>,
+    /// Whether every delta > 0 gives layers, for every rate.
+    positive_layered: bool,
+    step: f64,
+}
+
+fn scan(
+    (file, text): (&str, &str),
+    centre: f64,
+    rates: &[f64],
+    deltas: &[f64],
+    step: f64,
+) -> Result<Scan> {
     let points: Vec<(f64, f64)> = rates
         .iter()
         .flat_map(|&g| deltas.iter().map(move |&d| (g, d)))
@@ -345,25 +362,22 @@ pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
         .map(|&(g, delta)| {
             let overrides = [
                 "continuum.cells=200".to_string(),
-                format!("continuum.theta11={}", 0.6 - delta / 2.0),
-                format!("continuum.theta22={}", 0.6 + delta / 2.0),
+                format!("continuum.theta11={}", centre - delta / 2.0),
+                format!("continuum.theta22={}", centre + delta / 2.0),
                 format!("continuum.g12={g}"),
                 format!("continuum.g21={g}"),
             ];
-            let (p, time) = params("examples/thin-flow-stratification.toml", THIN, &overrides)?;
+            let (p, time) = params(file, text, &overrides)?;
             Ok(analysis::run_continuum(p, &ContinuumStop::new(time)?)
                 .1
                 .verdict)
         })
         .collect::<Result<Vec<_>>>()?;
-    let step = 0.05;
     let mut delta_c = Vec::new();
     let mut contradicting = Vec::new();
-    let mut positive_stratified = true;
+    let mut positive_layered = true;
     for (k, &g) in rates.iter().enumerate() {
         let row = &verdicts[k * deltas.len()..(k + 1) * deltas.len()];
-        // The boundary between two deltas of the scan that the fewest runs contradict
-        // (stratified below it, or not stratified above it); of equals, the highest.
         let wrong = |j: usize| {
             (0..deltas.len())
                 .filter(|&i| (i < j) == row[i].is_layered())
@@ -375,37 +389,144 @@ pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
             .unwrap_or(0);
         delta_c.push((g, deltas[0] + step * (j as f64 - 0.5)));
         contradicting.push(wrong(j));
-        positive_stratified &= deltas
+        positive_layered &= deltas
             .iter()
             .zip(row)
             .all(|(&d, &v)| d <= 1e-9 || v.is_layered());
     }
-    let of = |want: Verdict| -> Vec<(f64, f64)> {
-        points
-            .iter()
-            .zip(&verdicts)
-            .filter(|(_, &v)| v == want)
-            .map(|(&(g, d), _)| (g, d))
-            .collect()
-    };
-    chart(
+    Ok(Scan {
+        points,
+        verdicts,
+        delta_c,
+        contradicting,
+        positive_layered,
+        step,
+    })
+}
+
+impl Scan {
+    /// The verdict of each run, and delta_c, as a figure.
+    fn chart(&self, path: &std::path::Path, title: &str) -> Result<()> {
+        let of = |want: Verdict| -> Vec<(f64, f64)> {
+            self.points
+                .iter()
+                .zip(&self.verdicts)
+                .filter(|(_, &v)| v == want)
+                .map(|(&(g, d), _)| (g, d))
+                .collect()
+        };
+        chart(
+            path,
+            title,
+            ("g12 = g21", "delta = theta22 - theta11"),
+            &[
+                Series::dots("stratified", of(Verdict::Stratified)),
+                Series::dots("banded", of(Verdict::Banded)),
+                Series::dots("segregated", of(Verdict::Segregated)),
+                Series::dots("mixed", of(Verdict::Mixed)),
+                Series::line("delta_c", self.delta_c.clone()),
+            ],
+        )
+    }
+}
+
+/// `delta_c` per rate, for a table.
+fn delta_c_text(c: &[(f64, f64)]) -> String {
+    c.iter()
+        .map(|(g, d)| format!("g = {g}: {}", num(*d, 3)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Thick flow: the paper's remark that the transition sits at delta = 0, with the cross
+/// rates of Fig. 6 and without them.
+pub fn thick_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
+    let rates = [0.0, 0.1];
+    let step = 0.05;
+    let deltas: Vec<f64> = (0..=10).map(|k| -0.3 + step * f64::from(k)).collect();
+    let s = scan(("examples/fig6a.toml", FIG6A), 0.55, &rates, &deltas, step)?;
+    s.chart(
+        &work.figure("thick-transition.svg"),
+        "Thick flow: verdict against delta and the cross rates g12 = g21",
+    )?;
+    let near_zero = s.delta_c.iter().all(|c| c.1.abs() <= step);
+    Ok(vec![Case {
+        title: "Thick flow: the stratification-segregation transition".into(),
+        claim: "Section IV.B: in thick flow (percolation) the transition between \
+                stratification and segregation sits at delta = theta22 - theta11 = 0."
+            .into(),
+        setup: format!(
+            "examples/fig6a.toml on 200 cells (L = 50, thick flow, R1_0 = R2_0 = 1, \
+             epsilon = 0.25, v = 1, theta12 = 0.9, theta21 = 0.2, g11 = g22 = 1, t = 800) \
+             with theta11 = 0.55 - delta/2, theta22 = 0.55 + delta/2 for delta from -0.3 to \
+             0.2 in steps of {step}, and g12 = g21 = {rates:?} (Fig. 6's rates, and none). \
+             delta_c as in the thin-flow case; layered means stratified or banded."
+        ),
+        figures: vec![Figure {
+            file: "thick-transition.svg".into(),
+            caption: "Verdict of each run, and delta_c against the cross rate".into(),
+        }],
+        checks: vec![
+            Check::new(
+                "layered for every delta > 0, with and without cross rates",
+                if s.positive_layered { "yes" } else { "no" }.into(),
+                "yes".into(),
+                s.positive_layered,
+            ),
+            Check::new(
+                "delta_c at 0, with and without cross rates",
+                delta_c_text(&s.delta_c),
+                format!("within {step} of 0"),
+                near_zero,
+            ),
+        ],
+        notes: vec![format!(
+            "Runs on the wrong side of delta_c, per cross rate: {:?}; verdicts per rate \
+             (delta from -0.3): {}. A delta_c at the bottom of the scan (-0.325) means \
+             layers for every delta scanned: with the cross rates, the thin-flow matrix \
+             where R1 <= epsilon lays its band of thin layers in the centre of the pile \
+             however the roughness is ordered (Fig. 6b's band).",
+            s.contradicting,
+            rates
+                .iter()
+                .enumerate()
+                .map(|(k, g)| format!(
+                    "g = {g}: {}",
+                    s.verdicts[k * deltas.len()..(k + 1) * deltas.len()]
+                        .iter()
+                        .map(|v| verdict_name(*v))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )],
+    }])
+}
+
+/// The thin-flow transition, shifted to `delta_c < 0` by the cross rates.
+pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
+    let rates = [0.0, 0.01, 0.02, 0.05, 0.1];
+    let step = 0.05;
+    let deltas: Vec<f64> = (0..=14).map(|k| -0.5 + step * f64::from(k)).collect();
+    let s = scan(
+        ("examples/thin-flow-stratification.toml", THIN),
+        0.6,
+        &rates,
+        &deltas,
+        step,
+    )?;
+    s.chart(
         &work.figure("thin-transition.svg"),
         "Thin flow: verdict against delta and the cross rates g12 = g21",
-        ("g12 = g21", "delta = theta22 - theta11"),
-        &[
-            Series::dots("stratified", of(Verdict::Stratified)),
-            Series::dots("banded", of(Verdict::Banded)),
-            Series::dots("segregated", of(Verdict::Segregated)),
-            Series::dots("mixed", of(Verdict::Mixed)),
-            Series::line("delta_c", delta_c.clone()),
-        ],
     )?;
-    let text = |c: &[(f64, f64)]| {
-        c.iter()
-            .map(|(g, d)| format!("g = {g}: {}", num(*d, 3)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let (delta_c, contradicting, positive_stratified) = (
+        s.delta_c.clone(),
+        s.contradicting.clone(),
+        s.positive_layered,
+    );
+    let step = s.step;
+    let text = delta_c_text;
     let shifted = delta_c.iter().skip(1).all(|c| c.1 < 0.0);
     let to_zero = delta_c[0].1.abs() <= step;
     let monotone = delta_c.windows(2).all(|w| w[1].1 <= w[0].1);

@@ -111,10 +111,11 @@ const REPORT: &str = "validation.md";
 
 /// The functions that make the cases, in the order of the report, each with the name
 /// `--only` selects it by.
-const CASES: [(&str, CaseFn); 8] = [
+const CASES: [(&str, CaseFn); 9] = [
     ("fig3", lattice::fig3_and_fig4),
     ("fig6", continuum::fig5_and_fig6),
     ("thin-transition", continuum::thin_flow_transition),
+    ("thick-transition", continuum::thick_flow_transition),
     ("steady-state", theory::steady_state),
     ("stability", theory::stability),
     ("kink", theory::kink),

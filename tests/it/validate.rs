@@ -85,6 +85,7 @@ fn the_report_is_whole_and_its_numbers_are_the_committed_ones() {
         "Fig. 5",
         "Fig. 6",
         "Thin flow: the stratification-segregation transition",
+        "Thick flow: the stratification-segregation transition",
         "Steady state of a segregating silo",
         "Fig. 7",
         "The kink",

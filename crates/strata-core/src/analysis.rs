@@ -497,7 +497,10 @@ fn analyse(columns: Columns, perpendicular: Vec<Vertical>) -> Analysis {
     let mut layered_band = None;
     let mut best = 0;
     let mut start = None;
-    let layered = pairs_by_tenth.iter().map(|p| *p >= BAND_PAIRS).chain([false]);
+    let layered = pairs_by_tenth
+        .iter()
+        .map(|p| *p >= BAND_PAIRS)
+        .chain([false]);
     for (t, layered) in layered.enumerate() {
         match (layered, start) {
             (true, None) => start = Some(t),
