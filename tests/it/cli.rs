@@ -331,6 +331,31 @@ fn analyze_reads_saved_piles() {
     ];
     assert!(strata(&args).status.success());
     assert_eq!(analyze(&deposit)["verdict"], "banded");
+    // The composition by tenth of the slope, read independently off deposit.npy (rows of
+    // equal height: the mean of the cells that hold a deposit), is the summary's.
+    let array =
+        strata_files::npy::read(&mut std::fs::File::open(deposit.join("deposit.npy")).unwrap())
+            .unwrap();
+    let (rows, cells) = (array.shape[0], array.shape[1]);
+    let phi = array.to_f32();
+    let by_tenth: Vec<f64> = (0..10)
+        .map(|t| {
+            let cells_here = t * cells / 10..(t + 1) * cells / 10;
+            let held: Vec<f64> = (0..rows)
+                .flat_map(|r| cells_here.clone().map(move |i| (r, i)))
+                .map(|(r, i)| f64::from(phi[r * cells + i]))
+                .filter(|p| !p.is_nan())
+                .collect();
+            held.iter().sum::<f64>() / held.len() as f64
+        })
+        .collect();
+    let summary = summary(&deposit);
+    for (t, (read, said)) in by_tenth.iter().zip(&summary.phi1_by_tenth).enumerate() {
+        assert!(
+            (read - said).abs() < 0.01,
+            "tenth {t}: {read} read, {said} in the summary"
+        );
+    }
     assert_eq!(analyze(&deposit)["model"], "continuum");
     // Not a pile.
     let bad = strata(&["analyze", &dir.join("nothing-here").to_string_lossy()]);
