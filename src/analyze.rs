@@ -46,7 +46,8 @@ impl Run {
         Ok(Run { summary, series })
     }
 
-    /// The run's front, from its `series.csv` (`step,front` or `t,front`), if it has one.
+    /// The run's front, from its `series.csv` (`step,front` or `t,front,segregation_front`),
+    /// if it has one.
     fn front(&self) -> Result<Option<FrontRecord>> {
         let Some(path) = &self.series else {
             return Ok(None);
@@ -55,9 +56,9 @@ impl Run {
             .with_context(|| format!("cannot read {}", path.display()))?;
         let mut record = FrontRecord::default();
         for (k, line) in text.lines().enumerate().skip(1) {
-            let parsed = line
-                .split_once(',')
-                .and_then(|(t, f)| Some((t.parse::<f64>().ok()?, f.parse::<f64>().ok()?)));
+            // The first two columns; a continuum run's third is the segregation front.
+            let mut fields = line.split(',').map(|c| c.parse::<f64>().ok());
+            let parsed = fields.next().flatten().zip(fields.next().flatten());
             let (t, f) = parsed
                 .with_context(|| format!("{}: line {}: not two numbers", path.display(), k + 1))?;
             record.times.push(t);

@@ -57,7 +57,7 @@ pub enum Command {
         #[arg(long, default_value = "docs")]
         out: PathBuf,
         /// Run only these cases (comma-separated: fig3, fig6, thin-transition,
-        /// steady-state, stability, kink, wavelength, lattice-wavelength).
+        /// steady-state, stability, front, kink, wavelength, lattice-wavelength).
         #[arg(long, value_delimiter = ',', value_name = "CASES")]
         only: Vec<String>,
     },

@@ -8,6 +8,7 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use strata_core::analysis::FrontRecord;
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use strata_core::front::FrontSeries;
 use strata_core::Observer;
 use strata_files::config::{Every, OutputOptions};
 use strata_files::npy;
@@ -63,6 +64,7 @@ pub fn run(
         progress,
         end: stop.time(),
         record: FrontRecord::default(),
+        segregation: FrontSeries::default(),
     };
     let start = Instant::now();
     // Frames and profiles are taken after the first step at or past each of their times
@@ -150,15 +152,18 @@ pub fn run(
             max: dt_max,
         },
         cell_updates: model.cell_updates(),
+        front: Some(observer.segregation.summary(params.length)),
     };
     let frames = frame_count.map(|count| summary::Frames {
         every: frame_every.map(Every::Time),
         count,
     });
     write_file(&dir.file("series.csv"), |out| {
-        writeln!(out, "t,front")?;
-        for (t, f) in observer.record.times.iter().zip(&observer.record.fronts) {
-            writeln!(out, "{t},{f}")?;
+        writeln!(out, "t,front,segregation_front")?;
+        let fronts = observer.record.fronts.iter();
+        let segregation = &observer.segregation.positions;
+        for ((t, f), s) in observer.record.times.iter().zip(fronts).zip(segregation) {
+            writeln!(out, "{t},{f},{s}")?;
         }
         Ok(())
     })?;
@@ -233,17 +238,20 @@ fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io:
     Ok(())
 }
 
-/// Progress by simulated time, and the position of the kink.
+/// Progress by simulated time, the position of the kink and the segregation front.
 struct ProgressObserver {
     progress: Progress,
     end: f64,
     /// Per step, the time and the downstream end of the rolling stream.
     record: FrontRecord,
+    /// Per step, where the surface turns large-rich (`strata_core::front`).
+    segregation: FrontSeries,
 }
 
 impl Observer<Continuum> for ProgressObserver {
     fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
         let _ = self.record.after_step(model);
+        let _ = self.segregation.after_step(model);
         if model.steps() % 256 == 0 {
             let t = model.time();
             self.progress

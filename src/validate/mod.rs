@@ -4,6 +4,7 @@
 //! cases and their tolerances are fixed here, and a case that fails says so.
 
 mod continuum;
+mod front;
 mod lattice;
 mod theory;
 
@@ -111,12 +112,13 @@ const REPORT: &str = "validation.md";
 
 /// The functions that make the cases, in the order of the report, each with the name
 /// `--only` selects it by.
-const CASES: [(&str, CaseFn); 8] = [
+const CASES: [(&str, CaseFn); 9] = [
     ("fig3", lattice::fig3_and_fig4),
     ("fig6", continuum::fig5_and_fig6),
     ("thin-transition", continuum::thin_flow_transition),
     ("steady-state", theory::steady_state),
     ("stability", theory::stability),
+    ("front", front::front),
     ("kink", theory::kink),
     ("wavelength", theory::wavelength_against_flux),
     ("lattice-wavelength", lattice::wavelength_against_flux),

@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod config;
 mod continuum;
+mod front;
 mod lattice;
 mod sweep;
 mod theory;

@@ -6,6 +6,7 @@
 //! - [`flow`]: what both share (species, regime, boundary, the error of a bad run
 //!   description);
 //! - [`analysis`]: layers, wavelength, segregation, the kink and a verdict, for both models;
+//! - [`front`]: the segregation front of a continuum silo, and whether it settles;
 //! - [`theory`]: the analytical results of section V (steady state, kink, wavelength).
 //!
 //! Nothing here reads or writes files, draws, prints or parses command lines: run files,
@@ -17,6 +18,7 @@ use std::ops::ControlFlow;
 pub mod analysis;
 pub mod continuum;
 pub mod flow;
+pub mod front;
 pub mod lattice;
 pub mod theory;
 

@@ -10,6 +10,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use strata_core::analysis::{Findings, Verdict};
+use strata_core::front::FrontSummary;
 use strata_core::lattice::StopReason;
 use strata_core::nan_as_null;
 
@@ -150,6 +151,11 @@ pub struct ContinuumRecord {
     pub dt: Range,
     /// Cells updated, over all steps (idle cells are skipped).
     pub cell_updates: u64,
+    /// The segregation front over the second half of the run: settled or not, its range
+    /// and the period of its swing (docs/analysis.md). Absent from summaries written
+    /// before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub front: Option<FrontSummary>,
 }
 
 /// How well the run kept its grains.

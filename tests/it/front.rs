@@ -1,0 +1,138 @@
+//! The segregation front (`strata_core::front`, docs/analysis.md): the thin-flow silo of
+//! the issue "The front" settles with weak cross rates and swings with strong ones, as the
+//! validation case reports; every continuum run records it in `series.csv` and `summary.json`.
+
+use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
+use strata_core::front::{self, FrontSeries, FrontSummary};
+use strata_files::config::{Model, RunConfig};
+use strata_files::summary::{ModelRecord, Summary};
+
+use super::common::{scratch, strata, text};
+
+const SILO: &str = "examples/thin-flow-segregation.toml";
+
+/// The issue's silo: thin flow, theta11 = 0.7, theta12 = 0.9, theta21 = 0.3,
+/// theta22 = 0.5, L = 50, wall, cross rates `g`, on `cells` cells.
+fn silo(cells: usize, g: f64) -> (ContinuumParams, FrontSeries) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SILO);
+    let overrides = [
+        format!("continuum.cells={cells}"),
+        "continuum.theta11=0.7".into(),
+        "continuum.theta21=0.3".into(),
+        "continuum.theta22=0.5".into(),
+        format!("continuum.g12={g}"),
+        format!("continuum.g21={g}"),
+    ];
+    let Model::Continuum { params, .. } = RunConfig::load(&path, &overrides)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .into_model()
+    else {
+        panic!("{SILO} is not a continuum run")
+    };
+    let mut model = Continuum::new(params.clone());
+    let mut series = FrontSeries::default();
+    assert!(model.run(&ContinuumStop::new(3000.0).unwrap(), &mut series));
+    // The last sample is the model's own front at the end.
+    let last = *series.positions.last().unwrap();
+    assert_eq!(Some(last), front::of(&model));
+    (params, series)
+}
+
+#[test]
+fn the_weakly_cross_amplified_silo_settles() {
+    let (params, series) = silo(200, 0.02);
+    let s = series.summary(params.length);
+    assert!(s.settled, "{s:?}");
+    assert_eq!(s.period, None);
+    // Where it settles: downhill of the paper's x_m = 22.5 (phi1 = 1/2 of the paper's
+    // profile at 24.2), well uphill of the swing's lower end.
+    assert!(s.min > 24.0 && s.max < 29.0, "{s:?}");
+    let mean = series.mean();
+    assert!(mean > s.min && mean < s.max, "{mean}");
+}
+
+#[test]
+fn the_strongly_cross_amplified_silo_swings_between_20_and_38() {
+    for cells in [200, 400] {
+        let (params, series) = silo(cells, 0.1);
+        let s = series.summary(params.length);
+        assert!(!s.settled, "{cells}: {s:?}");
+        // The issue: "swings between x = 20 and x = 38".
+        assert!(s.min > 19.0 && s.min < 24.0, "{cells}: {s:?}");
+        assert!(s.max > 34.0 && s.max < 39.0, "{cells}: {s:?}");
+        // About 50 time units a cycle (docs/validation.md: 51.6 and 50.2).
+        let period = s
+            .period
+            .unwrap_or_else(|| panic!("{cells}: no period: {s:?}"));
+        assert!(period > 45.0 && period < 56.0, "{cells}: {period}");
+        // The front has a position at every step of the second half.
+        let (_, x) = series.second_half();
+        assert!(x.iter().all(|x| x.is_finite()));
+    }
+}
+
+#[test]
+fn every_continuum_run_records_its_front() {
+    let dir = scratch("front");
+    let out = dir.join("silo");
+    let result = strata(&[
+        "run",
+        SILO,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "continuum.cells=100",
+        "--set",
+        "stop.time=300",
+        "--set",
+        "output.pictures=false",
+    ]);
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    let summary = Summary::read(&out).unwrap_or_else(|e| panic!("{e}"));
+    let ModelRecord::Continuum(record) = &summary.run else {
+        panic!("not a continuum summary")
+    };
+    let front = record.front.expect("summary.json has front");
+    // The key as docs/interface.md names it, with its four fields.
+    let raw: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in ["settled", "min", "max", "period"] {
+        assert!(raw["front"].get(key).is_some(), "front.{key}");
+    }
+    // series.csv: the segregation front in a third column, one row per step, and the
+    // summary is the analysis of that column.
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let mut lines = series.lines();
+    assert_eq!(lines.next(), Some("t,front,segregation_front"));
+    let mut record_again = FrontSeries::default();
+    for line in lines {
+        let fields: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+        assert_eq!(fields.len(), 3, "{line}");
+        record_again.push(fields[0], Some(fields[2]).filter(|x| x.is_finite()));
+    }
+    assert_eq!(record_again.times.len() as u64, summary.steps());
+    let again = record_again.summary(50.0);
+    assert_eq!(again.settled, front.settled);
+    assert_eq!((again.min, again.max), (front.min, front.max));
+    // `strata analyze` still reads the kink's column.
+    let analyzed = strata(&["analyze", out.to_str().unwrap()]);
+    assert!(analyzed.status.success(), "{}", text(&analyzed.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_front_without_a_position_is_null_in_the_summary() {
+    let s = FrontSummary {
+        settled: false,
+        min: f64::NAN,
+        max: f64::NAN,
+        period: None,
+    };
+    let text = serde_json::to_string(&s).unwrap();
+    assert_eq!(
+        text,
+        r#"{"settled":false,"min":null,"max":null,"period":null}"#
+    );
+    let back: FrontSummary = serde_json::from_str(&text).unwrap();
+    assert!(back.min.is_nan() && back.max.is_nan() && back.period.is_none());
+}
