@@ -537,3 +537,98 @@ fn numerics_tables() {
         800.0 / steps as f64
     );
 }
+
+/// The statistics of docs/numerics.md's "What settles" table: for Fig. 6a, Fig. 6b and the
+/// swinging thin-flow silo, on 200, 400, 800 and 1600 cells at courant 0.9 and 0.45, the
+/// verdict, the layered band, the wavelength, the layer pairs, phi1 by tenth and the
+/// segregation front, each read off the run's summary.json. Printed by
+/// `cargo test --release --test it -- --ignored --nocapture settled_statistics`.
+#[test]
+#[ignore]
+fn settled_statistics() {
+    use super::common::{scratch, strata, text};
+    use strata_files::summary::{ModelRecord, Summary};
+    let silo = [
+        "continuum.theta11=0.7",
+        "continuum.theta21=0.3",
+        "continuum.theta22=0.5",
+        "continuum.g12=0.1",
+        "continuum.g21=0.1",
+        "stop.time=3000",
+    ];
+    let cases: [(&str, &str, &[&str]); 3] = [
+        ("Fig. 6a", "examples/fig6a.toml", &[]),
+        ("Fig. 6b", "examples/fig6b.toml", &[]),
+        (
+            "swinging silo",
+            "examples/thin-flow-segregation.toml",
+            &silo,
+        ),
+    ];
+    let dir = scratch("settled");
+    for (name, file, extra) in cases {
+        println!("{name} ({file} {})", extra.join(" "));
+        for courant in ["0.9", "0.45"] {
+            let rows: Vec<String> = std::thread::scope(|s| {
+                let runs: Vec<_> = [200, 400, 800, 1600]
+                    .map(|cells| {
+                        let out = dir.join(format!("{}-{cells}-{courant}", name.replace(' ', "")));
+                        s.spawn(move || {
+                            let mut args = vec![
+                                "run".to_string(),
+                                file.to_string(),
+                                "--out".into(),
+                                out.display().to_string(),
+                                "--force".into(),
+                                "--set".into(),
+                                format!("continuum.cells={cells}"),
+                                "--set".into(),
+                                format!("continuum.courant={courant}"),
+                                "--set".into(),
+                                "output.pictures=false".into(),
+                            ];
+                            for e in extra {
+                                args.extend(["--set".to_string(), e.to_string()]);
+                            }
+                            let args: Vec<&str> = args.iter().map(String::as_str).collect();
+                            let result = strata(&args);
+                            assert!(result.status.success(), "{}", text(&result.stderr));
+                            let s = Summary::read(&out).unwrap();
+                            let ModelRecord::Continuum(record) = &s.run else {
+                                panic!("not a continuum run")
+                            };
+                            let band = s
+                                .layered_band
+                                .map_or("none".into(), |b| format!("{:.1}-{:.1}", b.from, b.to));
+                            let tenths: Vec<String> =
+                                s.phi1_by_tenth.iter().map(|p| format!("{p:.2}")).collect();
+                            let front = record.front.as_ref().map_or("-".into(), |f| {
+                                format!(
+                                    "{} {:.1}-{:.1} period {}",
+                                    if f.settled { "settled" } else { "swings" },
+                                    f.min,
+                                    f.max,
+                                    f.period.map_or("none".into(), |p| format!("{p:.1}"))
+                                )
+                            });
+                            format!(
+                                "  {cells:>5} cells, courant {courant:<4}: {:<10} band {band:<7} \
+                                 wavelength {:>5.2} pairs {:>4.1} | phi1 {} | front {front}",
+                                s.verdict.name(),
+                                s.wavelength,
+                                s.layer_pairs,
+                                tenths.join(" ")
+                            )
+                        })
+                    })
+                    .into_iter()
+                    .collect();
+                runs.into_iter().map(|r| r.join().unwrap()).collect()
+            });
+            for row in rows {
+                println!("{row}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
