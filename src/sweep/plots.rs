@@ -20,6 +20,8 @@ use crate::render::{self, Image, Raster};
 
 /// Colours of the verdicts, and of failed points and points without a value.
 const STRATIFIED: RGBColor = RGBColor(31, 119, 180);
+/// Layered over a band only: a paler blue than stratified.
+const BANDED: RGBColor = RGBColor(158, 202, 225);
 const SEGREGATED: RGBColor = RGBColor(255, 127, 14);
 const MIXED: RGBColor = RGBColor(44, 160, 44);
 const FAILED: RGBColor = RGBColor(214, 39, 40);
@@ -162,11 +164,24 @@ fn verdict_colour(outcome: &PointResult) -> (RGBColor, &'static str) {
     if outcome.error.is_some() {
         return (FAILED, "failed");
     }
-    match outcome.verdict.as_deref() {
-        Some("stratified") => (STRATIFIED, "stratified"),
-        Some("segregated") => (SEGREGATED, "segregated"),
-        Some("mixed") => (MIXED, "mixed"),
-        _ => (NONE, "no verdict"),
+    VERDICTS
+        .iter()
+        .find(|v| Some(**v) == outcome.verdict.as_deref())
+        .map_or((NONE, "no verdict"), |v| (named_colour(v), *v))
+}
+
+/// The verdicts, in the order of the legend.
+const VERDICTS: [&str; 4] = ["stratified", "banded", "segregated", "mixed"];
+
+/// The colour of a legend entry: a verdict, "failed", or grey.
+fn named_colour(name: &str) -> RGBColor {
+    match name {
+        "stratified" => STRATIFIED,
+        "banded" => BANDED,
+        "segregated" => SEGREGATED,
+        "mixed" => MIXED,
+        "failed" => FAILED,
+        _ => NONE,
     }
 }
 
@@ -229,27 +244,10 @@ fn phase_chart(sweep: &Sweep, outcomes: &[PointResult], plot: &PhasePlot) -> Pha
         }
         cells.push(Cell { x, y, colour });
     }
-    let order = [
-        "stratified",
-        "segregated",
-        "mixed",
-        "no verdict",
-        "no value",
-        "failed",
-    ];
+    let order = VERDICTS.iter().chain(&["no verdict", "no value", "failed"]);
     let swatches: Vec<(String, RGBColor)> = order
-        .iter()
         .filter(|name| seen.contains(name))
-        .map(|&name| {
-            let colour = match name {
-                "stratified" => STRATIFIED,
-                "segregated" => SEGREGATED,
-                "mixed" => MIXED,
-                "failed" => FAILED,
-                _ => NONE,
-            };
-            (name.to_string(), colour)
-        })
+        .map(|&name| (name.to_string(), named_colour(name)))
         .collect();
     let what = plot.colour.name().replace('_', " ");
     let legend = match quantity {
