@@ -441,12 +441,11 @@ fn tenth(i: usize, columns: usize) -> usize {
     (i * 10 / columns.max(1)).min(9)
 }
 
-/// Everything but the verdict's confirmation by the kink, from every column's slices
-/// (`(phi1, thickness)`, bottom first) and the amounts of small and large grains per
-/// column: the layers over the layered band (over the whole pile when there is none, with
-/// no wavelength), the profile by tenths, the segregation and the slopes. `scale` is the
-/// streak rule's length scale (see [`layering`]).
-struct Columns {
+/// What the analysis reads of a pile, column by column: the slices of each column
+/// (`(phi1, thickness)`, bottom first), the amounts of small and large grains, the height
+/// and the surface's composition; the width `dx` of a column and the streak rule's length
+/// scale `scale` (see [`streak_of`]).
+struct ColumnData {
     slices: Vec<Vec<(f64, f64)>>,
     small: Vec<f64>,
     large: Vec<f64>,
@@ -457,7 +456,10 @@ struct Columns {
     scale: f64,
 }
 
-fn analyse(columns: Columns, perpendicular: Vec<Vertical>) -> Analysis {
+/// Everything but the verdict's confirmation by the kink: the layers over the layered band
+/// (over the whole pile when there is none, with no wavelength), those along the
+/// `perpendicular` lines, the profile by tenths, the segregation and the slopes.
+fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
     let n = columns.h.len();
     let reach = extent(columns.h.iter().copied()).max(1).min(n);
     let verticals: Vec<Vertical> = columns.slices[..reach]
@@ -588,7 +590,7 @@ pub fn lattice(pile: &Pile) -> Analysis {
         }
     });
     analyse(
-        Columns {
+        ColumnData {
             slices,
             small: (0..n).map(|i| count(i, Cell::Small)).collect(),
             large: (0..n).map(|i| count(i, Cell::Large)).collect(),
@@ -641,7 +643,7 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysi
         None
     });
     analyse(
-        Columns {
+        ColumnData {
             slices,
             small: (0..cells).map(|i| amount(i, true)).collect(),
             large: (0..cells).map(|i| amount(i, false)).collect(),
