@@ -16,14 +16,17 @@ pub struct Layer {
 /// Consecutive deposits whose composition differs by at most `tolerance` are merged into one
 /// layer (of their thickness-weighted mean composition), so that the storage of a long run
 /// grows with the number of composition changes, not with the number of time steps. The top
-/// layer of each column is kept apart, in a flat array, so that the deposit of every step
-/// (most often merged into it) touches no list.
+/// layer of each column is kept apart, in two flat arrays (thickness, composition), so that
+/// the deposit of every step, most often merged into it or taken from it, touches no list
+/// and is recorded for all columns at once ([`Deposit::record_step`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Deposit {
     /// The layers of each column below its top layer, bottom first.
     below: Vec<Vec<Layer>>,
-    /// The top layer of each column (thickness 0: an empty column).
-    top: Vec<Layer>,
+    /// The thickness of the top layer of each column (0: an empty column).
+    top_thickness: Vec<f64>,
+    /// The composition `phi1` of the top layer of each column.
+    top_phi1: Vec<f64>,
     tolerance: f64,
 }
 
@@ -32,12 +35,52 @@ const NONE: Layer = Layer {
     phi1: 0.0,
 };
 
+/// The cases of [`Deposit::lay`] and [`Deposit::erode`] that change the top layer only, for
+/// the columns `0..m` whose height changes by `dh_i = -dt (Gamma_1 + Gamma_2)`: merging a
+/// deposit into a top layer of its composition, or taking off less than the top layer holds,
+/// with the same operations as those two. Every other column (a new layer, or erosion
+/// through the top layer) is left as it was, and flagged in `rest`. Free of branches, so
+/// that it vectorizes; a free function, so that its slices are known not to overlap.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn record_top(
+    tolerance: f64,
+    dt: f64,
+    gamma1: &[f64],
+    gamma2: &[f64],
+    phi1: &[f64],
+    top_thickness: &mut [f64],
+    top_phi1: &mut [f64],
+    rest: &mut [bool],
+) {
+    let m = rest.len();
+    let (gamma1, gamma2, phi1) = (&gamma1[..m], &gamma2[..m], &phi1[..m]);
+    let (thickness, composition) = (&mut top_thickness[..m], &mut top_phi1[..m]);
+    for i in 0..m {
+        let dh = -dt * (gamma1[i] + gamma2[i]);
+        let (top, top_phi1, laid) = (thickness[i], composition[i], phi1[i]);
+        // Deposit::lay, merged into the top layer.
+        let merge = (dh > 0.0) & (top > 0.0) & ((top_phi1 - laid).abs() <= tolerance);
+        let total = top + dh;
+        let merged = top_phi1 + (laid - top_phi1) * (dh / total);
+        // Deposit::erode, within the top layer.
+        let dz = -dh;
+        let thin = (dh < 0.0) & (top > dz);
+        // Selects of values computed beforehand (a chain of `if`s would be a branch).
+        let eroded = if thin { top - dz } else { top };
+        thickness[i] = if merge { total } else { eroded };
+        composition[i] = if merge { merged } else { top_phi1 };
+        rest[i] = ((dh > 0.0) & !merge) | ((dh < 0.0) & !thin);
+    }
+}
+
 impl Deposit {
     /// An empty record of `cells` columns.
     pub fn new(cells: usize, tolerance: f64) -> Self {
         Deposit {
             below: vec![Vec::new(); cells],
-            top: vec![NONE; cells],
+            top_thickness: vec![0.0; cells],
+            top_phi1: vec![0.0; cells],
             tolerance,
         }
     }
@@ -61,7 +104,7 @@ impl Deposit {
 
     /// The layers of column `i`, bottom first.
     pub fn layers(&self, i: usize) -> impl Iterator<Item = Layer> + '_ {
-        let top = self.top[i];
+        let top = self.top(i);
         self.below[i]
             .iter()
             .copied()
@@ -70,7 +113,7 @@ impl Deposit {
 
     /// Number of layers stored.
     pub fn layer_count(&self) -> usize {
-        let tops = self.top.iter().filter(|l| l.thickness > 0.0).count();
+        let tops = self.top_thickness.iter().filter(|&&t| t > 0.0).count();
         self.below.iter().map(Vec::len).sum::<usize>() + tops
     }
 
@@ -79,22 +122,38 @@ impl Deposit {
         self.layers(i).map(|l| l.thickness).sum()
     }
 
+    /// The top layer of column `i`.
+    fn top(&self, i: usize) -> Layer {
+        Layer {
+            thickness: self.top_thickness[i],
+            phi1: self.top_phi1[i],
+        }
+    }
+
+    fn set_top(&mut self, i: usize, layer: Layer) {
+        self.top_thickness[i] = layer.thickness;
+        self.top_phi1[i] = layer.phi1;
+    }
+
     /// Lays down `dz > 0` of composition `phi1` on column `i`.
     #[inline]
     pub fn lay(&mut self, i: usize, dz: f64, phi1: f64) {
-        let top = &mut self.top[i];
+        let top = self.top(i);
         if top.thickness > 0.0 && (top.phi1 - phi1).abs() <= self.tolerance {
             let total = top.thickness + dz;
-            top.phi1 += (phi1 - top.phi1) * (dz / total);
-            top.thickness = total;
+            self.top_phi1[i] += (phi1 - top.phi1) * (dz / total);
+            self.top_thickness[i] = total;
         } else {
             if top.thickness > 0.0 {
-                self.below[i].push(*top);
+                self.below[i].push(top);
             }
-            *top = Layer {
-                thickness: dz,
-                phi1,
-            };
+            self.set_top(
+                i,
+                Layer {
+                    thickness: dz,
+                    phi1,
+                },
+            );
         }
     }
 
@@ -102,24 +161,48 @@ impl Deposit {
     #[inline]
     pub fn erode(&mut self, i: usize, mut dz: f64) {
         loop {
-            let top = &mut self.top[i];
-            if top.thickness > dz {
-                top.thickness -= dz;
+            let top = self.top_thickness[i];
+            if top > dz {
+                self.top_thickness[i] = top - dz;
                 return;
             }
-            dz -= top.thickness;
-            *top = self.below[i].pop().unwrap_or(NONE);
-            if top.thickness == 0.0 {
+            dz -= top;
+            let next = self.below[i].pop().unwrap_or(NONE);
+            self.set_top(i, next);
+            if next.thickness == 0.0 {
                 return;
             }
         }
+    }
+
+    /// Records the step of the columns `0..rest.len()` whose height changes by
+    /// `-dt (Gamma_1 + Gamma_2)` (`gamma1`, `gamma2`) with the laid composition `phi1`, as
+    /// [`Deposit::lay`] and [`Deposit::erode`] would, but only where the top layer alone
+    /// changes; the columns left to those two are flagged in `rest`, untouched.
+    pub(crate) fn record_step(
+        &mut self,
+        dt: f64,
+        gamma: [&[f64]; 2],
+        phi1: &[f64],
+        rest: &mut [bool],
+    ) {
+        record_top(
+            self.tolerance,
+            dt,
+            gamma[0],
+            gamma[1],
+            phi1,
+            &mut self.top_thickness,
+            &mut self.top_phi1,
+            rest,
+        );
     }
 
     /// The record as a raster of `rows` rows of height `dz` (row 0 the bottom), row-major
     /// `[rows, cells]`: each entry the mean `phi1` of the deposit over the part of its row
     /// that is deposit, NaN where less than half the row is.
     pub fn raster(&self, dz: f64, rows: usize) -> Vec<f32> {
-        let cells = self.top.len();
+        let cells = self.cells();
         let mut out = vec![f32::NAN; rows * cells];
         for i in 0..cells {
             let mut base = 0.0;
@@ -155,7 +238,7 @@ impl Deposit {
 
     /// Rows of height `dz` that cover the thickest column.
     pub fn rows(&self, dz: f64) -> usize {
-        let top = (0..self.top.len())
+        let top = (0..self.cells())
             .map(|i| self.thickness(i))
             .fold(0.0, f64::max);
         (top / dz).ceil() as usize
@@ -163,6 +246,6 @@ impl Deposit {
 
     /// Cells of the record.
     pub fn cells(&self) -> usize {
-        self.top.len()
+        self.top_thickness.len()
     }
 }

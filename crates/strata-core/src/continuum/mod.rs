@@ -13,6 +13,7 @@
 //! conserved to rounding: docs/numerics.md.
 
 pub mod deposit;
+mod sweep;
 
 use serde::{Deserialize, Serialize};
 
@@ -235,22 +236,45 @@ impl ContinuumParams {
     }
 
     /// Exchange rates on a surface of slope `theta` and composition `phi1` under rolling
-    /// thicknesses `r1`, `r2`.
+    /// thicknesses `r1`, `r2`: thick flow's where `R1 > epsilon`, the matrix elsewhere.
     #[inline(always)]
     pub fn exchange(&self, theta: f64, phi1: f64, r1: f64, r2: f64) -> Exchange {
         // Both forms are computed and one is selected, without branches, so that a sweep
-        // over the cells vectorizes.
-        // Thick flow (section IV.B, eq. percoUpperPart): only the small grains at the bottom
-        // of the flow meet the surface, pressed by the whole flow above them.
+        // over the cells vectorizes; one select per value, as a choice between the two
+        // structures would become a branch.
+        let thick = self.percolating_exchange(theta, r1, r2);
+        let thin = self.matrix_exchange(theta, phi1, r1, r2);
+        let percolating = r1 > self.percolation();
+        let pick = |thick: f64, thin: f64| if percolating { thick } else { thin };
+        Exchange {
+            gamma: [
+                pick(thick.gamma[SMALL], thin.gamma[SMALL]),
+                pick(thick.gamma[LARGE], thin.gamma[LARGE]),
+            ],
+            collision_rate: pick(thick.collision_rate, thin.collision_rate),
+            slope_coupling: pick(thick.slope_coupling, thin.slope_coupling),
+        }
+    }
+
+    /// Thick flow (section IV.B, eq. percoUpperPart), where `R1 > epsilon`: only the small
+    /// grains at the bottom of the flow meet the surface, pressed by the whole flow above
+    /// them.
+    #[inline(always)]
+    fn percolating_exchange(&self, theta: f64, r1: f64, r2: f64) -> Exchange {
         let m = self.g11 * (theta - self.theta11);
-        let thick = Exchange {
+        Exchange {
             gamma: [m * (r1 + r2), 0.0],
             collision_rate: 2.0 * m.abs(),
             slope_coupling: self.g11 * (r1 + r2),
-        };
-        // Thin flow, eq. (canonical1): d_a = theta - theta_a(phi), repose angles linear in
-        // the surface composition (Fig. 5). Capture (d < 0) takes the rolling grains;
-        // amplification (d > 0) takes static grains in proportion to their share.
+        }
+    }
+
+    /// Thin flow, eq. (canonical1), and thick flow where `R1 <= epsilon`: d_a = theta -
+    /// theta_a(phi), repose angles linear in the surface composition (Fig. 5). Capture
+    /// (d < 0) takes the rolling grains; amplification (d > 0) takes static grains in
+    /// proportion to their share.
+    #[inline(always)]
+    fn matrix_exchange(&self, theta: f64, phi1: f64, r1: f64, r2: f64) -> Exchange {
         let phi2 = 1.0 - phi1;
         let d1 = theta - (self.theta11 * phi1 + self.theta12 * phi2);
         let d2 = theta - (self.theta21 * phi1 + self.theta22 * phi2);
@@ -267,15 +291,10 @@ impl ContinuumParams {
             self.g12 * f12,
             self.g21 * f21,
         );
-        let thin = Exchange {
+        Exchange {
             gamma: [m11 * r1 + m12 * r2, m21 * r1 + m22 * r2],
             collision_rate: m11.abs() + m12.abs() + m21.abs() + m22.abs(),
             slope_coupling: (c11 + c21) * r1 + (c12 + c22) * r2,
-        };
-        if r1 > self.percolation() {
-            thick
-        } else {
-            thin
         }
     }
 }
@@ -285,12 +304,25 @@ impl ContinuumParams {
 /// where neither is.
 #[inline(always)]
 pub fn laid_composition(capture: [f64; 2], phi1: f64) -> f64 {
-    match (capture[SMALL] > 0.0, capture[LARGE] > 0.0) {
-        (true, true) => capture[SMALL] / (capture[SMALL] + capture[LARGE]),
-        (true, false) => 1.0,
-        (false, true) => 0.0,
-        (false, false) => phi1,
+    // The mixture is computed whatever the case, and each choice is a select of values, so
+    // that a sweep over the cells has no branch.
+    let mixture = capture[SMALL] / (capture[SMALL] + capture[LARGE]);
+    let small_only = if capture[LARGE] > 0.0 { mixture } else { 1.0 };
+    let no_small = if capture[LARGE] > 0.0 { 0.0 } else { phi1 };
+    if capture[SMALL] > 0.0 {
+        small_only
+    } else {
+        no_small
     }
+}
+
+/// The four fields, one value per cell: rolling thicknesses `R1`, `R2`, pile height `h`,
+/// surface composition `phi1`.
+#[derive(Clone, Debug)]
+struct Fields {
+    r: [Vec<f64>; 2],
+    h: Vec<f64>,
+    phi1: Vec<f64>,
 }
 
 /// The state of a continuum run.
@@ -298,12 +330,21 @@ pub fn laid_composition(capture: [f64; 2], phi1: f64) -> f64 {
 pub struct Continuum {
     params: ContinuumParams,
     dx: f64,
-    /// Rolling thicknesses `R1`, `R2`, pile height `h`, surface composition `phi1`.
-    r: [Vec<f64>; 2],
-    h: Vec<f64>,
-    phi1: Vec<f64>,
-    /// Per cell, this step: the exchange rates.
+    fields: Fields,
+    /// The fields after the step, where the step meets no limit (`sweep::unlimited_sweep`):
+    /// written there, then swapped with `fields`.
+    next: Fields,
+    /// Scratch of one step, per cell: the exchange rates `Gamma_a`, then the rates the
+    /// step applies (with the wall's capture, the capture limit and the floor).
     gamma: [Vec<f64>; 2],
+    /// Scratch of one step, `cells + 1` faces: the flux `v R_a` through the left face of
+    /// each cell (`v R_a^0` into the first, then the old `R_a` of the cell uphill), so that
+    /// the update of a cell reads its inflow instead of carrying it from the cell before.
+    flux: [Vec<f64>; 2],
+    /// Scratch of one step, per cell: the largest rate of the cell (`1 / dt` of its bound).
+    rate: Vec<f64>,
+    /// Scratch of one step, per cell: its record is more than a change of its top layer.
+    rest: Vec<bool>,
     deposit: Deposit,
     /// Cells at and beyond this index hold no rolling grain and do not change.
     front: usize,
@@ -360,12 +401,19 @@ impl Continuum {
             ],
             ..Volumes::default()
         };
-        Continuum {
-            dx,
+        let fields = Fields {
             r: [state.r1, state.r2],
             h: state.h,
             phi1: state.phi1,
+        };
+        Continuum {
+            dx,
+            next: fields.clone(),
+            fields,
             gamma: [vec![0.0; n], vec![0.0; n]],
+            flux: [vec![0.0; n + 1], vec![0.0; n + 1]],
+            rate: vec![0.0; n],
+            rest: vec![false; n],
             deposit,
             front,
             time: 0.0,
@@ -410,19 +458,19 @@ impl Continuum {
     }
 
     pub fn h(&self) -> &[f64] {
-        &self.h
+        &self.fields.h
     }
 
     pub fn r1(&self) -> &[f64] {
-        &self.r[SMALL]
+        &self.fields.r[SMALL]
     }
 
     pub fn r2(&self) -> &[f64] {
-        &self.r[LARGE]
+        &self.fields.r[LARGE]
     }
 
     pub fn phi1(&self) -> &[f64] {
-        &self.phi1
+        &self.fields.phi1
     }
 
     pub fn deposit(&self) -> &Deposit {
@@ -440,7 +488,7 @@ impl Continuum {
     fn slope_at(&self, i: usize) -> f64 {
         let n = self.params.cells;
         let j = i.min(n - 2);
-        (self.h[j] - self.h[j + 1]) / self.dx
+        (self.fields.h[j] - self.fields.h[j + 1]) / self.dx
     }
 
     /// The downstream end of the rolling stream, where the kink is: the right edge of the
@@ -450,7 +498,7 @@ impl Continuum {
         let threshold = 0.5 * (self.params.r1_0 + self.params.r2_0);
         (0..self.params.cells)
             .rev()
-            .find(|&i| self.r[SMALL][i] + self.r[LARGE][i] > threshold)
+            .find(|&i| self.fields.r[SMALL][i] + self.fields.r[LARGE][i] > threshold)
             .map_or(0.0, |i| (i + 1) as f64 * self.dx)
     }
 
@@ -458,7 +506,7 @@ impl Continuum {
     pub fn volumes(&self) -> Volumes {
         let mut v = self.volumes;
         for s in [SMALL, LARGE] {
-            v.rolling[s] = self.r[s].iter().sum::<f64>() * self.dx;
+            v.rolling[s] = self.fields.r[s].iter().sum::<f64>() * self.dx;
         }
         v
     }
@@ -487,36 +535,56 @@ impl Continuum {
     /// `c = d(Gamma_1 + Gamma_2)/d theta` (about `gamma R`) is the speed at which the
     /// collisions carry `h` uphill (`dh/dt = c dh/dx +` sources). The step is `courant`
     /// times the smallest of these bounds.
+    ///
+    /// Leaves in the scratch of the step each cell's exchange rates, its rate and the fluxes
+    /// through its faces, in one vectorized sweep with no bounds checks (every slice is cut
+    /// to the length of the sweep).
     fn stable_dt(&mut self) -> f64 {
         let n = self.params.cells;
         let active = (self.front + 1).min(n);
         let inv_dx = 1.0 / self.dx;
-        let advection = self.params.v * inv_dx;
-        let (h, phi1) = (&self.h[..n], &self.phi1[..active]);
-        let (r1, r2) = (&self.r[SMALL][..active], &self.r[LARGE][..active]);
+        let v = self.params.v;
+        let Fields {
+            r: [r1, r2],
+            h,
+            phi1,
+        } = &self.fields;
         let [g1, g2] = &mut self.gamma;
-        let (g1, g2) = (&mut g1[..active], &mut g2[..active]);
-        let mut rate = advection;
-        let params = &self.params;
-        let mut cell = |i: usize, theta: f64| {
-            let e = params.exchange(theta, phi1[i], r1[i], r2[i]);
-            g1[i] = e.gamma[SMALL];
-            g2[i] = e.gamma[LARGE];
-            let bound = (advection + e.collision_rate).max(e.slope_coupling * inv_dx);
-            rate = rate.max(bound);
-        };
-        // theta_i = (h_i - h_{i+1}) / dx; the last cell takes its neighbour's slope.
-        let interior = active.min(n - 1);
-        for i in 0..interior {
-            cell(i, (h[i] - h[i + 1]) * inv_dx);
-        }
+        let [f1, f2] = &mut self.flux;
+        (f1[0], f2[0]) = (v * self.params.r1_0, v * self.params.r2_0);
+        // theta_i = (h_i - h_{i+1}) / dx in the cells with a downhill neighbour.
+        let m = active.min(n - 1);
+        sweep::exchange_sweep(
+            &self.params,
+            inv_dx,
+            &h[..=m],
+            &phi1[..m],
+            &r1[..m],
+            &r2[..m],
+            &mut g1[..m],
+            &mut g2[..m],
+            &mut self.rate[..m],
+            &mut f1[1..=m],
+            &mut f2[1..=m],
+        );
+        // The last cell takes its neighbour's slope.
         if active == n {
-            cell(n - 1, (h[n - 2] - h[n - 1]) * inv_dx);
+            let i = n - 1;
+            let theta = (h[n - 2] - h[n - 1]) * inv_dx;
+            let e = self.params.exchange(theta, phi1[i], r1[i], r2[i]);
+            (g1[i], g2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
+            self.rate[i] = sweep::cell_rate(&self.params, inv_dx, &e);
+            (f1[n], f2[n]) = (v * r1[i], v * r2[i]);
         }
-        self.params.courant / rate
+        self.params.courant / sweep::max_rate(v * inv_dx, &self.rate[..active])
     }
 
     /// One explicit step, of the stable length or to time `target`, whichever is sooner.
+    ///
+    /// After the exchange sweep of [`Continuum::stable_dt`]: the update of the fields, each
+    /// cell independent of the others (it reads its fluxes from the scratch), vectorized;
+    /// then the record, vectorized where only the top layers change, and the ledger, whose
+    /// sums go in the order of the cells.
     pub fn step_towards(&mut self, target: f64) {
         let stable = self.stable_dt();
         let (dt, landing) = if self.time + stable >= target {
@@ -526,77 +594,69 @@ impl Continuum {
         };
         let n = self.params.cells;
         let active = (self.front + 1).min(n);
-        let (dx, v) = (self.dx, self.params.v);
-        let inv_dx = 1.0 / dx;
-        let wall = self.params.boundary == Boundary::Wall;
-        let mut inflow = [v * self.params.r1_0, v * self.params.r2_0];
-        let mut captured = [0.0; 2];
-        let mut front = 0;
-        let [r1, r2] = &mut self.r;
-        let (r1, r2) = (&mut r1[..active], &mut r2[..active]);
-        let (g1, g2) = (&self.gamma[SMALL][..active], &self.gamma[LARGE][..active]);
-        let (h, phi1) = (&mut self.h[..active], &mut self.phi1[..active]);
-        for i in 0..active {
-            let r = [r1[i], r2[i]];
-            let out = [v * r[SMALL], v * r[LARGE]];
+        let inv_dx = 1.0 / self.dx;
+        // The cells with a cell downhill: what leaves one enters the next.
+        let m = active.min(n - 1);
+        self.update(dt, m);
+        let Fields {
+            r: [r1, r2],
+            h,
+            phi1,
+        } = &mut self.fields;
+        let [g1, g2] = &mut self.gamma;
+        let [f1, f2] = &self.flux;
+        if active == n {
+            let i = n - 1;
+            let out = [f1[n], f2[n]];
             let mut gamma = [g1[i], g2[i]];
-            let mut flux_out = out;
-            if i + 1 == n {
-                if wall {
-                    // Every grain that reaches the wall is captured there.
-                    gamma = [
-                        gamma[SMALL] - out[SMALL] * inv_dx,
-                        gamma[LARGE] - out[LARGE] * inv_dx,
-                    ];
-                    flux_out = [0.0; 2];
+            let outflow = if self.params.boundary == Boundary::Wall {
+                // Every grain that reaches the wall is captured there.
+                gamma = [SMALL, LARGE].map(|s| gamma[s] - out[s] * inv_dx);
+                [0.0; 2]
+            } else {
+                self.volumes.outflow[SMALL] += dt * out[SMALL];
+                self.volumes.outflow[LARGE] += dt * out[LARGE];
+                out
+            };
+            let inflow = [f1[i], f2[i]];
+            let c = sweep::update_cell(
+                dt,
+                inv_dx,
+                [r1[i], r2[i]],
+                inflow,
+                outflow,
+                gamma,
+                h[i],
+                phi1[i],
+            );
+            (r1[i], r2[i], g1[i], g2[i]) = (c.r[SMALL], c.r[LARGE], c.gamma[SMALL], c.gamma[LARGE]);
+            (h[i], phi1[i]) = (c.h, c.phi1);
+        }
+        // The record: where the top layer alone changes, for all cells at once; the rest
+        // cell by cell, with what was captured summed in the order of the cells.
+        let (g1, g2, phi1) = (&g1[..active], &g2[..active], &phi1[..active]);
+        let rest = &mut self.rest[..active];
+        self.deposit.record_step(dt, [g1, g2], phi1, rest);
+        let mut captured = [0.0; 2];
+        for i in 0..active {
+            captured[SMALL] -= g1[i];
+            captured[LARGE] -= g2[i];
+            if rest[i] {
+                let dh = -dt * (g1[i] + g2[i]);
+                if dh > 0.0 {
+                    self.deposit.lay(i, dh, phi1[i]);
                 } else {
-                    self.volumes.outflow[SMALL] += dt * out[SMALL];
-                    self.volumes.outflow[LARGE] += dt * out[LARGE];
+                    self.deposit.erode(i, -dh);
                 }
-            }
-            // Thick flow captures small grains in proportion to the whole flow (R1 + R2), which
-            // can take more than R1 holds in one step: the capture stops when R1 runs out.
-            for (s, g) in gamma.iter_mut().enumerate() {
-                let left = r[s] + dt * ((inflow[s] - flux_out[s]) * inv_dx + *g);
-                if left < 0.0 {
-                    *g -= left / dt;
-                }
-            }
-            // The floor cannot be amplified: erosion is limited to the pile there is.
-            let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
-            let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
-            let height = h[i];
-            if erosion > 0.0 && height + dt * (growth - erosion) < 0.0 {
-                let k = (height / dt + growth) / erosion;
-                for g in &mut gamma {
-                    if *g > 0.0 {
-                        *g *= k;
-                    }
-                }
-            }
-            r1[i] = (r[SMALL] + dt * ((inflow[SMALL] - flux_out[SMALL]) * inv_dx + gamma[SMALL]))
-                .max(0.0);
-            r2[i] = (r[LARGE] + dt * ((inflow[LARGE] - flux_out[LARGE]) * inv_dx + gamma[LARGE]))
-                .max(0.0);
-            captured[SMALL] -= gamma[SMALL];
-            captured[LARGE] -= gamma[LARGE];
-            inflow = out;
-            let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
-            let phi = laid_composition([-gamma[SMALL], -gamma[LARGE]], phi1[i]);
-            phi1[i] = phi;
-            h[i] = (height + dh).max(0.0);
-            if dh > 0.0 {
-                self.deposit.lay(i, dh, phi);
-            } else if dh < 0.0 {
-                self.deposit.erode(i, -dh);
-            }
-            if r1[i] > 0.0 || r2[i] > 0.0 {
-                front = i + 1;
             }
         }
-        let captured = captured.map(|c| c * dt * dx);
+        let front = (0..active)
+            .rev()
+            .find(|&i| r1[i] > 0.0 || r2[i] > 0.0)
+            .map_or(0, |i| i + 1);
+        let captured = captured.map(|c| c * dt * self.dx);
         for s in [SMALL, LARGE] {
-            self.volumes.poured[s] += dt * [self.params.r1_0, self.params.r2_0][s] * v;
+            self.volumes.poured[s] += dt * [self.params.r1_0, self.params.r2_0][s] * self.params.v;
             self.volumes.static_[s] += captured[s];
         }
         self.front = front.max(usize::from(
@@ -606,5 +666,62 @@ impl Continuum {
         self.steps += 1;
         self.cell_updates += active as u64;
         self.dt_range = (self.dt_range.0.min(dt), self.dt_range.1.max(dt));
+    }
+
+    /// The step of the fields in the cells `0..m` (those with a downhill neighbour): into
+    /// `next`, then swapped in, where no cell meets a limit; in place, limits included,
+    /// where one does.
+    fn update(&mut self, dt: f64, m: usize) {
+        let inv_dx = 1.0 / self.dx;
+        let [f1, f2] = &self.flux;
+        let [g1, g2] = &mut self.gamma;
+        let Fields {
+            r: [r1, r2],
+            h,
+            phi1,
+        } = &mut self.fields;
+        let next = &mut self.next;
+        let [next_r1, next_r2] = &mut next.r;
+        let unlimited = sweep::unlimited_sweep(
+            dt,
+            inv_dx,
+            &f1[..=m],
+            &f2[..=m],
+            &g1[..m],
+            &g2[..m],
+            &r1[..m],
+            &r2[..m],
+            &h[..m],
+            &phi1[..m],
+            &mut next_r1[..m],
+            &mut next_r2[..m],
+            &mut next.h[..m],
+            &mut next.phi1[..m],
+        );
+        if unlimited {
+            // The cells from m on are not swept: the next state keeps them as they are.
+            for (next, now) in [
+                (next_r1, r1),
+                (next_r2, r2),
+                (&mut next.h, h),
+                (&mut next.phi1, phi1),
+            ] {
+                next[m..].copy_from_slice(&now[m..]);
+            }
+            std::mem::swap(&mut self.fields, &mut self.next);
+        } else {
+            sweep::update_sweep(
+                dt,
+                inv_dx,
+                &f1[..=m],
+                &f2[..=m],
+                &mut g1[..m],
+                &mut g2[..m],
+                &mut r1[..m],
+                &mut r2[..m],
+                &mut h[..m],
+                &mut phi1[..m],
+            );
+        }
     }
 }

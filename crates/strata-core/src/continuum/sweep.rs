@@ -1,0 +1,304 @@
+//! The sweeps of one explicit step over the cells (docs/numerics.md): the exchange rates and
+//! the stable rate of every cell, then the update of the fields.
+//!
+//! Each sweep is a free function whose slices are arguments, so that the compiler knows they
+//! do not overlap, and cut to the length of the loop, so that no index is checked; each
+//! cell's work is free of branches (both sides of a choice computed, then a select of
+//! values). So the loops vectorize. Each cell does the operations of the scheme in their
+//! order, whatever the sweep, so the results do not depend on how the cells are grouped:
+//! `tests/it/continuum.rs` checks them bit for bit against the plain scheme.
+
+use super::{laid_composition, ContinuumParams, Exchange, LARGE, SMALL};
+
+/// Cells per block of [`exchange_sweep`]: a block where the flow percolates in every cell, or
+/// in none, computes that form of the exchange alone.
+const BLOCK: usize = 32;
+
+/// The slices of [`exchange_sweep`] over one block of cells.
+struct Rates<'a> {
+    /// `h_i` and `h_{i+1}`, for the slope.
+    h: &'a [f64],
+    h_below: &'a [f64],
+    phi1: &'a [f64],
+    r1: &'a [f64],
+    r2: &'a [f64],
+    gamma1: &'a mut [f64],
+    gamma2: &'a mut [f64],
+    rate: &'a mut [f64],
+    flux1: &'a mut [f64],
+    flux2: &'a mut [f64],
+}
+
+/// The exchange rates of the cells `0..m` with a downhill neighbour (`h` holds `m + 1`
+/// cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes `v R_a` out
+/// of them. The cells go by blocks: in a block where `R1 > epsilon` in every cell (thick
+/// flow), or in none, only that form of the exchange is computed; where both occur, both
+/// are and [`ContinuumParams::exchange`] selects.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn exchange_sweep(
+    params: &ContinuumParams,
+    inv_dx: f64,
+    h: &[f64],
+    phi1: &[f64],
+    r1: &[f64],
+    r2: &[f64],
+    gamma1: &mut [f64],
+    gamma2: &mut [f64],
+    rate: &mut [f64],
+    flux1: &mut [f64],
+    flux2: &mut [f64],
+) {
+    let m = phi1.len();
+    let percolation = params.percolation();
+    let mut start = 0;
+    while start < m {
+        let end = (start + BLOCK).min(m);
+        let block = Rates {
+            h: &h[start..end],
+            h_below: &h[start + 1..=end],
+            phi1: &phi1[start..end],
+            r1: &r1[start..end],
+            r2: &r2[start..end],
+            gamma1: &mut gamma1[start..end],
+            gamma2: &mut gamma2[start..end],
+            rate: &mut rate[start..end],
+            flux1: &mut flux1[start..end],
+            flux2: &mut flux2[start..end],
+        };
+        let thick = block.r1.iter().filter(|&&r1| r1 > percolation).count();
+        if thick == end - start {
+            block_rates(params, inv_dx, block, |theta, _, r1, r2| {
+                params.percolating_exchange(theta, r1, r2)
+            });
+        } else if thick == 0 {
+            block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
+                params.matrix_exchange(theta, phi1, r1, r2)
+            });
+        } else {
+            block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
+                params.exchange(theta, phi1, r1, r2)
+            });
+        }
+        start = end;
+    }
+}
+
+/// [`exchange_sweep`] over one block, with the exchange `form(theta, phi1, r1, r2)`.
+#[inline(always)]
+fn block_rates(
+    params: &ContinuumParams,
+    inv_dx: f64,
+    b: Rates<'_>,
+    form: impl Fn(f64, f64, f64, f64) -> Exchange,
+) {
+    let n = b.h.len();
+    let (h_below, phi1, r1, r2) = (&b.h_below[..n], &b.phi1[..n], &b.r1[..n], &b.r2[..n]);
+    let (gamma1, gamma2, rate) = (&mut b.gamma1[..n], &mut b.gamma2[..n], &mut b.rate[..n]);
+    let (flux1, flux2) = (&mut b.flux1[..n], &mut b.flux2[..n]);
+    for i in 0..n {
+        let theta = (b.h[i] - h_below[i]) * inv_dx;
+        let e = form(theta, phi1[i], r1[i], r2[i]);
+        (gamma1[i], gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
+        rate[i] = cell_rate(params, inv_dx, &e);
+        (flux1[i], flux2[i]) = (params.v * r1[i], params.v * r2[i]);
+    }
+}
+
+/// The largest rate of a cell, the inverse of the longest step that keeps its update
+/// monotone: `v / dx + sum |M_ab|` for `R`, `c / dx` for `h` ([`super::Continuum`]'s time
+/// step).
+#[inline(always)]
+pub(super) fn cell_rate(params: &ContinuumParams, inv_dx: f64, e: &Exchange) -> f64 {
+    (params.v * inv_dx + e.collision_rate).max(e.slope_coupling * inv_dx)
+}
+
+/// The largest of `floor` and `rates`. The maximum is exact in any order, so it is taken in
+/// four lanes, which vectorize (`f64::max` folded in order does not); no rate is NaN or
+/// below `floor > 0`, where the two would differ.
+pub(super) fn max_rate(floor: f64, rates: &[f64]) -> f64 {
+    let larger = |a: f64, b: f64| if b > a { b } else { a };
+    let mut lanes = [floor; 4];
+    let mut chunks = rates.chunks_exact(4);
+    for chunk in &mut chunks {
+        for (lane, &x) in lanes.iter_mut().zip(chunk) {
+            *lane = larger(*lane, x);
+        }
+    }
+    chunks
+        .remainder()
+        .iter()
+        .chain(&lanes)
+        .fold(floor, |a, &b| larger(a, b))
+}
+
+/// What one cell's explicit step gives: the new `R_a`, the exchange rates it applied, the new
+/// `h` and `phi1`.
+pub(super) struct CellUpdate {
+    pub r: [f64; 2],
+    pub gamma: [f64; 2],
+    pub h: f64,
+    pub phi1: f64,
+}
+
+/// One cell's explicit Euler step of length `dt`: `inflow` and `outflow` are the advective
+/// fluxes through its faces, `gamma` its exchange rates, which the capture limit and the
+/// floor may cut.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn update_cell(
+    dt: f64,
+    inv_dx: f64,
+    r: [f64; 2],
+    inflow: [f64; 2],
+    outflow: [f64; 2],
+    mut gamma: [f64; 2],
+    height: f64,
+    phi1: f64,
+) -> CellUpdate {
+    // Thick flow captures small grains in proportion to the whole flow (R1 + R2), which can
+    // take more than R1 holds in one step: the capture stops when R1 runs out.
+    for s in [SMALL, LARGE] {
+        let left = r[s] + dt * ((inflow[s] - outflow[s]) * inv_dx + gamma[s]);
+        gamma[s] = if left < 0.0 {
+            gamma[s] - left / dt
+        } else {
+            gamma[s]
+        };
+    }
+    // The floor cannot be amplified: erosion is limited to the pile there is.
+    let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
+    let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
+    let floor = (erosion > 0.0) & (height + dt * (growth - erosion) < 0.0);
+    let k = (height / dt + growth) / erosion;
+    for g in &mut gamma {
+        *g = if floor & (*g > 0.0) { *g * k } else { *g };
+    }
+    let r = [SMALL, LARGE]
+        .map(|s| (r[s] + dt * ((inflow[s] - outflow[s]) * inv_dx + gamma[s])).max(0.0));
+    let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
+    CellUpdate {
+        r,
+        gamma,
+        h: (height + dh).max(0.0),
+        phi1: laid_composition([-gamma[SMALL], -gamma[LARGE]], phi1),
+    }
+}
+
+/// [`update_cell`] where neither limit applies, and whether one does (then this update is
+/// not the scheme's). Without the limits the rates are applied as they are, and the limits'
+/// divisions are not needed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn update_cell_unlimited(
+    dt: f64,
+    inv_dx: f64,
+    r: [f64; 2],
+    inflow: [f64; 2],
+    outflow: [f64; 2],
+    gamma: [f64; 2],
+    height: f64,
+    phi1: f64,
+) -> (CellUpdate, bool) {
+    let left = [SMALL, LARGE].map(|s| r[s] + dt * ((inflow[s] - outflow[s]) * inv_dx + gamma[s]));
+    // The floor's test of update_cell; only its outcome is used, so the positive parts may
+    // be selects (they differ from `max` only in the sign of a zero, which the test ignores).
+    let positive = |x: f64| if x > 0.0 { x } else { 0.0 };
+    let erosion = positive(gamma[SMALL]) + positive(gamma[LARGE]);
+    let growth = positive(-gamma[SMALL]) + positive(-gamma[LARGE]);
+    let floor = (erosion > 0.0) & (height + dt * (growth - erosion) < 0.0);
+    let limited = (left[SMALL] < 0.0) | (left[LARGE] < 0.0) | floor;
+    let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
+    let update = CellUpdate {
+        r: left.map(|x| x.max(0.0)),
+        gamma,
+        h: (height + dh).max(0.0),
+        phi1: laid_composition([-gamma[SMALL], -gamma[LARGE]], phi1),
+    };
+    (update, limited)
+}
+
+/// The step of the cells `0..m` with a downhill neighbour, from `now` to `next`, where no cell
+/// meets a limit; `false` if one does (then `next` is of no use, and [`update_sweep`] takes
+/// the step). `flux` holds the fluxes through their `m + 1` faces, `gamma` their rates. Most
+/// steps meet no limit, and skip the limits' divisions.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn unlimited_sweep(
+    dt: f64,
+    inv_dx: f64,
+    flux1: &[f64],
+    flux2: &[f64],
+    gamma1: &[f64],
+    gamma2: &[f64],
+    r1: &[f64],
+    r2: &[f64],
+    h: &[f64],
+    phi1: &[f64],
+    next_r1: &mut [f64],
+    next_r2: &mut [f64],
+    next_h: &mut [f64],
+    next_phi1: &mut [f64],
+) -> bool {
+    let m = h.len();
+    let (gamma1, gamma2) = (&gamma1[..m], &gamma2[..m]);
+    let (r1, r2, phi1) = (&r1[..m], &r2[..m], &phi1[..m]);
+    let (next_r1, next_r2) = (&mut next_r1[..m], &mut next_r2[..m]);
+    let (next_h, next_phi1) = (&mut next_h[..m], &mut next_phi1[..m]);
+    let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
+    let mut limited = false;
+    for i in 0..m {
+        let (c, limit) = update_cell_unlimited(
+            dt,
+            inv_dx,
+            [r1[i], r2[i]],
+            [in1[i], in2[i]],
+            [out1[i], out2[i]],
+            [gamma1[i], gamma2[i]],
+            h[i],
+            phi1[i],
+        );
+        (next_r1[i], next_r2[i]) = (c.r[SMALL], c.r[LARGE]);
+        (next_h[i], next_phi1[i]) = (c.h, c.phi1);
+        limited |= limit;
+    }
+    !limited
+}
+
+/// The step of the cells `0..m` with a downhill neighbour, in place, limits included:
+/// `flux` holds the fluxes through their `m + 1` faces, `gamma` their exchange rates on entry
+/// and the rates applied on return.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn update_sweep(
+    dt: f64,
+    inv_dx: f64,
+    flux1: &[f64],
+    flux2: &[f64],
+    gamma1: &mut [f64],
+    gamma2: &mut [f64],
+    r1: &mut [f64],
+    r2: &mut [f64],
+    h: &mut [f64],
+    phi1: &mut [f64],
+) {
+    let m = h.len();
+    let (gamma1, gamma2) = (&mut gamma1[..m], &mut gamma2[..m]);
+    let (r1, r2, phi1) = (&mut r1[..m], &mut r2[..m], &mut phi1[..m]);
+    let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
+    for i in 0..m {
+        let c = update_cell(
+            dt,
+            inv_dx,
+            [r1[i], r2[i]],
+            [in1[i], in2[i]],
+            [out1[i], out2[i]],
+            [gamma1[i], gamma2[i]],
+            h[i],
+            phi1[i],
+        );
+        (r1[i], r2[i]) = (c.r[SMALL], c.r[LARGE]);
+        (gamma1[i], gamma2[i]) = (c.gamma[SMALL], c.gamma[LARGE]);
+        (h[i], phi1[i]) = (c.h, c.phi1);
+    }
+}
