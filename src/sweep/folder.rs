@@ -7,7 +7,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use serde_json::{json, Value};
+use serde::{Deserialize, Serialize};
 use strata_files::summary::Summary;
 use strata_files::sweep::Sweep;
 
@@ -23,6 +23,15 @@ pub struct Folder {
     pub root: PathBuf,
     /// Digits of the point numbers in folder names.
     width: usize,
+}
+
+/// `points/NNNN.failed.json`: a point that failed, its error and the seconds it took.
+#[derive(Serialize, Deserialize)]
+struct Failure {
+    point: usize,
+    error: String,
+    #[serde(deserialize_with = "strata_core::nan_as_null::deserialize")]
+    wall_time: f64,
 }
 
 /// What a sweep folder holds for one point.
@@ -76,11 +85,12 @@ impl Folder {
         if failure.is_file() {
             let text = fs::read_to_string(&failure)
                 .with_context(|| format!("cannot read {}", failure.display()))?;
-            let value: Value = serde_json::from_str(&text)
-                .with_context(|| format!("{}: not valid JSON", failure.display()))?;
+            let failed: Failure = serde_json::from_str(&text).with_context(|| {
+                format!("{}: not a record of a failed point", failure.display())
+            })?;
             return Ok(Record::Failed {
-                error: value["error"].as_str().unwrap_or_default().to_string(),
-                wall_time: value["wall_time"].as_f64().unwrap_or(f64::NAN),
+                error: failed.error,
+                wall_time: failed.wall_time,
             });
         }
         Ok(Record::Missing)
@@ -88,7 +98,11 @@ impl Folder {
 
     /// Records that point `i` failed with `error` after `wall_time` seconds.
     pub fn record_failure(&self, i: usize, error: &str, wall_time: f64) -> Result<()> {
-        let record = json!({"point": i, "error": error, "wall_time": wall_time});
+        let record = serde_json::to_value(Failure {
+            point: i,
+            error: error.to_string(),
+            wall_time,
+        })?;
         write_atomically(&self.failure(i), format!("{record:#}\n").as_bytes())
     }
 
