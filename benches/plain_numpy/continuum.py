@@ -3,10 +3,20 @@ crates/strata-core/src/continuum/mod.rs, model of docs/model.md section 2).
 
 The paper's Fig. 6a on 400 cells to t = 800, deposit recorded: the case of
 benches/continuum-fig6a.toml. The field updates are vectorized over all cells
-(no skipping of idle cells beyond the rolling front); the deposit record is a
-per-cell Python loop over the cells whose height changed.
+(no skipping of idle cells beyond the rolling front). The deposit is recorded
+in one of two ways:
 
-    python3 benches/plain_numpy/continuum.py [--compare PROFILE.csv]
+- `--record layers` (default): the record of the Rust solver, a list of layers
+  per cell, merged within DEPOSIT_TOLERANCE, kept by a per-cell Python loop over
+  the cells whose height changed (the same layers as Rust's, bit for bit);
+- `--record raster`: the raster of rows of DEPOSIT_DZ that `deposit.npy` holds,
+  updated every step with array operations over all cells (thickness and small
+  grains per row; a deposit fills the rows from the record's top, an erosion
+  takes the mean composition of the rows it empties). What a NumPy user who
+  wants the picture would write: no Python loop over cells.
+
+    python3 benches/plain_numpy/continuum.py [--record layers|raster]
+        [--compare PROFILE.csv] [--compare-deposit DEPOSIT.npy]
 """
 
 import argparse
@@ -28,6 +38,7 @@ WALL = True
 COURANT = 0.9
 T_END = 800.0
 DEPOSIT_TOLERANCE = 0.01
+DEPOSIT_DZ = L / N  # the default deposit_dz of a run file
 
 
 def exchange(theta, phi1, r1, r2):
@@ -83,7 +94,70 @@ def erode(column, dz):
         column.pop()
 
 
-def run():
+class Raster:
+    """The deposit as rows of DEPOSIT_DZ: per row and cell, the thickness of deposit and
+    the thickness of small grains in it; `top` is the record's height per cell. Updated
+    for all cells at once; a step changes the height by less than a row (checked), so
+    it touches at most two rows of a cell."""
+
+    def __init__(self):
+        self.rows = 64
+        self.thick = np.zeros((self.rows, N))
+        self.small = np.zeros((self.rows, N))
+        self.top = np.zeros(N)
+        self.cells = np.arange(N)
+
+    def _grow(self, rows):
+        while self.rows < rows:
+            self.thick = np.vstack([self.thick, np.zeros_like(self.thick)])
+            self.small = np.vstack([self.small, np.zeros_like(self.small)])
+            self.rows *= 2
+
+    def record(self, dh, phi):
+        assert np.abs(dh).max() < DEPOSIT_DZ, "a step changed the height by a row or more"
+        top = self.top
+        # Flat views: entry row * N + cell.
+        thick, small = self.thick.reshape(-1), self.small.reshape(-1)
+        # Deposit: fill the row of the top, the rest into the row above.
+        laid = np.maximum(dh, 0.0)
+        row = (top * (1.0 / DEPOSIT_DZ)).astype(np.intp)
+        if row.max() + 2 > self.rows:
+            self._grow(row.max() + 2)
+            thick, small = self.thick.reshape(-1), self.small.reshape(-1)
+        at = row * N + self.cells
+        first = np.minimum(laid, (row + 1) * DEPOSIT_DZ - top)
+        thick[at] += first
+        small[at] += first * phi
+        second = laid - first
+        if second.any():
+            thick[at + N] += second
+            small[at + N] += second * phi
+        # Erosion: empty the top row, then the row below, keeping their mean composition.
+        taken = np.maximum(-dh, 0.0)
+        if taken.any():
+            at = np.maximum(np.ceil(top * (1.0 / DEPOSIT_DZ)).astype(np.intp) - 1, 0) * N
+            at += self.cells
+            for _ in range(2):
+                held = thick[at]
+                part = np.minimum(taken, held)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    small[at] *= np.where(held > 0.0, 1.0 - part / held, 0.0)
+                thick[at] = held - part
+                taken = taken - part
+                if not taken.any():
+                    break
+                at = np.where(at >= N, at - N, at)
+        self.top = np.maximum(top + dh, 0.0)
+
+    def phi1(self):
+        """phi1 per row as deposit.npy has it: NaN where less than half a row is deposit."""
+        rows = int(np.ceil(self.top.max() / DEPOSIT_DZ))
+        thick, small = self.thick[:rows], self.small[:rows]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(thick >= 0.5 * DEPOSIT_DZ, small / thick, np.nan)
+
+
+def run(record="layers"):
     dx = L / N
     inv_dx = 1.0 / dx
     advection = V * inv_dx
@@ -93,6 +167,7 @@ def run():
     phi1 = np.zeros(N)
     theta = np.empty(N)
     deposit = [[] for _ in range(N)]  # per cell: layers [thickness, phi1], bottom first
+    raster = Raster()
     t = 0.0
     steps = 0
 
@@ -145,30 +220,51 @@ def run():
                         np.where(cap1, 1.0, np.where(cap2, 0.0, phi1)))
         h = np.maximum(h + dh, 0.0)
         # 6. Deposit record.
-        for i in np.flatnonzero(dh != 0.0):
-            d = dh[i]
-            if d > 0.0:
-                lay(deposit[i], d, phi1[i])
-            else:
-                erode(deposit[i], -d)
+        if record == "raster":
+            raster.record(dh, phi1)
+        else:
+            for i in np.flatnonzero(dh != 0.0):
+                d = dh[i]
+                if d > 0.0:
+                    lay(deposit[i], d, phi1[i])
+                else:
+                    erode(deposit[i], -d)
         t = T_END if landing else t + dt
         steps += 1
     wall = time.perf_counter() - start
     return dict(steps=steps, wall=wall, dx=dx, h=h, r1=r1, r2=r2, phi1=phi1,
-                layers=sum(len(c) for c in deposit))
+                layers=sum(len(c) for c in deposit),
+                raster=raster.phi1() if record == "raster" else None)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", choices=["layers", "raster"], default="layers",
+                        help="how the deposit is recorded (see above)")
     parser.add_argument("--compare", metavar="PROFILE.csv",
                         help="profile.csv of the Rust run to compare h with")
+    parser.add_argument("--compare-deposit", metavar="DEPOSIT.npy",
+                        help="with --record raster: deposit.npy of the Rust run")
     args = parser.parse_args()
-    res = run()
+    res = run(args.record)
     h = res["h"]
     print(f"steps: {res['steps']}")
     print(f"wall time: {res['wall']:.3f} s")
     print(f"sum(h)*dx: {float(h.sum() * res['dx'])!r}")
-    print(f"deposit layers: {res['layers']}")
+    if args.record == "layers":
+        print(f"deposit layers: {res['layers']}")
+    else:
+        print(f"deposit rows: {res['raster'].shape[0]}")
+    if args.compare_deposit and res["raster"] is not None:
+        rust = np.load(args.compare_deposit)
+        ours = res["raster"]
+        rows = min(rust.shape[0], ours.shape[0])
+        a, b = rust[:rows], ours[:rows]
+        both = ~np.isnan(a) & ~np.isnan(b)
+        print(f"deposit.npy: {rust.shape[0]} rows, this raster {ours.shape[0]}; "
+              f"{int((np.isnan(a) != np.isnan(b)).sum())} entries deposit in one only; "
+              f"mean |phi1 - phi1_rust| {np.abs(a[both] - b[both]).mean():.2e}, "
+              f"largest {np.abs(a[both] - b[both]).max():.2e}")
     if args.compare:
         prof = np.genfromtxt(args.compare, delimiter=",", names=True)
         diff = np.abs(h - prof["h"])

@@ -35,42 +35,56 @@ const NONE: Layer = Layer {
     phi1: 0.0,
 };
 
-/// The cases of [`Deposit::lay`] and [`Deposit::erode`] that change the top layer only, for
-/// the columns `0..m` whose height changes by `dh_i = -dt (Gamma_1 + Gamma_2)`: merging a
-/// deposit into a top layer of its composition, or taking off less than the top layer holds,
-/// with the same operations as those two. Every other column (a new layer, or erosion
-/// through the top layer) is left as it was, and flagged in `rest`. Free of branches, so
-/// that it vectorizes; a free function, so that its slices are known not to overlap.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-fn record_top(
-    tolerance: f64,
-    dt: f64,
-    gamma1: &[f64],
-    gamma2: &[f64],
-    phi1: &[f64],
-    top_thickness: &mut [f64],
-    top_phi1: &mut [f64],
-    rest: &mut [bool],
-) {
-    let m = rest.len();
-    let (gamma1, gamma2, phi1) = (&gamma1[..m], &gamma2[..m], &phi1[..m]);
-    let (thickness, composition) = (&mut top_thickness[..m], &mut top_phi1[..m]);
-    for i in 0..m {
-        let dh = -dt * (gamma1[i] + gamma2[i]);
-        let (top, top_phi1, laid) = (thickness[i], composition[i], phi1[i]);
-        // Deposit::lay, merged into the top layer.
-        let merge = (dh > 0.0) & (top > 0.0) & ((top_phi1 - laid).abs() <= tolerance);
-        let total = top + dh;
-        let merged = top_phi1 + (laid - top_phi1) * (dh / total);
-        // Deposit::erode, within the top layer.
-        let dz = -dh;
-        let thin = (dh < 0.0) & (top > dz);
-        // Selects of values computed beforehand (a chain of `if`s would be a branch).
-        let eroded = if thin { top - dz } else { top };
-        thickness[i] = if merge { total } else { eroded };
-        composition[i] = if merge { merged } else { top_phi1 };
-        rest[i] = ((dh > 0.0) & !merge) | ((dh < 0.0) & !thin);
+sweep_kernel! {
+    /// The cases of [`Deposit::lay`] and [`Deposit::erode`] that change the top layer only,
+    /// for the columns `0..m` whose height changes by `dh_i = -dt (Gamma_1 + Gamma_2)`:
+    /// merging a deposit into a top layer of its composition, or taking off less than the
+    /// top layer holds, with the same operations as those two. Every other column (a new
+    /// layer, or erosion through the top layer) is left as it was, and flagged: bit `i % 32`
+    /// of `rest[i / 32]`. Free of branches, so that it vectorizes; a free function, so that
+    /// its slices are known not to overlap.
+    #[inline(never)]
+    fn record_top(
+        tolerance: f64,
+        dt: f64,
+        gamma1: &[f64],
+        gamma2: &[f64],
+        phi1: &[f64],
+        top_thickness: &mut [f64],
+        top_phi1: &mut [f64],
+        rest: &mut [u32],
+    ) {
+        let columns = gamma1
+            .chunks(32)
+            .zip(gamma2.chunks(32))
+            .zip(phi1.chunks(32))
+            .zip(top_thickness.chunks_mut(32).zip(top_phi1.chunks_mut(32)));
+        for (word, (((gamma1, gamma2), phi1), (thickness, composition))) in
+            rest.iter_mut().zip(columns)
+        {
+            let n = gamma1.len();
+            let (gamma2, phi1) = (&gamma2[..n], &phi1[..n]);
+            let (thickness, composition) = (&mut thickness[..n], &mut composition[..n]);
+            let mut flags = 0;
+            for i in 0..n {
+                let dh = -dt * (gamma1[i] + gamma2[i]);
+                let (top, top_phi1, laid) = (thickness[i], composition[i], phi1[i]);
+                // Deposit::lay, merged into the top layer.
+                let merge = (dh > 0.0) & (top > 0.0) & ((top_phi1 - laid).abs() <= tolerance);
+                let total = top + dh;
+                let merged = top_phi1 + (laid - top_phi1) * (dh / total);
+                // Deposit::erode, within the top layer.
+                let dz = -dh;
+                let thin = (dh < 0.0) & (top > dz);
+                // Selects of values computed beforehand (a chain of `if`s would be a branch).
+                let eroded = if thin { top - dz } else { top };
+                thickness[i] = if merge { total } else { eroded };
+                composition[i] = if merge { merged } else { top_phi1 };
+                let rest = ((dh > 0.0) & !merge) | ((dh < 0.0) & !thin);
+                flags |= u32::from(rest) << i;
+            }
+            *word = flags;
+        }
     }
 }
 
@@ -175,27 +189,43 @@ impl Deposit {
         }
     }
 
-    /// Records the step of the columns `0..rest.len()` whose height changes by
-    /// `-dt (Gamma_1 + Gamma_2)` (`gamma1`, `gamma2`) with the laid composition `phi1`, as
-    /// [`Deposit::lay`] and [`Deposit::erode`] would, but only where the top layer alone
-    /// changes; the columns left to those two are flagged in `rest`, untouched.
+    /// Records the step of the columns `0..phi1.len()` whose height changes by
+    /// `-dt (Gamma_1 + Gamma_2)` with the laid composition `phi1`, as [`Deposit::lay`] and
+    /// [`Deposit::erode`] do: first, for all columns at once, where the top layer alone
+    /// changes, then those two column by column for the rest (a new layer, erosion through
+    /// the top layer). `rest` is scratch, a word per 32 columns.
     pub(crate) fn record_step(
         &mut self,
         dt: f64,
-        gamma: [&[f64]; 2],
+        [gamma1, gamma2]: [&[f64]; 2],
         phi1: &[f64],
-        rest: &mut [bool],
+        rest: &mut [u32],
     ) {
+        let m = phi1.len();
+        let rest = &mut rest[..m.div_ceil(32)];
         record_top(
             self.tolerance,
             dt,
-            gamma[0],
-            gamma[1],
+            &gamma1[..m],
+            &gamma2[..m],
             phi1,
             &mut self.top_thickness,
             &mut self.top_phi1,
             rest,
         );
+        for (word, &flags) in rest.iter().enumerate() {
+            let mut flags = flags;
+            while flags != 0 {
+                let i = word * 32 + flags.trailing_zeros() as usize;
+                flags &= flags - 1;
+                let dh = -dt * (gamma1[i] + gamma2[i]);
+                if dh > 0.0 {
+                    self.lay(i, dh, phi1[i]);
+                } else {
+                    self.erode(i, -dh);
+                }
+            }
+        }
     }
 
     /// The record as a raster of `rows` rows of height `dz` (row 0 the bottom), row-major

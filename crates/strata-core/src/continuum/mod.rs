@@ -12,6 +12,39 @@
 //! Every volume that leaves one field enters another in the same step, so grains are
 //! conserved to rounding: docs/numerics.md.
 
+/// A sweep over the cells compiled twice: for the target's baseline (SSE2 on x86-64: two
+/// `f64` per vector) and, on x86-64, for AVX2 (four), the second taken where the processor
+/// has AVX2 (checked once, then cached by the standard library). The two do the same
+/// operations in the same order: Rust never fuses a multiplication and an addition, and FMA
+/// is not enabled, so they give the same results bit for bit.
+macro_rules! sweep_kernel {
+    (
+        $(#[$attr:meta])*
+        $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block
+    ) => {
+        $(#[$attr])*
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn portable($($arg: $ty),*) $(-> $ret)? $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    portable($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the processor has AVX2, the one feature `avx2` needs.
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            portable($($arg),*)
+        }
+    };
+}
+
 pub mod deposit;
 mod sweep;
 
@@ -343,8 +376,9 @@ pub struct Continuum {
     flux: [Vec<f64>; 2],
     /// Scratch of one step, per cell: the largest rate of the cell (`1 / dt` of its bound).
     rate: Vec<f64>,
-    /// Scratch of one step, per cell: its record is more than a change of its top layer.
-    rest: Vec<bool>,
+    /// Scratch of one step, a bit per cell: its record is more than a change of its top
+    /// layer ([`Deposit::record_step`]).
+    rest: Vec<u32>,
     deposit: Deposit,
     /// Cells at and beyond this index hold no rolling grain and do not change.
     front: usize,
@@ -413,7 +447,7 @@ impl Continuum {
             gamma: [vec![0.0; n], vec![0.0; n]],
             flux: [vec![0.0; n + 1], vec![0.0; n + 1]],
             rate: vec![0.0; n],
-            rest: vec![false; n],
+            rest: vec![0; n.div_ceil(32)],
             deposit,
             front,
             time: 0.0,
@@ -528,7 +562,9 @@ impl Continuum {
         true
     }
 
-    /// The longest stable step of the current state, times the Courant number. Each field's
+    /// The longest stable step of the current state, times the Courant number, and what the
+    /// exchange rates capture, `-sum Gamma_a` in the order of the cells (the ledger of a step
+    /// that meets no limit, the last cell's wall capture not included). Each field's
     /// explicit update stays monotone (no overshoot) if, in every cell,
     /// `dt (v / dx + sum |M_ab|) <= 1` for the rolling thicknesses (advected downhill,
     /// exchanged by the collisions), and `dt c / dx <= 1` for the height, where
@@ -537,9 +573,8 @@ impl Continuum {
     /// times the smallest of these bounds.
     ///
     /// Leaves in the scratch of the step each cell's exchange rates, its rate and the fluxes
-    /// through its faces, in one vectorized sweep with no bounds checks (every slice is cut
-    /// to the length of the sweep).
-    fn stable_dt(&mut self) -> f64 {
+    /// through its faces.
+    fn stable_dt(&mut self) -> (f64, [f64; 2]) {
         let n = self.params.cells;
         let active = (self.front + 1).min(n);
         let inv_dx = 1.0 / self.dx;
@@ -554,7 +589,7 @@ impl Continuum {
         (f1[0], f2[0]) = (v * self.params.r1_0, v * self.params.r2_0);
         // theta_i = (h_i - h_{i+1}) / dx in the cells with a downhill neighbour.
         let m = active.min(n - 1);
-        sweep::exchange_sweep(
+        let captured = sweep::exchange_sweep(
             &self.params,
             inv_dx,
             &h[..=m],
@@ -576,7 +611,8 @@ impl Continuum {
             self.rate[i] = sweep::cell_rate(&self.params, inv_dx, &e);
             (f1[n], f2[n]) = (v * r1[i], v * r2[i]);
         }
-        self.params.courant / sweep::max_rate(v * inv_dx, &self.rate[..active])
+        let stable = self.params.courant / sweep::max_rate(v * inv_dx, &self.rate[..active]);
+        (stable, captured)
     }
 
     /// One explicit step, of the stable length or to time `target`, whichever is sooner.
@@ -586,7 +622,7 @@ impl Continuum {
     /// then the record, vectorized where only the top layers change, and the ledger, whose
     /// sums go in the order of the cells.
     pub fn step_towards(&mut self, target: f64) {
-        let stable = self.stable_dt();
+        let (stable, mut captured) = self.stable_dt();
         let (dt, landing) = if self.time + stable >= target {
             (target - self.time, true)
         } else {
@@ -597,7 +633,10 @@ impl Continuum {
         let inv_dx = 1.0 / self.dx;
         // The cells with a cell downhill: what leaves one enters the next.
         let m = active.min(n - 1);
-        self.update(dt, m);
+        if !self.update(dt, m) {
+            // A limit cut some rates: the ledger sums the rates applied.
+            captured = [SMALL, LARGE].map(|s| self.gamma[s][..m].iter().fold(0.0, |c, g| c - g));
+        }
         let Fields {
             r: [r1, r2],
             h,
@@ -631,25 +670,14 @@ impl Continuum {
             );
             (r1[i], r2[i], g1[i], g2[i]) = (c.r[SMALL], c.r[LARGE], c.gamma[SMALL], c.gamma[LARGE]);
             (h[i], phi1[i]) = (c.h, c.phi1);
+            captured = [SMALL, LARGE].map(|s| captured[s] - c.gamma[s]);
         }
-        // The record: where the top layer alone changes, for all cells at once; the rest
-        // cell by cell, with what was captured summed in the order of the cells.
-        let (g1, g2, phi1) = (&g1[..active], &g2[..active], &phi1[..active]);
-        let rest = &mut self.rest[..active];
-        self.deposit.record_step(dt, [g1, g2], phi1, rest);
-        let mut captured = [0.0; 2];
-        for i in 0..active {
-            captured[SMALL] -= g1[i];
-            captured[LARGE] -= g2[i];
-            if rest[i] {
-                let dh = -dt * (g1[i] + g2[i]);
-                if dh > 0.0 {
-                    self.deposit.lay(i, dh, phi1[i]);
-                } else {
-                    self.deposit.erode(i, -dh);
-                }
-            }
-        }
+        self.deposit.record_step(
+            dt,
+            [&g1[..active], &g2[..active]],
+            &phi1[..active],
+            &mut self.rest,
+        );
         let front = (0..active)
             .rev()
             .find(|&i| r1[i] > 0.0 || r2[i] > 0.0)
@@ -670,8 +698,8 @@ impl Continuum {
 
     /// The step of the fields in the cells `0..m` (those with a downhill neighbour): into
     /// `next`, then swapped in, where no cell meets a limit; in place, limits included,
-    /// where one does.
-    fn update(&mut self, dt: f64, m: usize) {
+    /// where one does (then `false`).
+    fn update(&mut self, dt: f64, m: usize) -> bool {
         let inv_dx = 1.0 / self.dx;
         let [f1, f2] = &self.flux;
         let [g1, g2] = &mut self.gamma;
@@ -723,5 +751,6 @@ impl Continuum {
                 &mut phi1[..m],
             );
         }
+        unlimited
     }
 }

@@ -29,58 +29,69 @@ struct Rates<'a> {
     flux2: &'a mut [f64],
 }
 
-/// The exchange rates of the cells `0..m` with a downhill neighbour (`h` holds `m + 1`
-/// cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes `v R_a` out
-/// of them. The cells go by blocks: in a block where `R1 > epsilon` in every cell (thick
-/// flow), or in none, only that form of the exchange is computed; where both occur, both
-/// are and [`ContinuumParams::exchange`] selects.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn exchange_sweep(
-    params: &ContinuumParams,
-    inv_dx: f64,
-    h: &[f64],
-    phi1: &[f64],
-    r1: &[f64],
-    r2: &[f64],
-    gamma1: &mut [f64],
-    gamma2: &mut [f64],
-    rate: &mut [f64],
-    flux1: &mut [f64],
-    flux2: &mut [f64],
-) {
-    let m = phi1.len();
-    let percolation = params.percolation();
-    let mut start = 0;
-    while start < m {
-        let end = (start + BLOCK).min(m);
-        let block = Rates {
-            h: &h[start..end],
-            h_below: &h[start + 1..=end],
-            phi1: &phi1[start..end],
-            r1: &r1[start..end],
-            r2: &r2[start..end],
-            gamma1: &mut gamma1[start..end],
-            gamma2: &mut gamma2[start..end],
-            rate: &mut rate[start..end],
-            flux1: &mut flux1[start..end],
-            flux2: &mut flux2[start..end],
-        };
-        let thick = block.r1.iter().filter(|&&r1| r1 > percolation).count();
-        if thick == end - start {
-            block_rates(params, inv_dx, block, |theta, _, r1, r2| {
-                params.percolating_exchange(theta, r1, r2)
-            });
-        } else if thick == 0 {
-            block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
-                params.matrix_exchange(theta, phi1, r1, r2)
-            });
-        } else {
-            block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
-                params.exchange(theta, phi1, r1, r2)
-            });
+sweep_kernel! {
+    /// The exchange rates of the cells `0..m` with a downhill neighbour (`h` holds `m + 1`
+    /// cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes `v R_a` out
+    /// of them. The cells go by blocks: in a block where `R1 > epsilon` in every cell (thick
+    /// flow), or in none, only that form of the exchange is computed; where both occur, both
+    /// are and [`ContinuumParams::exchange`] selects.
+    ///
+    /// Returns `-sum Gamma_a` over the cells in their order, what the rates capture (the
+    /// step's ledger, where no limit changes them): a chain of dependent additions, taken
+    /// after each block so that it runs beside the next block's work, not after the sweep.
+    #[inline(never)]
+    pub(super) fn exchange_sweep(
+        params: &ContinuumParams,
+        inv_dx: f64,
+        h: &[f64],
+        phi1: &[f64],
+        r1: &[f64],
+        r2: &[f64],
+        gamma1: &mut [f64],
+        gamma2: &mut [f64],
+        rate: &mut [f64],
+        flux1: &mut [f64],
+        flux2: &mut [f64],
+    ) -> [f64; 2] {
+        let m = phi1.len();
+        let percolation = params.percolation();
+        let mut captured = [0.0; 2];
+        let mut start = 0;
+        while start < m {
+            let end = (start + BLOCK).min(m);
+            let block = Rates {
+                h: &h[start..end],
+                h_below: &h[start + 1..=end],
+                phi1: &phi1[start..end],
+                r1: &r1[start..end],
+                r2: &r2[start..end],
+                gamma1: &mut gamma1[start..end],
+                gamma2: &mut gamma2[start..end],
+                rate: &mut rate[start..end],
+                flux1: &mut flux1[start..end],
+                flux2: &mut flux2[start..end],
+            };
+            let thick = block.r1.iter().filter(|&&r1| r1 > percolation).count();
+            if thick == end - start {
+                block_rates(params, inv_dx, block, |theta, _, r1, r2| {
+                    params.percolating_exchange(theta, r1, r2)
+                });
+            } else if thick == 0 {
+                block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
+                    params.matrix_exchange(theta, phi1, r1, r2)
+                });
+            } else {
+                block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
+                    params.exchange(theta, phi1, r1, r2)
+                });
+            }
+            for (g1, g2) in gamma1[start..end].iter().zip(&gamma2[start..end]) {
+                captured[SMALL] -= g1;
+                captured[LARGE] -= g2;
+            }
+            start = end;
         }
-        start = end;
+        captured
     }
 }
 
@@ -114,12 +125,12 @@ pub(super) fn cell_rate(params: &ContinuumParams, inv_dx: f64, e: &Exchange) -> 
 }
 
 /// The largest of `floor` and `rates`. The maximum is exact in any order, so it is taken in
-/// four lanes, which vectorize (`f64::max` folded in order does not); no rate is NaN or
-/// below `floor > 0`, where the two would differ.
+/// eight lanes, which vectorize (`f64::max` folded in order does not) and need not wait for
+/// each other; no rate is NaN or below `floor > 0`, where the two would differ.
 pub(super) fn max_rate(floor: f64, rates: &[f64]) -> f64 {
     let larger = |a: f64, b: f64| if b > a { b } else { a };
-    let mut lanes = [floor; 4];
-    let mut chunks = rates.chunks_exact(4);
+    let mut lanes = [floor; 8];
+    let mut chunks = rates.chunks_exact(8);
     for chunk in &mut chunks {
         for (lane, &x) in lanes.iter_mut().zip(chunk) {
             *lane = larger(*lane, x);
@@ -218,87 +229,89 @@ fn update_cell_unlimited(
     (update, limited)
 }
 
-/// The step of the cells `0..m` with a downhill neighbour, from `now` to `next`, where no cell
-/// meets a limit; `false` if one does (then `next` is of no use, and [`update_sweep`] takes
-/// the step). `flux` holds the fluxes through their `m + 1` faces, `gamma` their rates. Most
-/// steps meet no limit, and skip the limits' divisions.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn unlimited_sweep(
-    dt: f64,
-    inv_dx: f64,
-    flux1: &[f64],
-    flux2: &[f64],
-    gamma1: &[f64],
-    gamma2: &[f64],
-    r1: &[f64],
-    r2: &[f64],
-    h: &[f64],
-    phi1: &[f64],
-    next_r1: &mut [f64],
-    next_r2: &mut [f64],
-    next_h: &mut [f64],
-    next_phi1: &mut [f64],
-) -> bool {
-    let m = h.len();
-    let (gamma1, gamma2) = (&gamma1[..m], &gamma2[..m]);
-    let (r1, r2, phi1) = (&r1[..m], &r2[..m], &phi1[..m]);
-    let (next_r1, next_r2) = (&mut next_r1[..m], &mut next_r2[..m]);
-    let (next_h, next_phi1) = (&mut next_h[..m], &mut next_phi1[..m]);
-    let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
-    let mut limited = false;
-    for i in 0..m {
-        let (c, limit) = update_cell_unlimited(
-            dt,
-            inv_dx,
-            [r1[i], r2[i]],
-            [in1[i], in2[i]],
-            [out1[i], out2[i]],
-            [gamma1[i], gamma2[i]],
-            h[i],
-            phi1[i],
-        );
-        (next_r1[i], next_r2[i]) = (c.r[SMALL], c.r[LARGE]);
-        (next_h[i], next_phi1[i]) = (c.h, c.phi1);
-        limited |= limit;
+sweep_kernel! {
+    /// The step of the cells `0..m` with a downhill neighbour, from `now` to `next`, where no cell
+    /// meets a limit; `false` if one does (then `next` is of no use, and [`update_sweep`] takes
+    /// the step). `flux` holds the fluxes through their `m + 1` faces, `gamma` their rates. Most
+    /// steps meet no limit, and skip the limits' divisions.
+    #[inline(never)]
+    pub(super) fn unlimited_sweep(
+        dt: f64,
+        inv_dx: f64,
+        flux1: &[f64],
+        flux2: &[f64],
+        gamma1: &[f64],
+        gamma2: &[f64],
+        r1: &[f64],
+        r2: &[f64],
+        h: &[f64],
+        phi1: &[f64],
+        next_r1: &mut [f64],
+        next_r2: &mut [f64],
+        next_h: &mut [f64],
+        next_phi1: &mut [f64],
+    ) -> bool {
+        let m = h.len();
+        let (gamma1, gamma2) = (&gamma1[..m], &gamma2[..m]);
+        let (r1, r2, phi1) = (&r1[..m], &r2[..m], &phi1[..m]);
+        let (next_r1, next_r2) = (&mut next_r1[..m], &mut next_r2[..m]);
+        let (next_h, next_phi1) = (&mut next_h[..m], &mut next_phi1[..m]);
+        let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
+        let mut limited = false;
+        for i in 0..m {
+            let (c, limit) = update_cell_unlimited(
+                dt,
+                inv_dx,
+                [r1[i], r2[i]],
+                [in1[i], in2[i]],
+                [out1[i], out2[i]],
+                [gamma1[i], gamma2[i]],
+                h[i],
+                phi1[i],
+            );
+            (next_r1[i], next_r2[i]) = (c.r[SMALL], c.r[LARGE]);
+            (next_h[i], next_phi1[i]) = (c.h, c.phi1);
+            limited |= limit;
+        }
+        !limited
     }
-    !limited
 }
 
-/// The step of the cells `0..m` with a downhill neighbour, in place, limits included:
-/// `flux` holds the fluxes through their `m + 1` faces, `gamma` their exchange rates on entry
-/// and the rates applied on return.
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn update_sweep(
-    dt: f64,
-    inv_dx: f64,
-    flux1: &[f64],
-    flux2: &[f64],
-    gamma1: &mut [f64],
-    gamma2: &mut [f64],
-    r1: &mut [f64],
-    r2: &mut [f64],
-    h: &mut [f64],
-    phi1: &mut [f64],
-) {
-    let m = h.len();
-    let (gamma1, gamma2) = (&mut gamma1[..m], &mut gamma2[..m]);
-    let (r1, r2, phi1) = (&mut r1[..m], &mut r2[..m], &mut phi1[..m]);
-    let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
-    for i in 0..m {
-        let c = update_cell(
-            dt,
-            inv_dx,
-            [r1[i], r2[i]],
-            [in1[i], in2[i]],
-            [out1[i], out2[i]],
-            [gamma1[i], gamma2[i]],
-            h[i],
-            phi1[i],
-        );
-        (r1[i], r2[i]) = (c.r[SMALL], c.r[LARGE]);
-        (gamma1[i], gamma2[i]) = (c.gamma[SMALL], c.gamma[LARGE]);
-        (h[i], phi1[i]) = (c.h, c.phi1);
+sweep_kernel! {
+    /// The step of the cells `0..m` with a downhill neighbour, in place, limits included:
+    /// `flux` holds the fluxes through their `m + 1` faces, `gamma` their exchange rates on entry
+    /// and the rates applied on return.
+    #[inline(never)]
+    pub(super) fn update_sweep(
+        dt: f64,
+        inv_dx: f64,
+        flux1: &[f64],
+        flux2: &[f64],
+        gamma1: &mut [f64],
+        gamma2: &mut [f64],
+        r1: &mut [f64],
+        r2: &mut [f64],
+        h: &mut [f64],
+        phi1: &mut [f64],
+    ) {
+        let m = h.len();
+        let (gamma1, gamma2) = (&mut gamma1[..m], &mut gamma2[..m]);
+        let (r1, r2, phi1) = (&mut r1[..m], &mut r2[..m], &mut phi1[..m]);
+        let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
+        for i in 0..m {
+            let c = update_cell(
+                dt,
+                inv_dx,
+                [r1[i], r2[i]],
+                [in1[i], in2[i]],
+                [out1[i], out2[i]],
+                [gamma1[i], gamma2[i]],
+                h[i],
+                phi1[i],
+            );
+            (r1[i], r2[i]) = (c.r[SMALL], c.r[LARGE]);
+            (gamma1[i], gamma2[i]) = (c.gamma[SMALL], c.gamma[LARGE]);
+            (h[i], phi1[i]) = (c.h, c.phi1);
+        }
     }
 }
