@@ -12,11 +12,11 @@
 //! Every volume that leaves one field enters another in the same step, so grains are
 //! conserved to rounding: docs/numerics.md.
 
-/// A sweep over the cells compiled twice: for the target's baseline (SSE2 on x86-64: two
-/// `f64` per vector) and, on x86-64, for AVX2 (four), the second taken where the processor
-/// has AVX2 (checked once, then cached by the standard library). The two do the same
-/// operations in the same order: Rust never fuses a multiplication and an addition, and FMA
-/// is not enabled, so they give the same results bit for bit.
+/// A sweep over the cells compiled three times: for the target's baseline (on x86-64, SSE2:
+/// two `f64` per vector), for AVX2 (four) and for AVX-512 (eight), the widest the processor
+/// has taken ([`simd::Level`]). All three do the same operations in the same order (Rust
+/// never fuses a multiplication and an addition, and FMA is not enabled), so they give the
+/// same results bit for bit; `simd::tests` checks it.
 macro_rules! sweep_kernel {
     (
         $(#[$attr:meta])*
@@ -35,9 +35,17 @@ macro_rules! sweep_kernel {
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
                     portable($($arg),*)
                 }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the processor has AVX2, the one feature `avx2` needs.
-                    return unsafe { avx2($($arg),*) };
+                #[target_feature(enable = "avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
+                    portable($($arg),*)
+                }
+                match $crate::continuum::simd::level() {
+                    // SAFETY: the processor has AVX-512 (F), all `avx512` needs.
+                    $crate::continuum::simd::Level::Avx512 => return unsafe { avx512($($arg),*) },
+                    // SAFETY: the processor has AVX2, all `avx2` needs.
+                    $crate::continuum::simd::Level::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::continuum::simd::Level::Baseline => {}
                 }
             }
             portable($($arg),*)
@@ -46,6 +54,7 @@ macro_rules! sweep_kernel {
 }
 
 pub mod deposit;
+mod simd;
 mod sweep;
 
 use serde::{Deserialize, Serialize};
