@@ -739,6 +739,13 @@ proptest! {
             prop_assert_eq!(bits(model.r2()), bits(&plain.r[LARGE]), "R2, step {}", step);
             prop_assert_eq!(bits(model.phi1()), bits(&plain.phi1), "phi1, step {}", step);
             prop_assert_eq!(model.time().to_bits(), plain.time.to_bits());
+            // The kink's position, by its definition.
+            let threshold = 0.5 * (model.params().r1_0 + model.params().r2_0);
+            let front = (0..n)
+                .rev()
+                .find(|&i| plain.r[SMALL][i] + plain.r[LARGE][i] > threshold)
+                .map_or(0.0, |i| (i + 1) as f64 * model.dx());
+            prop_assert_eq!(model.front_position().to_bits(), front.to_bits());
         }
         prop_assert_eq!(model.dt_range(), plain.dt_range);
         let v = model.volumes();

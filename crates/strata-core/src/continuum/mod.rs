@@ -539,10 +539,19 @@ impl Continuum {
     /// layer never vanishes exactly); 0 when nothing rolls there.
     pub fn front_position(&self) -> f64 {
         let threshold = 0.5 * (self.params.r1_0 + self.params.r2_0);
-        (0..self.params.cells)
-            .rev()
-            .find(|&i| self.fields.r[SMALL][i] + self.fields.r[LARGE][i] > threshold)
-            .map_or(0.0, |i| (i + 1) as f64 * self.dx)
+        let [r1, r2] = &self.fields.r;
+        // Blocks of 16 cells from the wall: a block with no cell above the threshold (most,
+        // below the kink) is passed with one branch-free test, which vectorizes.
+        let mut end = r1.len();
+        for (r1, r2) in r1.rchunks(16).zip(r2.rchunks(16)) {
+            let above = |i: usize| r1[i] + r2[i] > threshold;
+            end -= r1.len();
+            if (0..r1.len()).fold(false, |any, i| any | above(i)) {
+                let i = (0..r1.len()).rev().find(|&i| above(i)).unwrap_or(0);
+                return (end + i + 1) as f64 * self.dx;
+            }
+        }
+        0.0
     }
 
     /// Volumes per species.
@@ -666,17 +675,15 @@ impl Continuum {
                 self.volumes.outflow[LARGE] += dt * out[LARGE];
                 out
             };
-            let inflow = [f1[i], f2[i]];
-            let c = sweep::update_cell(
-                dt,
-                inv_dx,
-                [r1[i], r2[i]],
-                inflow,
+            let cell = sweep::Cell {
+                r: [r1[i], r2[i]],
+                inflow: [f1[i], f2[i]],
                 outflow,
                 gamma,
-                h[i],
-                phi1[i],
-            );
+                h: h[i],
+                phi1: phi1[i],
+            };
+            let c = cell.update(dt, inv_dx);
             (r1[i], r2[i], g1[i], g2[i]) = (c.r[SMALL], c.r[LARGE], c.gamma[SMALL], c.gamma[LARGE]);
             (h[i], phi1[i]) = (c.h, c.phi1);
             captured = [SMALL, LARGE].map(|s| captured[s] - c.gamma[s]);

@@ -31,10 +31,10 @@ struct Rates<'a> {
 
 sweep_kernel! {
     /// The exchange rates of the cells `0..m` with a downhill neighbour (`h` holds `m + 1`
-    /// cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes `v R_a` out
-    /// of them. The cells go by blocks: in a block where `R1 > epsilon` in every cell (thick
-    /// flow), or in none, only that form of the exchange is computed; where both occur, both
-    /// are and [`ContinuumParams::exchange`] selects.
+    /// cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes `v R_a`
+    /// out of them. The cells go by blocks: in a block where `R1 > epsilon` in every cell
+    /// (thick flow), or in none, only that form of the exchange is computed; where both
+    /// occur, both are and [`ContinuumParams::exchange`] selects.
     ///
     /// Returns `-sum Gamma_a` over the cells in their order, what the rates capture (the
     /// step's ledger, where no limit changes them): a chain of dependent additions, taken
@@ -143,6 +143,18 @@ pub(super) fn max_rate(floor: f64, rates: &[f64]) -> f64 {
         .fold(floor, |a, &b| larger(a, b))
 }
 
+/// A cell at the start of a step: its rolling thicknesses `R_a`, the advective fluxes
+/// through its faces, its exchange rates `Gamma_a`, its height and surface composition.
+#[derive(Clone, Copy)]
+pub(super) struct Cell {
+    pub r: [f64; 2],
+    pub inflow: [f64; 2],
+    pub outflow: [f64; 2],
+    pub gamma: [f64; 2],
+    pub h: f64,
+    pub phi1: f64,
+}
+
 /// What one cell's explicit step gives: the new `R_a`, the exchange rates it applied, the new
 /// `h` and `phi1`.
 pub(super) struct CellUpdate {
@@ -152,88 +164,79 @@ pub(super) struct CellUpdate {
     pub phi1: f64,
 }
 
-/// One cell's explicit Euler step of length `dt`: `inflow` and `outflow` are the advective
-/// fluxes through its faces, `gamma` its exchange rates, which the capture limit and the
-/// floor may cut.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn update_cell(
-    dt: f64,
-    inv_dx: f64,
-    r: [f64; 2],
-    inflow: [f64; 2],
-    outflow: [f64; 2],
-    mut gamma: [f64; 2],
-    height: f64,
-    phi1: f64,
-) -> CellUpdate {
-    // Thick flow captures small grains in proportion to the whole flow (R1 + R2), which can
-    // take more than R1 holds in one step: the capture stops when R1 runs out.
-    for s in [SMALL, LARGE] {
-        let left = r[s] + dt * ((inflow[s] - outflow[s]) * inv_dx + gamma[s]);
-        gamma[s] = if left < 0.0 {
-            gamma[s] - left / dt
-        } else {
-            gamma[s]
-        };
+impl Cell {
+    /// The rolling thicknesses left after a step of length `dt` at the rates `gamma`, before
+    /// the cut at 0: below 0 where the capture takes more than the cell holds.
+    #[inline(always)]
+    fn left(&self, dt: f64, inv_dx: f64, gamma: [f64; 2]) -> [f64; 2] {
+        let c = self;
+        [SMALL, LARGE].map(|s| c.r[s] + dt * ((c.inflow[s] - c.outflow[s]) * inv_dx + gamma[s]))
     }
-    // The floor cannot be amplified: erosion is limited to the pile there is.
-    let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
-    let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
-    let floor = (erosion > 0.0) & (height + dt * (growth - erosion) < 0.0);
-    let k = (height / dt + growth) / erosion;
-    for g in &mut gamma {
-        *g = if floor & (*g > 0.0) { *g * k } else { *g };
-    }
-    let r = [SMALL, LARGE]
-        .map(|s| (r[s] + dt * ((inflow[s] - outflow[s]) * inv_dx + gamma[s])).max(0.0));
-    let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
-    CellUpdate {
-        r,
-        gamma,
-        h: (height + dh).max(0.0),
-        phi1: laid_composition([-gamma[SMALL], -gamma[LARGE]], phi1),
-    }
-}
 
-/// [`update_cell`] where neither limit applies, and whether one does (then this update is
-/// not the scheme's). Without the limits the rates are applied as they are, and the limits'
-/// divisions are not needed.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn update_cell_unlimited(
-    dt: f64,
-    inv_dx: f64,
-    r: [f64; 2],
-    inflow: [f64; 2],
-    outflow: [f64; 2],
-    gamma: [f64; 2],
-    height: f64,
-    phi1: f64,
-) -> (CellUpdate, bool) {
-    let left = [SMALL, LARGE].map(|s| r[s] + dt * ((inflow[s] - outflow[s]) * inv_dx + gamma[s]));
-    // The floor's test of update_cell; only its outcome is used, so the positive parts may
-    // be selects (they differ from `max` only in the sign of a zero, which the test ignores).
-    let positive = |x: f64| if x > 0.0 { x } else { 0.0 };
-    let erosion = positive(gamma[SMALL]) + positive(gamma[LARGE]);
-    let growth = positive(-gamma[SMALL]) + positive(-gamma[LARGE]);
-    let floor = (erosion > 0.0) & (height + dt * (growth - erosion) < 0.0);
-    let limited = (left[SMALL] < 0.0) | (left[LARGE] < 0.0) | floor;
-    let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
-    let update = CellUpdate {
-        r: left.map(|x| x.max(0.0)),
-        gamma,
-        h: (height + dh).max(0.0),
-        phi1: laid_composition([-gamma[SMALL], -gamma[LARGE]], phi1),
-    };
-    (update, limited)
+    /// What the rates `gamma` erode and lay down (the sums of their positive and of their
+    /// negative parts), and whether in a step of length `dt` the erosion would take more
+    /// than the pile holds.
+    #[inline(always)]
+    fn floor(&self, dt: f64, gamma: [f64; 2]) -> (f64, f64, bool) {
+        let erosion = gamma[SMALL].max(0.0) + gamma[LARGE].max(0.0);
+        let growth = (-gamma[SMALL]).max(0.0) + (-gamma[LARGE]).max(0.0);
+        let below = (erosion > 0.0) & (self.h + dt * (growth - erosion) < 0.0);
+        (erosion, growth, below)
+    }
+
+    /// The explicit Euler step of length `dt` at the rates `gamma` as they are.
+    #[inline(always)]
+    fn apply(&self, dt: f64, inv_dx: f64, gamma: [f64; 2]) -> CellUpdate {
+        let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
+        CellUpdate {
+            r: self.left(dt, inv_dx, gamma).map(|r| r.max(0.0)),
+            gamma,
+            h: (self.h + dh).max(0.0),
+            phi1: laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1),
+        }
+    }
+
+    /// The cell's explicit Euler step of length `dt`, its rates cut by the capture limit and
+    /// the floor where they apply.
+    #[inline(always)]
+    pub(super) fn update(&self, dt: f64, inv_dx: f64) -> CellUpdate {
+        let mut gamma = self.gamma;
+        // Thick flow captures small grains in proportion to the whole flow (R1 + R2), which
+        // can take more than R1 holds in one step: the capture stops when R1 runs out.
+        let left = self.left(dt, inv_dx, gamma);
+        for s in [SMALL, LARGE] {
+            gamma[s] = if left[s] < 0.0 {
+                gamma[s] - left[s] / dt
+            } else {
+                gamma[s]
+            };
+        }
+        // The floor cannot be amplified: erosion is limited to the pile there is.
+        let (erosion, growth, below) = self.floor(dt, gamma);
+        let k = (self.h / dt + growth) / erosion;
+        for g in &mut gamma {
+            *g = if below & (*g > 0.0) { *g * k } else { *g };
+        }
+        self.apply(dt, inv_dx, gamma)
+    }
+
+    /// [`Cell::update`] where neither limit applies, and whether one does (then this update
+    /// is not the scheme's): without the limits, their divisions are not needed.
+    #[inline(always)]
+    fn update_unlimited(&self, dt: f64, inv_dx: f64) -> (CellUpdate, bool) {
+        let left = self.left(dt, inv_dx, self.gamma);
+        let (_, _, below) = self.floor(dt, self.gamma);
+        let limited = (left[SMALL] < 0.0) | (left[LARGE] < 0.0) | below;
+        (self.apply(dt, inv_dx, self.gamma), limited)
+    }
 }
 
 sweep_kernel! {
-    /// The step of the cells `0..m` with a downhill neighbour, from `now` to `next`, where no cell
-    /// meets a limit; `false` if one does (then `next` is of no use, and [`update_sweep`] takes
-    /// the step). `flux` holds the fluxes through their `m + 1` faces, `gamma` their rates. Most
-    /// steps meet no limit, and skip the limits' divisions.
+    /// The step of the cells `0..m` with a downhill neighbour, from the state `r1`, `r2`,
+    /// `h`, `phi1` to `next_*`, where no cell meets a limit; `false` if one does (then
+    /// `next_*` is of no use and [`update_sweep`] takes the step). `flux` holds the fluxes
+    /// through their `m + 1` faces, `gamma` their rates. Most steps meet no limit, and skip
+    /// the limits' divisions.
     #[inline(never)]
     pub(super) fn unlimited_sweep(
         dt: f64,
@@ -259,16 +262,15 @@ sweep_kernel! {
         let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
         let mut limited = false;
         for i in 0..m {
-            let (c, limit) = update_cell_unlimited(
-                dt,
-                inv_dx,
-                [r1[i], r2[i]],
-                [in1[i], in2[i]],
-                [out1[i], out2[i]],
-                [gamma1[i], gamma2[i]],
-                h[i],
-                phi1[i],
-            );
+            let cell = Cell {
+                r: [r1[i], r2[i]],
+                inflow: [in1[i], in2[i]],
+                outflow: [out1[i], out2[i]],
+                gamma: [gamma1[i], gamma2[i]],
+                h: h[i],
+                phi1: phi1[i],
+            };
+            let (c, limit) = cell.update_unlimited(dt, inv_dx);
             (next_r1[i], next_r2[i]) = (c.r[SMALL], c.r[LARGE]);
             (next_h[i], next_phi1[i]) = (c.h, c.phi1);
             limited |= limit;
@@ -277,41 +279,34 @@ sweep_kernel! {
     }
 }
 
-sweep_kernel! {
-    /// The step of the cells `0..m` with a downhill neighbour, in place, limits included:
-    /// `flux` holds the fluxes through their `m + 1` faces, `gamma` their exchange rates on entry
-    /// and the rates applied on return.
-    #[inline(never)]
-    pub(super) fn update_sweep(
-        dt: f64,
-        inv_dx: f64,
-        flux1: &[f64],
-        flux2: &[f64],
-        gamma1: &mut [f64],
-        gamma2: &mut [f64],
-        r1: &mut [f64],
-        r2: &mut [f64],
-        h: &mut [f64],
-        phi1: &mut [f64],
-    ) {
-        let m = h.len();
-        let (gamma1, gamma2) = (&mut gamma1[..m], &mut gamma2[..m]);
-        let (r1, r2, phi1) = (&mut r1[..m], &mut r2[..m], &mut phi1[..m]);
-        let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
-        for i in 0..m {
-            let c = update_cell(
-                dt,
-                inv_dx,
-                [r1[i], r2[i]],
-                [in1[i], in2[i]],
-                [out1[i], out2[i]],
-                [gamma1[i], gamma2[i]],
-                h[i],
-                phi1[i],
-            );
-            (r1[i], r2[i]) = (c.r[SMALL], c.r[LARGE]);
-            (gamma1[i], gamma2[i]) = (c.gamma[SMALL], c.gamma[LARGE]);
-            (h[i], phi1[i]) = (c.h, c.phi1);
-        }
+/// The step of the cells `0..m` with a downhill neighbour, in place, limits included (the
+/// rare step that meets one): `flux` holds the fluxes through their `m + 1` faces, `gamma`
+/// their exchange rates on entry and the rates applied on return.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn update_sweep(
+    dt: f64,
+    inv_dx: f64,
+    flux1: &[f64],
+    flux2: &[f64],
+    gamma1: &mut [f64],
+    gamma2: &mut [f64],
+    r1: &mut [f64],
+    r2: &mut [f64],
+    h: &mut [f64],
+    phi1: &mut [f64],
+) {
+    for i in 0..h.len() {
+        let cell = Cell {
+            r: [r1[i], r2[i]],
+            inflow: [flux1[i], flux2[i]],
+            outflow: [flux1[i + 1], flux2[i + 1]],
+            gamma: [gamma1[i], gamma2[i]],
+            h: h[i],
+            phi1: phi1[i],
+        };
+        let c = cell.update(dt, inv_dx);
+        (r1[i], r2[i]) = (c.r[SMALL], c.r[LARGE]);
+        (gamma1[i], gamma2[i]) = (c.gamma[SMALL], c.gamma[LARGE]);
+        (h[i], phi1[i]) = (c.h, c.phi1);
     }
 }
