@@ -5,8 +5,8 @@
 use super::common::{fig6a, fig6b};
 use proptest::prelude::*;
 use strata_core::continuum::{
-    laid_composition, Continuum, ContinuumParams, ContinuumSpec, ContinuumStop, InitialState,
-    LARGE, SMALL,
+    laid_composition, use_simd, Continuum, ContinuumParams, ContinuumSpec, ContinuumStop,
+    InitialState, Simd, LARGE, SMALL,
 };
 use strata_core::flow::{Boundary, Regime};
 use strata_files::npy;
@@ -760,4 +760,85 @@ proptest! {
             prop_assert_eq!(layers(model.deposit(), i), layers(&plain.deposit, i), "record of cell {}", i);
         }
     }
+}
+
+/// Everything a run leaves, bit for bit: the fields, the record, the ledger, the time.
+fn outcome(model: &Continuum) -> Vec<u64> {
+    let fields = [model.h(), model.r1(), model.r2(), model.phi1()];
+    let record = (0..model.params().cells).flat_map(|i| {
+        model
+            .deposit()
+            .layers(i)
+            .flat_map(|l| [l.thickness, l.phi1])
+            .collect::<Vec<_>>()
+    });
+    let v = model.volumes();
+    fields
+        .into_iter()
+        .flatten()
+        .copied()
+        .chain(record)
+        .chain(v.static_.into_iter().chain(v.outflow))
+        .chain([model.time()])
+        .map(f64::to_bits)
+        .collect()
+}
+
+/// The solver's sweeps are compiled for several vector widths (SSE2, AVX2, AVX-512 on
+/// x86-64); every one this processor has gives the same runs, bit for bit: Fig. 6a's
+/// parameters in thick and thin flow, on a silo and on an open heap, from the paper's start
+/// and from a state that meets the limits (bare cells and cells all but bare, steps up and
+/// down, rolling layers that stop short of the end).
+#[test]
+fn every_vector_width_gives_the_same_run() {
+    let levels = Simd::available();
+    let mut runs = 0;
+    for regime in [Regime::Thick, Regime::Thin] {
+        for boundary in [Boundary::Wall, Boundary::Open] {
+            let params = ContinuumParams::new(ContinuumSpec {
+                cells: 203,
+                regime,
+                boundary,
+                ..fig6a().to_spec()
+            })
+            .unwrap();
+            let n = params.cells;
+            let height = |i: usize| match i % 7 {
+                0 | 1 => 0.0,
+                2 => 1e-4,
+                _ => 2.0 - 0.009 * i as f64,
+            };
+            let steep = InitialState {
+                h: (0..n).map(height).collect(),
+                phi1: (0..n).map(|i| (i % 5) as f64 / 4.0).collect(),
+                r1: (0..n)
+                    .map(|i| if i < 150 { 0.3 * (i % 3) as f64 } else { 0.0 })
+                    .collect(),
+                r2: (0..n).map(|i| if i < 120 { 0.5 } else { 0.0 }).collect(),
+            };
+            for start in [None, Some(steep)] {
+                let run = |level| {
+                    use_simd(Some(level));
+                    let mut model = match start.clone() {
+                        None => Continuum::new(params.clone()),
+                        Some(state) => Continuum::with_state(params.clone(), state),
+                    };
+                    for _ in 0..600 {
+                        model.step_towards(f64::INFINITY);
+                    }
+                    use_simd(None);
+                    outcome(&model)
+                };
+                let reference = run(Simd::Baseline);
+                for &level in &levels[1..] {
+                    assert!(
+                        run(level) == reference,
+                        "{level:?} differs from the baseline ({regime:?}, {boundary:?})"
+                    );
+                    runs += 1;
+                }
+            }
+        }
+    }
+    println!("{runs} runs compared with the baseline ({levels:?} available)");
 }

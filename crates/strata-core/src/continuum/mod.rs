@@ -13,10 +13,10 @@
 //! conserved to rounding: docs/numerics.md.
 
 /// A sweep over the cells compiled three times: for the target's baseline (on x86-64, SSE2:
-/// two `f64` per vector), for AVX2 (four) and for AVX-512 (eight), the widest the processor
-/// has taken ([`simd::Level`]). All three do the same operations in the same order (Rust
-/// never fuses a multiplication and an addition, and FMA is not enabled), so they give the
-/// same results bit for bit; `simd::tests` checks it.
+/// two `f64` per vector), for AVX2 (four) and for AVX-512 (eight); the widest the processor
+/// has runs ([`Simd`]). All three do the same operations in the same order (Rust never fuses
+/// a multiplication and an addition, and FMA is not enabled), so they give the same results
+/// bit for bit (`tests/it/continuum.rs` checks it).
 macro_rules! sweep_kernel {
     (
         $(#[$attr:meta])*
@@ -40,12 +40,12 @@ macro_rules! sweep_kernel {
                 unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
                     portable($($arg),*)
                 }
-                match $crate::continuum::simd::level() {
-                    // SAFETY: the processor has AVX-512 (F), all `avx512` needs.
-                    $crate::continuum::simd::Level::Avx512 => return unsafe { avx512($($arg),*) },
+                match $crate::continuum::Simd::current() {
+                    // SAFETY: the processor has AVX-512 F, all `avx512` needs.
+                    $crate::continuum::Simd::Avx512 => return unsafe { avx512($($arg),*) },
                     // SAFETY: the processor has AVX2, all `avx2` needs.
-                    $crate::continuum::simd::Level::Avx2 => return unsafe { avx2($($arg),*) },
-                    $crate::continuum::simd::Level::Baseline => {}
+                    $crate::continuum::Simd::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::continuum::Simd::Baseline => {}
                 }
             }
             portable($($arg),*)
@@ -63,6 +63,7 @@ use crate::flow::{Boundary, InvalidParams, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use deposit::Deposit;
+pub use simd::{use_simd, Simd};
 
 /// The parameters of a continuum run as given (the `[continuum]` table of a run file), not
 /// yet checked: [`ContinuumParams::new`] turns them into a run description.
