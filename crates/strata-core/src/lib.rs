@@ -6,6 +6,7 @@
 //! - [`flow`]: what both share (species, regime, boundary, the error of a bad run
 //!   description);
 //! - [`analysis`]: layers, wavelength, segregation, the kink and a verdict, for both models;
+//! - [`front`]: the segregation front of a continuum silo, and whether it settles;
 //! - [`theory`]: the analytical results of section V (steady state, kink, wavelength).
 //!
 //! Nothing here reads or writes files, draws, prints or parses command lines: run files,
@@ -17,6 +18,7 @@ use std::ops::ControlFlow;
 pub mod analysis;
 pub mod continuum;
 pub mod flow;
+pub mod front;
 pub mod lattice;
 pub mod theory;
 
@@ -41,5 +43,19 @@ pub mod nan_as_null {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    /// Ten numbers, one per tenth of the slope, any of which may be NaN.
+    pub mod tenths {
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        pub fn serialize<S: Serializer>(values: &[f64; 10], s: S) -> Result<S::Ok, S::Error> {
+            values.serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 10], D::Error> {
+            let values = <[Option<f64>; 10]>::deserialize(d)?;
+            Ok(values.map(|v| v.unwrap_or(f64::NAN)))
+        }
     }
 }

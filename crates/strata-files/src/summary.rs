@@ -9,7 +9,8 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use strata_core::analysis::{Findings, Verdict};
+use strata_core::analysis::{Band, Findings, Verdict};
+use strata_core::front::FrontSummary;
 use strata_core::lattice::StopReason;
 use strata_core::nan_as_null;
 
@@ -36,6 +37,11 @@ pub struct Summary {
     /// `v_up`, the uphill speed of the kink (`null` without climbs).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub kink_speed: f64,
+    /// The deposit's mean `phi1` in each tenth of the slope.
+    #[serde(with = "nan_as_null::tenths")]
+    pub phi1_by_tenth: [f64; 10],
+    /// The stretch of the slope that is layered, as fractions of `L` (`null`: no layers).
+    pub layered_band: Option<Band>,
     /// The whole analysis of the pile, with the kink as `analysis.kink`.
     pub analysis: Findings,
     /// The size of the picture, when one was drawn.
@@ -150,6 +156,11 @@ pub struct ContinuumRecord {
     pub dt: Range,
     /// Cells updated, over all steps (idle cells are skipped).
     pub cell_updates: u64,
+    /// The segregation front over the second half of the run: settled or not, its range
+    /// and the period of its swing (docs/analysis.md). Absent from summaries written
+    /// before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub front: Option<FrontSummary>,
 }
 
 /// How well the run kept its grains.
