@@ -541,16 +541,23 @@ impl Continuum {
     pub fn front_position(&self) -> f64 {
         let threshold = 0.5 * (self.params.r1_0 + self.params.r2_0);
         let [r1, r2] = &self.fields.r;
+        let above = |i: usize| r1[i] + r2[i] > threshold;
         // Blocks of 16 cells from the wall: a block with no cell above the threshold (most,
         // below the kink) is passed with one branch-free test, which vectorizes.
         let mut end = r1.len();
-        for (r1, r2) in r1.rchunks(16).zip(r2.rchunks(16)) {
-            let above = |i: usize| r1[i] + r2[i] > threshold;
-            end -= r1.len();
-            if (0..r1.len()).fold(false, |any, i| any | above(i)) {
-                let i = (0..r1.len()).rev().find(|&i| above(i)).unwrap_or(0);
-                return (end + i + 1) as f64 * self.dx;
+        while end >= 16 {
+            let start = end - 16;
+            let (b1, b2): (&[f64; 16], &[f64; 16]) = (
+                r1[start..end].try_into().unwrap(),
+                r2[start..end].try_into().unwrap(),
+            );
+            if b1.iter().zip(b2).fold(false, |any, (a, b)| any | (a + b > threshold)) {
+                break;
             }
+            end = start;
+        }
+        if let Some(i) = (0..end).rev().find(|&i| above(i)) {
+            return (i + 1) as f64 * self.dx;
         }
         0.0
     }
