@@ -1,5 +1,5 @@
 """Plain NumPy baseline of the continuum solver (the scheme of
-crates/strata-core/src/continuum/mod.rs, model of docs/model.md section 2).
+crates/strata-core/src/continuum/, model of docs/model.md section 2).
 
 The paper's Fig. 6a on 400 cells to t = 800, deposit recorded: the case of
 benches/continuum-fig6a.toml. The field updates are vectorized over all cells
