@@ -47,13 +47,13 @@ sweep_kernel! {
     fn record_top(
         tolerance: f64,
         dt: f64,
-        gamma1: &[f64],
-        gamma2: &[f64],
+        gamma: [&[f64]; 2],
         phi1: &[f64],
         top_thickness: &mut [f64],
         top_phi1: &mut [f64],
         rest: &mut [u32],
     ) {
+        let [gamma1, gamma2] = gamma;
         let columns = gamma1
             .chunks(32)
             .zip(gamma2.chunks(32))
@@ -206,8 +206,7 @@ impl Deposit {
         record_top(
             self.tolerance,
             dt,
-            &gamma1[..m],
-            &gamma2[..m],
+            [&gamma1[..m], &gamma2[..m]],
             phi1,
             &mut self.top_thickness,
             &mut self.top_phi1,

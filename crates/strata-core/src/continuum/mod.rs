@@ -551,7 +551,11 @@ impl Continuum {
                 r1[start..end].try_into().unwrap(),
                 r2[start..end].try_into().unwrap(),
             );
-            if b1.iter().zip(b2).fold(false, |any, (a, b)| any | (a + b > threshold)) {
+            if b1
+                .iter()
+                .zip(b2)
+                .fold(false, |any, (a, b)| any | (a + b > threshold))
+            {
                 break;
             }
             end = start;
@@ -615,13 +619,15 @@ impl Continuum {
         (f1[0], f2[0]) = (v * self.params.r1_0, v * self.params.r2_0);
         // theta_i = (h_i - h_{i+1}) / dx in the cells with a downhill neighbour.
         let m = active.min(n - 1);
+        let now = sweep::State {
+            r: [&r1[..m], &r2[..m]],
+            h: &h[..=m],
+            phi1: &phi1[..m],
+        };
         let captured = sweep::exchange_sweep(
             &self.params,
             inv_dx,
-            &h[..=m],
-            &phi1[..m],
-            &r1[..m],
-            &r2[..m],
+            now,
             &mut g1[..m],
             &mut g2[..m],
             &mut self.rate[..m],
@@ -734,17 +740,17 @@ impl Continuum {
         } = &mut self.fields;
         let next = &mut self.next;
         let [next_r1, next_r2] = &mut next.r;
+        let now = sweep::State {
+            r: [&r1[..m], &r2[..m]],
+            h: &h[..m],
+            phi1: &phi1[..m],
+        };
         let unlimited = sweep::unlimited_sweep(
             dt,
             inv_dx,
-            &f1[..=m],
-            &f2[..=m],
-            &g1[..m],
-            &g2[..m],
-            &r1[..m],
-            &r2[..m],
-            &h[..m],
-            &phi1[..m],
+            [&f1[..=m], &f2[..=m]],
+            [&g1[..m], &g2[..m]],
+            now,
             &mut next_r1[..m],
             &mut next_r2[..m],
             &mut next.h[..m],
@@ -765,12 +771,9 @@ impl Continuum {
             sweep::update_sweep(
                 dt,
                 inv_dx,
-                &f1[..=m],
-                &f2[..=m],
-                &mut g1[..m],
-                &mut g2[..m],
-                &mut r1[..m],
-                &mut r2[..m],
+                [&f1[..=m], &f2[..=m]],
+                [&mut g1[..m], &mut g2[..m]],
+                [&mut r1[..m], &mut r2[..m]],
                 &mut h[..m],
                 &mut phi1[..m],
             );

@@ -14,6 +14,14 @@ use super::{laid_composition, ContinuumParams, Exchange, LARGE, SMALL};
 /// in none, computes that form of the exchange alone.
 const BLOCK: usize = 32;
 
+/// The state a sweep reads, per cell: `R1`, `R2`, `h` and `phi1`.
+#[derive(Clone, Copy)]
+pub(super) struct State<'a> {
+    pub r: [&'a [f64]; 2],
+    pub h: &'a [f64],
+    pub phi1: &'a [f64],
+}
+
 /// The slices of [`exchange_sweep`] over one block of cells.
 struct Rates<'a> {
     /// `h_i` and `h_{i+1}`, for the slope.
@@ -30,10 +38,10 @@ struct Rates<'a> {
 }
 
 sweep_kernel! {
-    /// The exchange rates of the cells `0..m` with a downhill neighbour (`h` holds `m + 1`
-    /// cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes `v R_a`
-    /// out of them. The cells go by blocks: in a block where `R1 > epsilon` in every cell
-    /// (thick flow), or in none, only that form of the exchange is computed; where both
+    /// The exchange rates of the cells `0..m` with a downhill neighbour (`now.h` holds
+    /// `m + 1` cells, for `h_{i+1}`), their largest rates (see [`cell_rate`]) and the fluxes
+    /// `v R_a` out of them. The cells go by blocks: in a block where `R1 > epsilon` in every
+    /// cell (thick flow), or in none, only that form of the exchange is computed; where both
     /// occur, both are and [`ContinuumParams::exchange`] selects.
     ///
     /// Returns `-sum Gamma_a` over the cells in their order, what the rates capture (the
@@ -43,16 +51,14 @@ sweep_kernel! {
     pub(super) fn exchange_sweep(
         params: &ContinuumParams,
         inv_dx: f64,
-        h: &[f64],
-        phi1: &[f64],
-        r1: &[f64],
-        r2: &[f64],
+        now: State<'_>,
         gamma1: &mut [f64],
         gamma2: &mut [f64],
         rate: &mut [f64],
         flux1: &mut [f64],
         flux2: &mut [f64],
     ) -> [f64; 2] {
+        let State { r: [r1, r2], h, phi1 } = now;
         let m = phi1.len();
         let percolation = params.percolation();
         let mut captured = [0.0; 2];
@@ -232,31 +238,26 @@ impl Cell {
 }
 
 sweep_kernel! {
-    /// The step of the cells `0..m` with a downhill neighbour, from the state `r1`, `r2`,
-    /// `h`, `phi1` to `next_*`, where no cell meets a limit; `false` if one does (then
-    /// `next_*` is of no use and [`update_sweep`] takes the step). `flux` holds the fluxes
-    /// through their `m + 1` faces, `gamma` their rates. Most steps meet no limit, and skip
-    /// the limits' divisions.
+    /// The step of the cells `0..m` with a downhill neighbour, from the state `now` to
+    /// `next_*`, where no cell meets a limit; `false` if one does (then `next_*` is of no use
+    /// and [`update_sweep`] takes the step). `flux` holds the fluxes through their `m + 1`
+    /// faces, `gamma` their rates. Most steps meet no limit, and skip the limits' divisions.
     #[inline(never)]
     pub(super) fn unlimited_sweep(
         dt: f64,
         inv_dx: f64,
-        flux1: &[f64],
-        flux2: &[f64],
-        gamma1: &[f64],
-        gamma2: &[f64],
-        r1: &[f64],
-        r2: &[f64],
-        h: &[f64],
-        phi1: &[f64],
+        flux: [&[f64]; 2],
+        gamma: [&[f64]; 2],
+        now: State<'_>,
         next_r1: &mut [f64],
         next_r2: &mut [f64],
         next_h: &mut [f64],
         next_phi1: &mut [f64],
     ) -> bool {
-        let m = h.len();
+        let ([flux1, flux2], [gamma1, gamma2]) = (flux, gamma);
+        let m = now.h.len();
         let (gamma1, gamma2) = (&gamma1[..m], &gamma2[..m]);
-        let (r1, r2, phi1) = (&r1[..m], &r2[..m], &phi1[..m]);
+        let (r1, r2, h, phi1) = (&now.r[SMALL][..m], &now.r[LARGE][..m], now.h, &now.phi1[..m]);
         let (next_r1, next_r2) = (&mut next_r1[..m], &mut next_r2[..m]);
         let (next_h, next_phi1) = (&mut next_h[..m], &mut next_phi1[..m]);
         let (in1, in2, out1, out2) = (&flux1[..m], &flux2[..m], &flux1[1..=m], &flux2[1..=m]);
@@ -282,16 +283,12 @@ sweep_kernel! {
 /// The step of the cells `0..m` with a downhill neighbour, in place, limits included (the
 /// rare step that meets one): `flux` holds the fluxes through their `m + 1` faces, `gamma`
 /// their exchange rates on entry and the rates applied on return.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn update_sweep(
     dt: f64,
     inv_dx: f64,
-    flux1: &[f64],
-    flux2: &[f64],
-    gamma1: &mut [f64],
-    gamma2: &mut [f64],
-    r1: &mut [f64],
-    r2: &mut [f64],
+    [flux1, flux2]: [&[f64]; 2],
+    [gamma1, gamma2]: [&mut [f64]; 2],
+    [r1, r2]: [&mut [f64]; 2],
     h: &mut [f64],
     phi1: &mut [f64],
 ) {
