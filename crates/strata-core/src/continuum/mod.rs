@@ -12,7 +12,49 @@
 //! Every volume that leaves one field enters another in the same step, so grains are
 //! conserved to rounding: docs/numerics.md.
 
+/// A sweep over the cells compiled three times: for the target's baseline (on x86-64, SSE2:
+/// two `f64` per vector), for AVX2 (four) and for AVX-512 (eight); the widest the processor
+/// has runs ([`Simd`]). All three do the same operations in the same order (Rust never fuses
+/// a multiplication and an addition, and FMA is not enabled), so they give the same results
+/// bit for bit (`tests/it/continuum.rs` checks it).
+macro_rules! sweep_kernel {
+    (
+        $(#[$attr:meta])*
+        $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block
+    ) => {
+        $(#[$attr])*
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn portable($($arg: $ty),*) $(-> $ret)? $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    portable($($arg),*)
+                }
+                #[target_feature(enable = "avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
+                    portable($($arg),*)
+                }
+                match $crate::continuum::Simd::current() {
+                    // SAFETY: the processor has AVX-512 F, all `avx512` needs.
+                    $crate::continuum::Simd::Avx512 => return unsafe { avx512($($arg),*) },
+                    // SAFETY: the processor has AVX2, all `avx2` needs.
+                    $crate::continuum::Simd::Avx2 => return unsafe { avx2($($arg),*) },
+                    $crate::continuum::Simd::Baseline => {}
+                }
+            }
+            portable($($arg),*)
+        }
+    };
+}
+
 pub mod deposit;
+mod simd;
 mod sweep;
 
 use serde::{Deserialize, Serialize};
@@ -21,6 +63,7 @@ use crate::flow::{Boundary, InvalidParams, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use deposit::Deposit;
+pub use simd::{use_simd, Simd};
 
 /// The parameters of a continuum run as given (the `[continuum]` table of a run file), not
 /// yet checked: [`ContinuumParams::new`] turns them into a run description.
@@ -343,8 +386,9 @@ pub struct Continuum {
     flux: [Vec<f64>; 2],
     /// Scratch of one step, per cell: the largest rate of the cell (`1 / dt` of its bound).
     rate: Vec<f64>,
-    /// Scratch of one step, per cell: its record is more than a change of its top layer.
-    rest: Vec<bool>,
+    /// Scratch of one step, a bit per cell: its record is more than a change of its top
+    /// layer ([`Deposit::record_step`]).
+    rest: Vec<u32>,
     deposit: Deposit,
     /// Cells at and beyond this index hold no rolling grain and do not change.
     front: usize,
@@ -413,7 +457,7 @@ impl Continuum {
             gamma: [vec![0.0; n], vec![0.0; n]],
             flux: [vec![0.0; n + 1], vec![0.0; n + 1]],
             rate: vec![0.0; n],
-            rest: vec![false; n],
+            rest: vec![0; n.div_ceil(32)],
             deposit,
             front,
             time: 0.0,
@@ -496,10 +540,30 @@ impl Continuum {
     /// layer never vanishes exactly); 0 when nothing rolls there.
     pub fn front_position(&self) -> f64 {
         let threshold = 0.5 * (self.params.r1_0 + self.params.r2_0);
-        (0..self.params.cells)
-            .rev()
-            .find(|&i| self.fields.r[SMALL][i] + self.fields.r[LARGE][i] > threshold)
-            .map_or(0.0, |i| (i + 1) as f64 * self.dx)
+        let [r1, r2] = &self.fields.r;
+        let above = |i: usize| r1[i] + r2[i] > threshold;
+        // Blocks of 16 cells from the wall: a block with no cell above the threshold (most,
+        // below the kink) is passed with one branch-free test, which vectorizes.
+        let mut end = r1.len();
+        while end >= 16 {
+            let start = end - 16;
+            let (b1, b2): (&[f64; 16], &[f64; 16]) = (
+                r1[start..end].try_into().unwrap(),
+                r2[start..end].try_into().unwrap(),
+            );
+            if b1
+                .iter()
+                .zip(b2)
+                .fold(false, |any, (a, b)| any | (a + b > threshold))
+            {
+                break;
+            }
+            end = start;
+        }
+        if let Some(i) = (0..end).rev().find(|&i| above(i)) {
+            return (i + 1) as f64 * self.dx;
+        }
+        0.0
     }
 
     /// Volumes per species.
@@ -528,7 +592,9 @@ impl Continuum {
         true
     }
 
-    /// The longest stable step of the current state, times the Courant number. Each field's
+    /// The longest stable step of the current state, times the Courant number, and what the
+    /// exchange rates capture, `-sum Gamma_a` in the order of the cells (the ledger of a step
+    /// that meets no limit, the last cell's wall capture not included). Each field's
     /// explicit update stays monotone (no overshoot) if, in every cell,
     /// `dt (v / dx + sum |M_ab|) <= 1` for the rolling thicknesses (advected downhill,
     /// exchanged by the collisions), and `dt c / dx <= 1` for the height, where
@@ -537,9 +603,8 @@ impl Continuum {
     /// times the smallest of these bounds.
     ///
     /// Leaves in the scratch of the step each cell's exchange rates, its rate and the fluxes
-    /// through its faces, in one vectorized sweep with no bounds checks (every slice is cut
-    /// to the length of the sweep).
-    fn stable_dt(&mut self) -> f64 {
+    /// through its faces.
+    fn stable_dt(&mut self) -> (f64, [f64; 2]) {
         let n = self.params.cells;
         let active = (self.front + 1).min(n);
         let inv_dx = 1.0 / self.dx;
@@ -554,13 +619,15 @@ impl Continuum {
         (f1[0], f2[0]) = (v * self.params.r1_0, v * self.params.r2_0);
         // theta_i = (h_i - h_{i+1}) / dx in the cells with a downhill neighbour.
         let m = active.min(n - 1);
-        sweep::exchange_sweep(
+        let now = sweep::State {
+            r: [&r1[..m], &r2[..m]],
+            h: &h[..=m],
+            phi1: &phi1[..m],
+        };
+        let captured = sweep::exchange_sweep(
             &self.params,
             inv_dx,
-            &h[..=m],
-            &phi1[..m],
-            &r1[..m],
-            &r2[..m],
+            now,
             &mut g1[..m],
             &mut g2[..m],
             &mut self.rate[..m],
@@ -576,7 +643,8 @@ impl Continuum {
             self.rate[i] = sweep::cell_rate(&self.params, inv_dx, &e);
             (f1[n], f2[n]) = (v * r1[i], v * r2[i]);
         }
-        self.params.courant / sweep::max_rate(v * inv_dx, &self.rate[..active])
+        let stable = self.params.courant / sweep::max_rate(v * inv_dx, &self.rate[..active]);
+        (stable, captured)
     }
 
     /// One explicit step, of the stable length or to time `target`, whichever is sooner.
@@ -586,7 +654,7 @@ impl Continuum {
     /// then the record, vectorized where only the top layers change, and the ledger, whose
     /// sums go in the order of the cells.
     pub fn step_towards(&mut self, target: f64) {
-        let stable = self.stable_dt();
+        let (stable, mut captured) = self.stable_dt();
         let (dt, landing) = if self.time + stable >= target {
             (target - self.time, true)
         } else {
@@ -597,7 +665,10 @@ impl Continuum {
         let inv_dx = 1.0 / self.dx;
         // The cells with a cell downhill: what leaves one enters the next.
         let m = active.min(n - 1);
-        self.update(dt, m);
+        if !self.update(dt, m) {
+            // A limit cut some rates: the ledger sums the rates applied.
+            captured = [SMALL, LARGE].map(|s| self.gamma[s][..m].iter().fold(0.0, |c, g| c - g));
+        }
         let Fields {
             r: [r1, r2],
             h,
@@ -618,38 +689,25 @@ impl Continuum {
                 self.volumes.outflow[LARGE] += dt * out[LARGE];
                 out
             };
-            let inflow = [f1[i], f2[i]];
-            let c = sweep::update_cell(
-                dt,
-                inv_dx,
-                [r1[i], r2[i]],
-                inflow,
+            let cell = sweep::Cell {
+                r: [r1[i], r2[i]],
+                inflow: [f1[i], f2[i]],
                 outflow,
                 gamma,
-                h[i],
-                phi1[i],
-            );
+                h: h[i],
+                phi1: phi1[i],
+            };
+            let c = cell.update(dt, inv_dx);
             (r1[i], r2[i], g1[i], g2[i]) = (c.r[SMALL], c.r[LARGE], c.gamma[SMALL], c.gamma[LARGE]);
             (h[i], phi1[i]) = (c.h, c.phi1);
+            captured = [SMALL, LARGE].map(|s| captured[s] - c.gamma[s]);
         }
-        // The record: where the top layer alone changes, for all cells at once; the rest
-        // cell by cell, with what was captured summed in the order of the cells.
-        let (g1, g2, phi1) = (&g1[..active], &g2[..active], &phi1[..active]);
-        let rest = &mut self.rest[..active];
-        self.deposit.record_step(dt, [g1, g2], phi1, rest);
-        let mut captured = [0.0; 2];
-        for i in 0..active {
-            captured[SMALL] -= g1[i];
-            captured[LARGE] -= g2[i];
-            if rest[i] {
-                let dh = -dt * (g1[i] + g2[i]);
-                if dh > 0.0 {
-                    self.deposit.lay(i, dh, phi1[i]);
-                } else {
-                    self.deposit.erode(i, -dh);
-                }
-            }
-        }
+        self.deposit.record_step(
+            dt,
+            [&g1[..active], &g2[..active]],
+            &phi1[..active],
+            &mut self.rest,
+        );
         let front = (0..active)
             .rev()
             .find(|&i| r1[i] > 0.0 || r2[i] > 0.0)
@@ -670,8 +728,8 @@ impl Continuum {
 
     /// The step of the fields in the cells `0..m` (those with a downhill neighbour): into
     /// `next`, then swapped in, where no cell meets a limit; in place, limits included,
-    /// where one does.
-    fn update(&mut self, dt: f64, m: usize) {
+    /// where one does (then `false`).
+    fn update(&mut self, dt: f64, m: usize) -> bool {
         let inv_dx = 1.0 / self.dx;
         let [f1, f2] = &self.flux;
         let [g1, g2] = &mut self.gamma;
@@ -682,17 +740,17 @@ impl Continuum {
         } = &mut self.fields;
         let next = &mut self.next;
         let [next_r1, next_r2] = &mut next.r;
+        let now = sweep::State {
+            r: [&r1[..m], &r2[..m]],
+            h: &h[..m],
+            phi1: &phi1[..m],
+        };
         let unlimited = sweep::unlimited_sweep(
             dt,
             inv_dx,
-            &f1[..=m],
-            &f2[..=m],
-            &g1[..m],
-            &g2[..m],
-            &r1[..m],
-            &r2[..m],
-            &h[..m],
-            &phi1[..m],
+            [&f1[..=m], &f2[..=m]],
+            [&g1[..m], &g2[..m]],
+            now,
             &mut next_r1[..m],
             &mut next_r2[..m],
             &mut next.h[..m],
@@ -713,15 +771,13 @@ impl Continuum {
             sweep::update_sweep(
                 dt,
                 inv_dx,
-                &f1[..=m],
-                &f2[..=m],
-                &mut g1[..m],
-                &mut g2[..m],
-                &mut r1[..m],
-                &mut r2[..m],
+                [&f1[..=m], &f2[..=m]],
+                [&mut g1[..m], &mut g2[..m]],
+                [&mut r1[..m], &mut r2[..m]],
                 &mut h[..m],
                 &mut phi1[..m],
             );
         }
+        unlimited
     }
 }
