@@ -242,9 +242,9 @@ fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io:
 struct ProgressObserver {
     progress: Progress,
     end: f64,
-    /// Per step, the time and the downstream end of the rolling stream.
+    /// Spaced in time (`Continuum::sample_due`), the time and the downstream end of the rolling stream.
     record: FrontRecord,
-    /// Per step, where the surface turns large-rich (`strata_core::front`).
+    /// Likewise, where the surface turns large-rich (`strata_core::front`).
     segregation: FrontSeries,
 }
 

@@ -578,7 +578,7 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
              theta12 = 0.9) with theta21 = 0.3, theta22 = {THETA22}, theta11 = {:?} \
              (delta = -0.1, -0.2, -0.3), g12 = g21 = {:?}, on {} and {} cells at courant \
              0.9, to t = {TIME}; for delta = -0.2 and g = {:?} also at courant 0.45 and \
-             0.225. The segregation front (docs/analysis.md): after every step, the last \
+             0.225. The segregation front (docs/analysis.md): every 0.1 time units, the last \
              place going downhill where the surface composition phi1 falls through 1/2. \
              Over the second half of each run it has settled when its range is at most \
              5% of L ({}); the period is the mean time between its upward crossings of its \

@@ -333,6 +333,34 @@ fn fig6a_stratifies_on_two_grids() {
     }
 }
 
+/// The kink's record is spaced in time, so a shorter time step finds the same climbs: with
+/// one sample a step, Fig. 6a at courant 0.05625 found none (its front, stalling for many
+/// steps in each cell, never fell over the detector's ten samples) and was "segregated".
+#[test]
+fn fig6a_kink_and_verdict_hold_at_a_short_time_step() {
+    let found = |courant: f64| {
+        let params = ContinuumParams::new(ContinuumSpec {
+            courant,
+            ..with_cells(fig6a(), 200).to_spec()
+        })
+        .unwrap();
+        let (_, analysis, kink) =
+            strata_core::analysis::run_continuum(params, &ContinuumStop::new(800.0).unwrap());
+        (analysis.verdict, kink.climbs.len(), kink.period)
+    };
+    let (verdict, climbs, period) = found(0.9);
+    let (short_verdict, short_climbs, short_period) = found(0.05625);
+    assert_eq!(short_verdict, verdict);
+    assert!(
+        climbs >= 8 && short_climbs >= 8,
+        "{climbs} and {short_climbs} climbs"
+    );
+    assert!(
+        (short_period - period).abs() < 0.2 * period,
+        "period {period} against {short_period}"
+    );
+}
+
 #[test]
 fn fig6b_puts_small_grains_on_top_and_large_at_the_bottom() {
     for cells in [200, 400] {

@@ -863,8 +863,9 @@ pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
         .unwrap_or(0)
 }
 
-/// The downstream end of the rolling stream after every step, with the time of the step
-/// (steps in the lattice, time in the continuum model): the record [`kink`] reads. The
+/// The downstream end of the rolling stream with the time it was taken: the record [`kink`]
+/// reads. The lattice's is taken after every step (its time is the step count); the
+/// continuum's at the spacing in time of [`Continuum::sample_due`], whatever the step. The
 /// lattice's front is the column, counted from 1, of its last rolling grain (0 when none
 /// rolls); the continuum's is [`Continuum::front_position`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -884,8 +885,10 @@ impl Observer<Lattice> for FrontRecord {
 
 impl Observer<Continuum> for FrontRecord {
     fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
-        self.times.push(model.time());
-        self.fronts.push(model.front_position());
+        if model.sample_due(self.times.last().copied()) {
+            self.times.push(model.time());
+            self.fronts.push(model.front_position());
+        }
         ControlFlow::Continue(())
     }
 }

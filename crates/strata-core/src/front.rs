@@ -3,7 +3,8 @@
 //!
 //! - [`position`]: the downhill end of the small-rich surface, the last place going
 //!   downhill where the surface composition `phi1` falls through 1/2;
-//! - [`FrontSeries`]: its record, one sample per step (an [`Observer`] of the model);
+//! - [`FrontSeries`]: its record, spaced in time ([`Continuum::sample_due`]; an
+//!   [`Observer`] of the model);
 //! - [`FrontSeries::summary`]: over the second half of the run, whether it settled, the
 //!   range it moved over and the period of its swing ([`FrontSummary`], `front` in
 //!   `summary.json`).
@@ -50,7 +51,8 @@ pub fn of(model: &Continuum) -> Option<f64> {
     position(model.phi1(), model.dx())
 }
 
-/// The front after every step: its time and position, NaN where the surface has none.
+/// The front at the times of [`Continuum::sample_due`]: its time and position, NaN where
+/// the surface has none.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrontSeries {
     pub times: Vec<f64>,
@@ -59,7 +61,9 @@ pub struct FrontSeries {
 
 impl Observer<Continuum> for FrontSeries {
     fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
-        self.push(model.time(), of(model));
+        if model.sample_due(self.times.last().copied()) {
+            self.push(model.time(), of(model));
+        }
         ControlFlow::Continue(())
     }
 }
@@ -67,7 +71,7 @@ impl Observer<Continuum> for FrontSeries {
 /// What the front did over the second half of a run (`front` in `summary.json`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FrontSummary {
-    /// It had a position at every step and stayed within [`SETTLED_FRACTION`] of `L`.
+    /// It had a position in every sample and stayed within [`SETTLED_FRACTION`] of `L`.
     pub settled: bool,
     /// The range it moved over (`null` when it had no position at all).
     #[serde(deserialize_with = "crate::nan_as_null::deserialize")]

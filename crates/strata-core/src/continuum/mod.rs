@@ -65,6 +65,10 @@ use crate::Observer;
 pub use deposit::Deposit;
 pub use simd::{use_simd, Simd};
 
+/// Samples of the fronts' records in the time a grain rolls the silo's length (0.1 time
+/// units for `L = 50`, `v = 1`: ten or more samples across a climb of the kink).
+pub const SAMPLES_PER_TRANSIT: f64 = 500.0;
+
 /// The parameters of a continuum run as given (the `[continuum]` table of a run file), not
 /// yet checked: [`ContinuumParams::new`] turns them into a run description.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -564,6 +568,22 @@ impl Continuum {
             return (i + 1) as f64 * self.dx;
         }
         0.0
+    }
+
+    /// Whether a record last sampled at time `last` (`None`: never) takes a sample now: when
+    /// the run has reached a multiple of [`Continuum::sample_interval`] not yet sampled. A
+    /// record sampled through this is spaced in time, not in steps, so what is read off it
+    /// (the kink's climbs, the front's swing) does not change with the grid or the time
+    /// step; it takes every step when steps are longer than the interval.
+    pub fn sample_due(&self, last: Option<f64>) -> bool {
+        let interval = self.sample_interval();
+        last.is_none_or(|last| (self.time / interval).floor() > (last / interval).floor())
+    }
+
+    /// The spacing in time of the records of the fronts: [`SAMPLES_PER_TRANSIT`] samples in
+    /// the time a grain takes to roll the length of the silo, `L / v`.
+    pub fn sample_interval(&self) -> f64 {
+        self.params.length / (SAMPLES_PER_TRANSIT * self.params.v)
     }
 
     /// Volumes per species.
