@@ -99,3 +99,35 @@ fn large_export(bencher: Bencher) {
         bytes
     });
 }
+
+/// A checkpoint of the large pile, as `strata run` writes it (the model and the front of
+/// every step, encoded, checksummed, written, synced to disk and renamed into place).
+#[divan::bench(sample_count = 10)]
+fn large_checkpoint(bencher: Bencher) {
+    use strata_files::checkpoint::{self, Header};
+    let (params, stop, steps) = large();
+    let mut lattice = Lattice::new(params);
+    let mut fronts: Vec<u32> = Vec::new();
+    struct Fronts<'a>(&'a mut Vec<u32>);
+    impl strata_core::Observer<Lattice> for Fronts<'_> {
+        fn after_step(&mut self, lattice: &Lattice) -> std::ops::ControlFlow<()> {
+            self.0.push(lattice.front().map_or(0, |i| i as u32 + 1));
+            std::ops::ControlFlow::Continue(())
+        }
+    }
+    lattice.run(&stop, &mut Fronts(&mut fronts));
+    assert_eq!(fronts.len() as u64, steps);
+    let header = Header {
+        version: env!("CARGO_PKG_VERSION").into(),
+        model: "lattice".into(),
+        config: String::new(),
+        config_file: "benches/lattice-2000.toml".into(),
+        position: format!("step {steps}"),
+    };
+    let dir = std::env::temp_dir().join(format!("strata-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(checkpoint::CHECKPOINT);
+    let state = (&lattice, &fronts[..], None::<()>);
+    bencher.bench(|| checkpoint::write(&path, &header, &state, []).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -41,6 +41,16 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Goes on with an interrupted run from the checkpoint in its folder, to its stop, or
+    /// extends a finished one to a later stop; the outputs are those of a run never
+    /// interrupted.
+    Resume {
+        /// The run's output folder (it holds checkpoint.strata).
+        dir: PathBuf,
+        /// Change a stop key, e.g. --set stop.steps=20000 (repeatable; stop keys only).
+        #[arg(long = "set", value_name = "stop.KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Analyses a saved pile (a run folder, or a pile.npy or deposit.npy file) and prints
     /// the result as JSON: verdict, wavelength, layers, segregation, kink.
     Analyze {
@@ -124,6 +134,10 @@ pub struct SweepArgs {
     /// `strata sweep merge` gathers the shards.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
+    /// Override a key of the base run, e.g. --set stop.time=400 (repeatable; not a key an
+    /// axis sets).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 #[derive(Debug, Subcommand)]

@@ -4,6 +4,7 @@
 
 mod analyze;
 mod cli;
+mod interrupt;
 mod output;
 mod plots;
 mod progress;
@@ -32,7 +33,26 @@ const DEMO: [(&str, &str); 2] = [
 fn main() -> ExitCode {
     let args = Args::parse();
     let command: Vec<String> = std::env::args().collect();
-    match dispatch(args, &command) {
+    // The commands whose runs stop cleanly on Ctrl-C or SIGTERM, into resumable folders.
+    // (The validation's cases, compared with the paper, are not resumable: Ctrl-C ends it.)
+    let runs_models = matches!(
+        args.command,
+        None | Some(Command::Demo { .. } | Command::Run { .. } | Command::Resume { .. })
+            | Some(Command::Sweep(_))
+    );
+    if runs_models {
+        if let Err(error) = interrupt::install() {
+            eprintln!("strata: warning: Ctrl-C will not stop runs cleanly: {error}");
+        }
+    }
+    let result = dispatch(args, &command);
+    if interrupt::requested() {
+        if let Err(error) = result {
+            eprintln!("strata: error: {error:#}");
+        }
+        return ExitCode::from(interrupt::EXIT_STATUS);
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("strata: error: {error:#}");
@@ -57,6 +77,14 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
                 .file_stem()
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
             let finished = run::run(&settings, &label, command)?;
+            report(&label, &finished);
+            Ok(())
+        }
+        Some(Command::Resume { dir, overrides }) => {
+            let finished = run::resume(&dir, &overrides, command)?;
+            let label = dir
+                .file_name()
+                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
             report(&label, &finished);
             Ok(())
         }
@@ -89,6 +117,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
                     force: args.force,
                     threads: args.threads,
                     shard: args.shard,
+                    overrides: args.overrides,
                 },
                 command,
             ),
@@ -137,6 +166,15 @@ fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
 }
 
 fn report(label: &str, finished: &run::Finished) {
+    if finished.interrupted {
+        println!(
+            "{label}: interrupted: {} -> {}/ (resume with `strata resume {}`)",
+            finished.headline,
+            finished.folder.display(),
+            finished.folder.display()
+        );
+        return;
+    }
     println!(
         "{label}: {} -> {}/ ({})",
         finished.headline,

@@ -1,13 +1,16 @@
 //! Output folders that never hold half a result: a run writes into a hidden staging folder
-//! beside the destination, which replaces the destination only once everything is written.
+//! beside the destination, whose files move into the destination only once everything is
+//! written; what strata did not write there is never touched.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
-/// The file every strata output folder holds; a folder without it is not replaced.
+/// The file every finished strata output folder holds, written last.
 pub use strata_files::summary::SUMMARY;
+
+use strata_files::checkpoint::CHECKPOINT;
 
 /// The output folder of `--out`, or by default `runs/<stem of file>`.
 pub fn folder_for(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
@@ -26,19 +29,32 @@ pub fn folder_for(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
     Ok(out)
 }
 
-/// A run's output folder while it is being written.
+/// A run's output folder while it is being written: its files go to a hidden staging
+/// folder beside the destination, and move into it (replacing the run's own earlier files,
+/// keeping anything else) only once everything is written. Its checkpoints go straight to
+/// the destination, each atomically.
 pub struct OutputDir {
     target: PathBuf,
     staging: PathBuf,
-    force: bool,
     committed: bool,
 }
 
 impl OutputDir {
-    /// Checks that `target` may be written (absent, empty, or an earlier result with
-    /// `force`) and creates the staging folder.
+    /// Checks that `target` may be written (absent, empty, or with `force` any folder),
+    /// clears what killed runs left beside it, and creates the staging folder.
     pub fn prepare(target: &Path, force: bool) -> Result<OutputDir> {
+        // A killed run's half-written checkpoint is no result: cleared before the check.
+        clear_half_written(target);
         check_replaceable(target, force)?;
+        Self::stage(target)
+    }
+
+    /// The output folder of a run being resumed: its own earlier files are replaced.
+    pub fn resume(target: &Path) -> Result<OutputDir> {
+        Self::stage(target)
+    }
+
+    fn stage(target: &Path) -> Result<OutputDir> {
         let parent = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -48,21 +64,22 @@ impl OutputDir {
             .with_context(|| format!("{}: not a usable folder name", target.display()))?;
         fs::create_dir_all(&parent)
             .with_context(|| format!("cannot create folder {}", parent.display()))?;
-        let staging = parent.join(format!(
-            ".{}.partial-{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
+        let prefix = format!(".{}.partial-", name.to_string_lossy());
+        clear_leftovers(&parent, &prefix, target);
+        let staging = parent.join(format!("{prefix}{}", std::process::id()));
         if staging.exists() {
             fs::remove_dir_all(&staging)
                 .with_context(|| format!("cannot clear {}", staging.display()))?;
         }
-        fs::create_dir(&staging)
-            .with_context(|| format!("cannot create folder {}", staging.display()))?;
+        // Registered first, so that an abort from here on removes it.
+        crate::interrupt::stage(staging.clone());
+        if let Err(e) = fs::create_dir(&staging) {
+            crate::interrupt::unstage(&staging);
+            return Err(e).with_context(|| format!("cannot create folder {}", staging.display()));
+        }
         Ok(OutputDir {
             target: target.to_path_buf(),
             staging,
-            force,
             committed: false,
         })
     }
@@ -79,22 +96,57 @@ impl OutputDir {
         Ok(path)
     }
 
-    /// Puts the finished output in place, replacing an earlier one if allowed.
+    /// Where the run's checkpoint goes: in the destination itself (created if need be), so
+    /// that it outlives a run killed outright.
+    pub fn checkpoint(&self) -> Result<PathBuf> {
+        fs::create_dir_all(&self.target)
+            .with_context(|| format!("cannot create folder {}", self.target.display()))?;
+        Ok(self.target.join(CHECKPOINT))
+    }
+
+    /// Moves the finished output into place: the run's own earlier files (those its
+    /// `summary.json` lists) are replaced, anything else in the folder is kept and named;
+    /// `summary.json` comes last, so a folder holding one is complete.
     pub fn commit(mut self) -> Result<PathBuf> {
-        // Checked again: something may have appeared while the run went on.
-        check_replaceable(&self.target, self.force)?;
-        if self.target.exists() {
-            fs::remove_dir_all(&self.target)
-                .with_context(|| format!("cannot remove {}", self.target.display()))?;
+        fs::create_dir_all(&self.target)
+            .with_context(|| format!("cannot create folder {}", self.target.display()))?;
+        let own = own_entries(&self.target);
+        for name in &own {
+            remove(&self.target.join(name))?;
         }
-        fs::rename(&self.staging, &self.target).with_context(|| {
-            format!(
-                "cannot move {} to {}",
-                self.staging.display(),
-                self.target.display()
-            )
-        })?;
+        let staged: Vec<String> = fs::read_dir(&self.staging)
+            .with_context(|| format!("cannot read {}", self.staging.display()))?
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        let (last, first): (Vec<&String>, Vec<&String>) =
+            staged.iter().partition(|n| n.as_str() == SUMMARY);
+        for name in first.into_iter().chain(last) {
+            let (from, to) = (self.staging.join(name), self.target.join(name));
+            remove(&to)?;
+            fs::rename(&from, &to)
+                .with_context(|| format!("cannot move {} to {}", from.display(), to.display()))?;
+        }
+        fs::remove_dir(&self.staging)
+            .with_context(|| format!("cannot remove {}", self.staging.display()))?;
+        crate::interrupt::unstage(&self.staging);
         self.committed = true;
+        let foreign: Vec<String> = fs::read_dir(&self.target)
+            .map(|entries| {
+                entries
+                    .filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| !staged.contains(n) && n != CHECKPOINT)
+                    .collect()
+            })
+            .unwrap_or_default();
+        if !foreign.is_empty() {
+            eprintln!(
+                "strata: kept what strata did not write in {}: {}",
+                self.target.display(),
+                foreign.join(", ")
+            );
+        }
         Ok(self.target.clone())
     }
 }
@@ -104,11 +156,86 @@ impl Drop for OutputDir {
         if !self.committed {
             // A failed run leaves nothing behind; there is nothing better to do on error.
             let _ = fs::remove_dir_all(&self.staging);
+            crate::interrupt::unstage(&self.staging);
         }
     }
 }
 
-/// Whether `target` may receive a new result.
+/// The entries of an output folder that an earlier run wrote: what its `summary.json`
+/// lists under `files`, with `summary.json` and `config.toml` (not its checkpoint, which
+/// the new run replaces itself).
+fn own_entries(folder: &Path) -> Vec<String> {
+    let mut own = vec![SUMMARY.to_string(), "config.toml".to_string()];
+    let listed = fs::read_to_string(folder.join(SUMMARY))
+        .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+        .and_then(|summary| {
+            summary.get("files")?.as_array().map(|files| {
+                files
+                    .iter()
+                    .filter_map(|f| f.as_str())
+                    .map(|f| f.trim_end_matches('/').to_string())
+                    .collect::<Vec<_>>()
+            })
+        })
+        .unwrap_or_default();
+    // Only plain names in the folder itself: a damaged list cannot reach outside it.
+    own.extend(
+        listed
+            .into_iter()
+            .filter(|f| !f.is_empty() && !f.contains(['/', '\\']) && f != ".." && f != "."),
+    );
+    own
+}
+
+/// Removes a file or a folder, if there is one.
+fn remove(path: &Path) -> Result<()> {
+    let result = match fs::symlink_metadata(path) {
+        Err(_) => return Ok(()),
+        Ok(meta) if meta.is_dir() => fs::remove_dir_all(path),
+        Ok(_) => fs::remove_file(path),
+    };
+    result.with_context(|| format!("cannot remove {}", path.display()))
+}
+
+/// Removes the staging folders `parent/PREFIX<pid>` of runs that are no longer alive (killed
+/// outright, so that they could not clean up), and a checkpoint half-written in `target`.
+fn clear_leftovers(parent: &Path, prefix: &str, target: &Path) {
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.filter_map(|e| e.ok()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = name
+            .strip_prefix(prefix)
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let alive = pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists();
+        if !alive && fs::remove_dir_all(entry.path()).is_ok() {
+            eprintln!(
+                "strata: removed {}, left by a run that was killed (process {pid})",
+                entry.path().display()
+            );
+        }
+    }
+    clear_half_written(target);
+}
+
+/// Removes the checkpoint a killed run was writing in `target`, if any.
+fn clear_half_written(target: &Path) {
+    let half_written = target.join(format!(".{CHECKPOINT}.tmp"));
+    if fs::remove_file(&half_written).is_ok() {
+        eprintln!(
+            "strata: removed {}, a checkpoint a killed run was writing",
+            half_written.display()
+        );
+    }
+}
+
+/// Whether `target` may receive a new result: absent or empty, or with `force` any
+/// folder (the run replaces its own earlier files and keeps the rest).
 fn check_replaceable(target: &Path, force: bool) -> Result<()> {
     let Ok(meta) = fs::metadata(target) else {
         return Ok(());
@@ -121,22 +248,12 @@ fn check_replaceable(target: &Path, force: bool) -> Result<()> {
     }
     let mut entries =
         fs::read_dir(target).with_context(|| format!("cannot read {}", target.display()))?;
-    if entries.next().is_none() {
+    if entries.next().is_none() || force {
         return Ok(());
     }
-    if !force {
-        bail!(
-            "{}: already holds results; pass --force to replace them, or choose another folder \
-             with --out",
-            target.display()
-        );
-    }
-    if !target.join(SUMMARY).is_file() {
-        bail!(
-            "{}: not replaced even with --force: it is not empty and holds no {SUMMARY}, so it \
-             is not a strata output folder",
-            target.display()
-        );
-    }
-    Ok(())
+    bail!(
+        "{}: already holds results; pass --force to replace them (what strata did not write \
+         there is kept), or choose another folder with --out",
+        target.display()
+    )
 }

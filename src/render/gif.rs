@@ -114,7 +114,7 @@ impl Palette {
 /// An animated GIF written frame by frame as the run goes (frames must all be the same
 /// size, the size of the first frame).
 pub struct GifWriter {
-    encoder: ::gif::Encoder<BufWriter<File>>,
+    encoder: ::gif::Encoder<Sink>,
     path: PathBuf,
     width: u16,
     height: u16,
@@ -122,6 +122,29 @@ pub struct GifWriter {
     palette: Palette,
     /// Palette indices of the frame being written.
     indices: Vec<u8>,
+}
+
+/// The file under the encoder, which passes over the first `skip` bytes written to it: a
+/// resumed animation's file already holds the header the new encoder writes first.
+struct Sink {
+    out: BufWriter<File>,
+    skip: usize,
+    /// Bytes in the file, once flushed.
+    length: u64,
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let skipped = self.skip.min(buf.len());
+        self.skip -= skipped;
+        let n = self.out.write(&buf[skipped..])?;
+        self.length += n as u64;
+        Ok(skipped + n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
 }
 
 /// An error of the GIF encoder as an `io::Error` that names `path`.
@@ -136,6 +159,36 @@ impl GifWriter {
     /// Creates the file and writes the header: a `width x height` GIF whose frames show
     /// for `delay_centis` hundredths of a second each and which loops forever.
     pub fn create(path: &Path, width: u32, height: u32, delay_centis: u16) -> io::Result<Self> {
+        Self::open(path, width, height, delay_centis, &[])
+    }
+
+    /// Reopens an animation whose file held `written` (header and frames, no trailer) when
+    /// it was checkpointed: the file gets those bytes back, and frames go on after them.
+    pub fn resume(
+        path: &Path,
+        (width, height): (u32, u32),
+        delay_centis: u16,
+        written: &[u8],
+    ) -> io::Result<Self> {
+        Self::open(path, width, height, delay_centis, written)
+    }
+
+    /// The bytes of the animation so far, all on disk (no trailer: frames may follow).
+    pub fn written(&mut self) -> io::Result<u64> {
+        self.encoder
+            .get_mut()
+            .flush()
+            .map_err(|e| with_path(&self.path, e))?;
+        Ok(self.encoder.get_ref().length)
+    }
+
+    fn open(
+        path: &Path,
+        width: u32,
+        height: u32,
+        delay_centis: u16,
+        written: &[u8],
+    ) -> io::Result<Self> {
         let side = |v: u32| u16::try_from(v).ok().filter(|&v| v > 0);
         let (Some(w), Some(h)) = (side(width), side(height)) else {
             return Err(path_error(
@@ -144,10 +197,38 @@ impl GifWriter {
                 format_args!("a GIF is 1 to 65535 pixels a side, not {width} x {height}"),
             ));
         };
-        let file = File::create(path).map_err(|e| with_path(path, e))?;
         let palette = Palette::new();
+        // What a new encoder writes before the first frame; a resumed file holds it already.
+        let header = if written.is_empty() {
+            0
+        } else {
+            let mut header = Vec::new();
+            let mut encoder = ::gif::Encoder::new(&mut header, w, h, &palette.bytes())
+                .map_err(|e| gif_error(path, e))?;
+            encoder
+                .set_repeat(::gif::Repeat::Infinite)
+                .map_err(|e| gif_error(path, e))?;
+            drop(encoder.into_inner());
+            // Closing the encoder added the trailer, which is no part of the header.
+            header.pop();
+            if !written.starts_with(&header) {
+                return Err(path_error(
+                    path,
+                    io::ErrorKind::InvalidData,
+                    "the checkpointed animation does not start as this one would",
+                ));
+            }
+            header.len()
+        };
+        let mut file = File::create(path).map_err(|e| with_path(path, e))?;
+        file.write_all(written).map_err(|e| with_path(path, e))?;
+        let sink = Sink {
+            out: BufWriter::new(file),
+            skip: header,
+            length: written.len() as u64,
+        };
         let mut writer = GifWriter {
-            encoder: ::gif::Encoder::new(BufWriter::new(file), w, h, &palette.bytes())
+            encoder: ::gif::Encoder::new(sink, w, h, &palette.bytes())
                 .map_err(|e| gif_error(path, e))?,
             path: path.to_path_buf(),
             width: w,
@@ -209,8 +290,8 @@ impl GifWriter {
     /// Writes the trailer and flushes the file.
     pub fn finish(self) -> io::Result<()> {
         let path = self.path;
-        let mut out = self.encoder.into_inner().map_err(|e| with_path(&path, e))?;
-        out.flush().map_err(|e| with_path(&path, e))
+        let mut sink = self.encoder.into_inner().map_err(|e| with_path(&path, e))?;
+        sink.flush().map_err(|e| with_path(&path, e))
     }
 }
 

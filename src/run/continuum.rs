@@ -2,104 +2,205 @@
 //! `deposit.npy`, `deposit.png` and `profile.csv`.
 
 use std::io::{self, Write};
-use std::ops::ControlFlow;
 use std::time::Instant;
 
-use anyhow::{bail, Result};
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 use strata_core::analysis::FrontRecord;
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_core::front::FrontSeries;
 use strata_core::Observer;
-use strata_files::config::{Every, OutputOptions};
+use strata_files::config::Every;
 use strata_files::npy;
 use strata_files::summary::{
-    self, Conservation, ContinuumRecord, DepositRecord, Grains, ModelRecord, Range, Size,
+    self, Conservation, ContinuumRecord, ContinuumStopReason, DepositRecord, Grains, ModelRecord,
+    Range, Size,
 };
 
-use super::{picture_options, write_file, Frames, ModelRun};
-use crate::output::OutputDir;
+use super::{
+    picture_options, restore_files, write_file, Frames, FramesState, ModelRun, SavedState, Session,
+    Snapshot, Start,
+};
 use crate::progress::Progress;
 use crate::render::deposit::{deposit_size, render_deposit};
 
 /// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
 const PROFILE_HEADER: &str = "x,h,R1,R2,phi1,theta";
 
-pub fn run(
-    dir: &OutputDir,
+/// A continuum run's checkpointed state: the model, its two fronts so far, and where its
+/// schedules of frames, profiles and checkpoints stand.
+#[derive(Clone, Serialize, Deserialize)]
+pub(super) struct ContinuumState {
+    model: Continuum,
+    record: FrontRecord,
+    segregation: FrontSeries,
+    /// The next multiple of `frames_every`, `profile_every`, `checkpoint_every` to record at.
+    next: [u64; 3],
+    frames: Option<FramesState>,
+}
+
+impl SavedState for ContinuumState {
+    type Params = ContinuumParams;
+
+    fn check(&self, params: &ContinuumParams) -> Result<()> {
+        anyhow::ensure!(
+            self.model.params() == params,
+            "its model's parameters are not those of its configuration"
+        );
+        anyhow::ensure!(
+            self.record.times.len() == self.record.fronts.len()
+                && self.segregation.times.len() == self.segregation.positions.len()
+                && self.record.times.len() == self.segregation.times.len(),
+            "its records of the fronts do not agree"
+        );
+        Ok(self.model.check()?)
+    }
+}
+
+pub(super) fn run(
+    session: &Session,
     params: &ContinuumParams,
     stop: &ContinuumStop,
-    output: &OutputOptions,
     progress: Progress,
+    start: Start<ContinuumState>,
 ) -> Result<ModelRun> {
+    let (dir, output) = (session.dir, session.output);
     let mut files = vec!["deposit.npy".to_string(), "profile.csv".to_string()];
     let dz = params.deposit_dz;
-    let mut model = Continuum::new(params.clone());
-
     let frame_every = match output.frames_every {
         Some(Every::Time(t)) if output.pictures => Some(t),
         _ => None,
     };
-    let frame_options = picture_options(output, output.frame_pixels);
-    let frame_rows = canvas_rows(params, stop);
-    let mut frames = match frame_every {
-        Some(_) => {
-            let size = deposit_size(params, dz, frame_rows, &frame_options);
-            Some(Frames::create(dir, output, size, &mut files)?)
-        }
-        None => None,
+    let checkpoint_every = match output.checkpoint_every {
+        Some(Every::Time(t)) => Some(t),
+        _ => None,
     };
+    let frame_options = picture_options(output, output.frame_pixels);
+    let (mut state, mut frames, profile_prefix) = match start {
+        Start::Fresh => {
+            let frames = match frame_every {
+                Some(_) => {
+                    let rows = canvas_rows(params, stop);
+                    let (width, height) = deposit_size(params, dz, rows, &frame_options);
+                    let frames = Frames::create(dir, output, (width, height), &mut files)?;
+                    let state = FramesState {
+                        count: 0,
+                        width,
+                        height,
+                        rows: rows as u64,
+                    };
+                    Some((frames, state))
+                }
+                None => None,
+            };
+            let state = ContinuumState {
+                model: Continuum::new(params.clone()),
+                record: FrontRecord::default(),
+                segregation: FrontSeries::default(),
+                next: [1; 3],
+                frames: frames.as_ref().map(|(_, s)| *s),
+            };
+            (state, frames, false)
+        }
+        Start::Resumed {
+            state,
+            files: saved,
+        } => {
+            let had_profiles = saved.iter().any(|(name, _)| name == "profiles.csv");
+            let gif = restore_files(dir, saved)?;
+            let frames = match (state.frames, gif) {
+                (Some(frames_state), Some(gif)) if frame_every.is_some() => {
+                    let frames = Frames::resume(dir, output, frames_state, &gif, &mut files)?;
+                    Some((frames, frames_state))
+                }
+                _ => None,
+            };
+            (state, frames, had_profiles)
+        }
+    };
+    let frame_rows = frames.as_ref().map_or(0, |(_, s)| s.rows as usize);
     let mut profiles = match output.profile_every {
         Some(_) => {
             files.push("profiles.csv".into());
             let path = dir.file("profiles.csv");
-            let file = std::fs::File::create(&path)?;
+            let file = if profile_prefix {
+                std::fs::OpenOptions::new().append(true).open(&path)
+            } else {
+                std::fs::File::create(&path)
+            }
+            .with_context(|| format!("cannot write {}", path.display()))?;
             let mut out = io::BufWriter::new(file);
-            writeln!(out, "t,{PROFILE_HEADER}")?;
+            if !profile_prefix {
+                writeln!(out, "t,{PROFILE_HEADER}")?;
+            }
             Some((out, path))
         }
         None => None,
     };
 
-    let mut observer = ProgressObserver {
-        progress,
-        end: stop.time(),
-        record: FrontRecord::default(),
-        segregation: FrontSeries::default(),
-    };
+    let mut progress = progress;
     let start = Instant::now();
-    // Frames and profiles are taken after the first step at or past each of their times
-    // (k * interval, so they do not drift), without shortening any step: what a run
-    // computes does not depend on what it records. Only the last step lands on the stop.
-    let (mut frame_k, mut profile_k) = (1u64, 1u64);
+    // Frames, profiles and checkpoints are taken after the first step at or past each of
+    // their times (k * interval, so they do not drift), without shortening any step: what a
+    // run computes does not depend on what it records. Only the last step lands on the
+    // stop; the state before it is kept, for the checkpoint that extends a finished run as
+    // if it had never stopped there.
     let at = |k: u64, every: Option<f64>| every.map_or(f64::INFINITY, |e| k as f64 * e);
-    while model.time() < stop.time() {
+    let schedules = [frame_every, output.profile_every, checkpoint_every];
+    let mut before_landing = None;
+    let mut interrupted = false;
+    while state.model.time() < stop.time() {
+        if crate::interrupt::requested() {
+            interrupted = true;
+            break;
+        }
+        if state.model.time() + state.model.longest_step() >= stop.time() {
+            before_landing = Some(snapshot(&state, &mut frames, &mut profiles)?);
+        }
+        let model = &mut state.model;
         model.step_towards(stop.time());
-        if observer.after_step(&model).is_break() {
-            bail!("the run was stopped at t = {}", model.time());
+        let _ = state.record.after_step(model);
+        let _ = state.segregation.after_step(model);
+        if model.steps() % 256 == 0 {
+            let t = model.time();
+            progress.update(t / stop.time(), || format!("t = {t:.1} of {}", stop.time()));
         }
         let t = model.time();
-        if t >= at(frame_k, frame_every) {
-            if let Some(frames) = frames.as_mut().filter(|f| f.open()) {
-                let frame = render_deposit(&model, dz, true, Some(frame_rows), &frame_options);
+        let due = [0, 1, 2].map(|k| t >= at(state.next[k], schedules[k]));
+        if due[0] {
+            if let Some((frames, _)) = frames.as_mut().filter(|(f, _)| f.open()) {
+                let frame = render_deposit(model, dz, true, Some(frame_rows), &frame_options);
                 frames.add(&frame, || format!("t = {t}"))?;
             }
-            while t >= at(frame_k, frame_every) {
-                frame_k += 1;
+        }
+        if due[1] {
+            if let Some((out, _)) = profiles.as_mut() {
+                write_profile(out, model, Some(t))?;
             }
         }
-        if t >= at(profile_k, output.profile_every) {
-            if let Some((out, _)) = profiles.as_mut() {
-                write_profile(out, &model, Some(t))?;
+        for (next, every) in state.next.iter_mut().zip(schedules) {
+            while t >= at(*next, every) {
+                *next += 1;
             }
-            while t >= at(profile_k, output.profile_every) {
-                profile_k += 1;
-            }
+        }
+        if due[2] && t < stop.time() {
+            let snapshot = snapshot(&state, &mut frames, &mut profiles)?;
+            session
+                .checkpoint("continuum", format!("t = {t}"), &snapshot)
+                .context("cannot write the checkpoint")?;
         }
     }
     let simulated = start.elapsed();
-    observer.progress.finish();
+    progress.finish();
+    // The final checkpoint: where the run was interrupted, or the state before the step
+    // that landed on the stop.
+    let final_snapshot = match before_landing {
+        Some(snapshot) if !interrupted => snapshot,
+        _ => snapshot(&state, &mut frames, &mut profiles)?,
+    };
+    let model = &state.model;
     let frame_count = match frames {
-        Some(frames) => Some(frames.finish()?),
+        Some((frames, _)) => Some(frames.finish()?),
         None => None,
     };
     if let Some((mut out, path)) = profiles {
@@ -112,11 +213,11 @@ pub fn run(
         npy::write_deposit(out, deposit, dz)
     })?;
     write_file(&dir.file("profile.csv"), |out| {
-        write_profile(out, &model, None)
+        write_profile(out, model, None)
     })?;
     let picture = if output.pictures {
         let options = picture_options(output, output.picture_pixels);
-        let picture = render_deposit(&model, dz, false, None, &options);
+        let picture = render_deposit(model, dz, false, None, &options);
         crate::render::write_png(&dir.file("deposit.png"), &picture)?;
         files.insert(1, "deposit.png".to_string());
         Some(Size {
@@ -152,7 +253,12 @@ pub fn run(
             max: dt_max,
         },
         cell_updates: model.cell_updates(),
-        front: Some(observer.segregation.summary(params.length)),
+        front: Some(state.segregation.summary(params.length)),
+        stop_reason: if interrupted {
+            ContinuumStopReason::Interrupted
+        } else {
+            ContinuumStopReason::Time
+        },
     };
     let frames = frame_count.map(|count| summary::Frames {
         every: frame_every.map(Every::Time),
@@ -160,9 +266,9 @@ pub fn run(
     });
     write_file(&dir.file("series.csv"), |out| {
         writeln!(out, "t,front,segregation_front")?;
-        let fronts = observer.record.fronts.iter();
-        let segregation = &observer.segregation.positions;
-        for ((t, f), s) in observer.record.times.iter().zip(fronts).zip(segregation) {
+        let fronts = state.record.fronts.iter();
+        let segregation = &state.segregation.positions;
+        for ((t, f), s) in state.record.times.iter().zip(fronts).zip(segregation) {
             writeln!(out, "{t},{f},{s}")?;
         }
         Ok(())
@@ -174,14 +280,14 @@ pub fn run(
         model.dx(),
         params.r1_0 + params.r2_0,
         params.v,
-        Some(&observer.record),
+        Some(&state.record),
     );
     if output.pictures {
         super::plot_findings(
             dir,
             &mut files,
             &findings,
-            &observer.record,
+            &state.record,
             model.dx(),
             ("x", "t"),
         )?;
@@ -193,7 +299,13 @@ pub fn run(
         model.steps(),
         volumes.imbalance()
     );
+    session.checkpoint(
+        "continuum",
+        format!("t = {}", final_snapshot.state.model.time()),
+        &final_snapshot,
+    )?;
     Ok(ModelRun {
+        interrupted,
         record: ModelRecord::Continuum(record),
         findings,
         picture,
@@ -238,25 +350,33 @@ fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io:
     Ok(())
 }
 
-/// Progress by simulated time, the position of the kink and the segregation front.
-struct ProgressObserver {
-    progress: Progress,
-    end: f64,
-    /// Spaced in time (`Continuum::sample_due`), the time and the downstream end of the rolling stream.
-    record: FrontRecord,
-    /// Likewise, where the surface turns large-rich (`strata_core::front`).
-    segregation: FrontSeries,
-}
-
-impl Observer<Continuum> for ProgressObserver {
-    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
-        let _ = self.record.after_step(model);
-        let _ = self.segregation.after_step(model);
-        if model.steps() % 256 == 0 {
-            let t = model.time();
-            self.progress
-                .update(t / self.end, || format!("t = {t:.1} of {}", self.end));
-        }
-        ControlFlow::Continue(())
+/// The run's state now, for a checkpoint: the model and its records, with the lengths of
+/// the animation and `profiles.csv` so far (both flushed to disk).
+fn snapshot(
+    state: &ContinuumState,
+    frames: &mut Option<(Frames, FramesState)>,
+    profiles: &mut Option<(io::BufWriter<std::fs::File>, std::path::PathBuf)>,
+) -> Result<Snapshot<ContinuumState>> {
+    let mut files = Vec::new();
+    let mut frames_state = None;
+    if let Some((frames, canvas)) = frames {
+        files = frames.files()?;
+        frames_state = Some(FramesState {
+            count: frames.count,
+            ..*canvas
+        });
     }
+    if let Some((out, path)) = profiles {
+        out.flush()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let length = out.get_ref().metadata()?.len();
+        files.push(("profiles.csv".to_string(), length));
+    }
+    Ok(Snapshot {
+        state: ContinuumState {
+            frames: frames_state,
+            ..state.clone()
+        },
+        files,
+    })
 }

@@ -5,40 +5,111 @@ use std::time::Instant;
 
 use std::io::Write;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 use strata_core::analysis::FrontRecord;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason, LARGE, SMALL};
 use strata_core::Observer;
-use strata_files::config::{Every, OutputOptions};
+use strata_files::config::Every;
 use strata_files::npy;
 use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
 
-use super::{picture_options, write_file, Frames, ModelRun};
-use crate::output::OutputDir;
+use super::{
+    picture_options, restore_files, write_file, Frames, FramesState, ModelRun, SavedState, Session,
+    Snapshot, Start,
+};
 use crate::progress::Progress;
 use crate::render::{self, PictureOptions};
 
-pub fn run(
-    dir: &OutputDir,
+/// A lattice run's checkpointed state: the model, the front of its rolling stream after
+/// every step so far, its animation.
+#[derive(Deserialize)]
+pub(super) struct LatticeState {
+    lattice: Lattice,
+    fronts: Vec<u32>,
+    frames: Option<FramesState>,
+}
+
+/// [`LatticeState`] borrowed from a running run: the same encoding, nothing copied.
+#[derive(Serialize)]
+struct LatticeStateRef<'a> {
+    lattice: &'a Lattice,
+    fronts: &'a [u32],
+    frames: Option<FramesState>,
+}
+
+impl SavedState for LatticeState {
+    type Params = LatticeParams;
+
+    fn check(&self, params: &LatticeParams) -> Result<()> {
+        anyhow::ensure!(
+            self.lattice.params() == params,
+            "its model's parameters are not those of its configuration"
+        );
+        anyhow::ensure!(
+            self.fronts.len() as u64 == self.lattice.steps(),
+            "its record of the front does not cover its steps"
+        );
+        Ok(self.lattice.check()?)
+    }
+}
+
+pub(super) fn run(
+    session: &Session,
     params: &LatticeParams,
     stop: &LatticeStop,
-    output: &OutputOptions,
     progress: Progress,
+    start: Start<LatticeState>,
 ) -> Result<ModelRun> {
+    let (dir, output) = (session.dir, session.output);
     let mut files = vec!["pile.npy".to_string()];
-    let frames = match output.frames_every {
-        Some(Every::Steps(every)) if output.pictures => {
-            let options = picture_options(output, output.frame_pixels);
-            let rows = frame_rows(params, stop);
-            let size = render::canvas_size(params.columns, rows, &options);
-            let frames = Frames::create(dir, output, size, &mut files)?;
-            Some(FrameRecorder {
-                frames,
-                every,
-                rows,
-                options,
-            })
+    let (mut lattice, fronts, frames) = match start {
+        Start::Fresh => {
+            let frames = match output.frames_every {
+                Some(Every::Steps(_)) if output.pictures => {
+                    let options = picture_options(output, output.frame_pixels);
+                    let rows = frame_rows(params, stop);
+                    let (width, height) = render::canvas_size(params.columns, rows, &options);
+                    let frames = Frames::create(dir, output, (width, height), &mut files)?;
+                    let state = FramesState {
+                        count: 0,
+                        width,
+                        height,
+                        rows: u64::from(rows),
+                    };
+                    Some((frames, state))
+                }
+                _ => None,
+            };
+            (Lattice::new(params.clone()), Vec::new(), frames)
         }
+        Start::Resumed {
+            state,
+            files: saved,
+        } => {
+            let gif = restore_files(dir, saved)?;
+            let frames = match (state.frames, gif) {
+                (Some(frames_state), Some(gif)) => {
+                    let frames = Frames::resume(dir, output, frames_state, &gif, &mut files)?;
+                    Some((frames, frames_state))
+                }
+                _ => None,
+            };
+            (state.lattice, state.fronts, frames)
+        }
+    };
+    let frames = match (frames, output.frames_every) {
+        (Some((frames, state)), Some(Every::Steps(every))) => Some(FrameRecorder {
+            frames,
+            every,
+            rows: state.rows as u32,
+            options: picture_options(output, output.frame_pixels),
+            state,
+        }),
+        _ => None,
+    };
+    let checkpoint_every = match output.checkpoint_every {
+        Some(Every::Steps(k)) => Some(k),
         _ => None,
     };
     let mut observer = RunObserver {
@@ -46,16 +117,20 @@ pub fn run(
         frames,
         stop: *stop,
         error: None,
-        fronts: Vec::new(),
+        fronts,
+        session,
+        checkpoint_every,
     };
-    let mut lattice = Lattice::new(params.clone());
     let start = Instant::now();
     let reason = lattice.run(stop, &mut observer);
     let simulated = start.elapsed();
     observer.progress.finish();
-    if let Some(error) = observer.error {
+    if let Some(error) = observer.error.take() {
         return Err(error);
     }
+    // The final checkpoint, from which a finished run is extended or an interrupted one
+    // resumed, holds the animation as it is before its trailer.
+    let final_snapshot = observer.snapshot()?;
     let frame_count = match observer.frames {
         Some(recorder) => Some(recorder.frames.finish()?),
         None => None,
@@ -122,6 +197,18 @@ pub fn run(
     if output.pictures {
         super::plot_findings(dir, &mut files, &findings, &front, 1.0, ("column", "step"))?;
     }
+    session.checkpoint(
+        "lattice",
+        format!("step {}", lattice.steps()),
+        &Snapshot {
+            state: LatticeStateRef {
+                lattice: &lattice,
+                fronts: &observer.fronts,
+                frames: final_snapshot.state,
+            },
+            files: final_snapshot.files,
+        },
+    )?;
     let headline = format!(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&findings),
@@ -130,10 +217,11 @@ pub fn run(
         match reason {
             StopReason::MaxHeight => "max_height",
             StopReason::Steps => "steps",
-            StopReason::Stopped => "an error",
+            StopReason::Interrupted => "an interruption",
         }
     );
     Ok(ModelRun {
+        interrupted: reason == StopReason::Interrupted,
         record: ModelRecord::Lattice(record),
         findings,
         picture,
@@ -181,8 +269,9 @@ fn frame_rows(params: &LatticeParams, stop: &LatticeStop) -> u32 {
     (rows + pour).min(u64::from(u32::MAX)) as u32
 }
 
-/// Progress, frames and the position of the kink, seen after every step.
-struct RunObserver {
+/// Progress, frames, checkpoints and the position of the kink, seen after every step; an
+/// interruption stops the run after the step.
+struct RunObserver<'a> {
     progress: Progress,
     frames: Option<FrameRecorder>,
     stop: LatticeStop,
@@ -190,15 +279,64 @@ struct RunObserver {
     /// Per step, the column (from 1) of the downstream end of the rolling stream; 0 when
     /// nothing rolls.
     fronts: Vec<u32>,
+    session: &'a Session<'a>,
+    checkpoint_every: Option<u64>,
 }
 
-impl Observer<Lattice> for RunObserver {
+impl RunObserver<'_> {
+    /// The animation's part of a checkpoint now.
+    fn snapshot(&mut self) -> Result<Snapshot<Option<FramesState>>> {
+        Ok(match &mut self.frames {
+            Some(recorder) => Snapshot {
+                state: Some(FramesState {
+                    count: recorder.frames.count,
+                    ..recorder.state
+                }),
+                files: recorder.frames.files()?,
+            },
+            None => Snapshot {
+                state: None,
+                files: Vec::new(),
+            },
+        })
+    }
+
+    fn checkpoint(&mut self, lattice: &Lattice) -> Result<()> {
+        let frames = self.snapshot()?;
+        self.session
+            .checkpoint(
+                "lattice",
+                format!("step {}", lattice.steps()),
+                &Snapshot {
+                    state: LatticeStateRef {
+                        lattice,
+                        fronts: &self.fronts,
+                        frames: frames.state,
+                    },
+                    files: frames.files,
+                },
+            )
+            .context("cannot write the checkpoint")?;
+        Ok(())
+    }
+}
+
+impl Observer<Lattice> for RunObserver<'_> {
     fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()> {
         let steps = lattice.steps();
         self.fronts
             .push(lattice.front().map_or(0, |i| i as u32 + 1));
         if let Some(frames) = &mut self.frames {
             if let Err(e) = frames.after_step(lattice) {
+                self.error = Some(e);
+                return ControlFlow::Break(());
+            }
+        }
+        if crate::interrupt::requested() {
+            return ControlFlow::Break(());
+        }
+        if self.checkpoint_every.is_some_and(|k| steps % k == 0) {
+            if let Err(e) = self.checkpoint(lattice) {
                 self.error = Some(e);
                 return ControlFlow::Break(());
             }
@@ -224,6 +362,8 @@ struct FrameRecorder {
     every: u64,
     rows: u32,
     options: PictureOptions,
+    /// The canvas, for checkpoints (its count is the frames').
+    state: FramesState,
 }
 
 impl FrameRecorder {

@@ -9,7 +9,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
 use strata_core::analysis::{Findings, Verdict};
+use strata_files::checkpoint::{self, Header, CHECKPOINT};
 use strata_files::config::{Model, OutputOptions, RunConfig};
 use strata_files::summary::{self, ModelRecord, Size, Summary};
 
@@ -66,6 +68,9 @@ pub struct Finished {
     pub folder: PathBuf,
     pub files: Vec<String>,
     pub headline: String,
+    /// A signal stopped it before its stop; its folder holds what it reached and a
+    /// checkpoint to resume from.
+    pub interrupted: bool,
 }
 
 /// Runs one configuration and writes its output folder.
@@ -76,14 +81,105 @@ pub fn run(settings: &Settings, label: &str, command: &[String]) -> Result<Finis
             settings.config_file.display()
         );
     }
-    run_with(settings, Progress::new(label), memory_budget(), command)
+    run_with(
+        settings,
+        Progress::new(label),
+        memory_budget(),
+        command,
+        None,
+    )
+}
+
+/// `strata resume DIR`: goes on from the checkpoint in `dir` to the stop, `overrides` (of
+/// `stop` keys only) raising it if need be, and writes the run's folder again.
+pub fn resume(dir: &Path, overrides: &[String], command: &[String]) -> Result<Finished> {
+    let label = dir
+        .file_name()
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    resume_with(
+        dir,
+        overrides,
+        command,
+        Progress::new(&label),
+        memory_budget(),
+    )
+}
+
+/// As [`resume`], silent and within `memory` bytes, with the stop of the checkpoint: the
+/// interrupted points of a sweep.
+pub fn resume_quietly(dir: &Path, memory: u64, command: &[String]) -> Result<Finished> {
+    resume_with(dir, &[], command, Progress::hidden(), memory)
+}
+
+fn resume_with(
+    dir: &Path,
+    overrides: &[String],
+    command: &[String],
+    progress: Progress,
+    memory: u64,
+) -> Result<Finished> {
+    if let Some(key) = overrides
+        .iter()
+        .find(|o| !o.trim_start().starts_with("stop."))
+    {
+        bail!(
+            "--set {key}: `strata resume` changes only the stop (`--set stop.KEY=VALUE`); \
+             anything else is another run: `strata run` it"
+        );
+    }
+    let path = dir.join(CHECKPOINT);
+    if !path.is_file() {
+        bail!(
+            "{}: no checkpoint to resume from (runs write one when they are interrupted or \
+             finish, and every `output.checkpoint_every`)",
+            path.display()
+        );
+    }
+    let saved = checkpoint::read(&path)?;
+    let version = env!("CARGO_PKG_VERSION");
+    if saved.header.version != version {
+        bail!(
+            "{}: written by strata {}; this is strata {version}, which resumes only its own \
+             checkpoints (rerun the configuration instead)",
+            path.display(),
+            saved.header.version
+        );
+    }
+    let source = format!("{} (its configuration)", path.display());
+    let config = RunConfig::parse(&source, &saved.header.config, overrides)?;
+    // The folder's config.toml, where there is one, must be the run's but for its stop.
+    let written = dir.join("config.toml");
+    if let Ok(text) = std::fs::read_to_string(&written) {
+        let theirs =
+            RunConfig::parse(&written.display().to_string(), &text, &[]).map(|c| c.resolved());
+        let same = theirs.is_ok_and(|mut theirs| {
+            let mut ours = config.resolved();
+            (theirs.stop, ours.stop) = (Default::default(), Default::default());
+            theirs == ours
+        });
+        if !same {
+            bail!(
+                "{}: belongs to another configuration than {} (beyond its stop); nothing \
+                 was changed",
+                path.display(),
+                written.display()
+            );
+        }
+    }
+    let settings = Settings {
+        config,
+        config_file: PathBuf::from(&saved.header.config_file),
+        out: dir.to_path_buf(),
+        force: true,
+    };
+    run_with(&settings, progress, memory, command, Some(saved))
 }
 
 /// As [`run`], silent on the terminal: no warnings, no progress, and within `memory`
 /// bytes. For the runs of a sweep, which shows its own progress over the points and its
 /// warnings once, and shares the memory among the points running together.
 pub fn run_quietly(settings: &Settings, memory: u64, command: &[String]) -> Result<Finished> {
-    run_with(settings, Progress::hidden(), memory, command)
+    run_with(settings, Progress::hidden(), memory, command, None)
 }
 
 fn run_with(
@@ -91,17 +187,38 @@ fn run_with(
     progress: Progress,
     memory: u64,
     command: &[String],
+    resumed: Option<checkpoint::Checkpoint>,
 ) -> Result<Finished> {
     let config = &settings.config;
     if let Some(refusal) = config.memory_need().refusal(memory) {
         bail!("{}: {refusal}", settings.config_file.display());
     }
-    let dir = OutputDir::prepare(&settings.out, settings.force)?;
+    let dir = match resumed {
+        Some(_) => OutputDir::resume(&settings.out)?,
+        None => OutputDir::prepare(&settings.out, settings.force)?,
+    };
     let start = Instant::now();
     let output = config.output();
+    let run = Session {
+        dir: &dir,
+        output,
+        header: Header {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            model: String::new(),
+            config: config.to_toml_string(),
+            config_file: settings.config_file.display().to_string(),
+            position: String::new(),
+        },
+    };
     let model = match config.model() {
-        Model::Lattice { params, stop } => lattice::run(&dir, params, stop, output, progress)?,
-        Model::Continuum { params, stop } => continuum::run(&dir, params, stop, output, progress)?,
+        Model::Lattice { params, stop } => {
+            let start = Start::of(resumed, params, "lattice")?;
+            lattice::run(&run, params, stop, progress, start)?
+        }
+        Model::Continuum { params, stop } => {
+            let start = Start::of(resumed, params, "continuum")?;
+            continuum::run(&run, params, stop, progress, start)?
+        }
     };
     let summary = Summary {
         run: model.record,
@@ -134,7 +251,129 @@ fn run_with(
         folder,
         files: model.files,
         headline: model.headline,
+        interrupted: model.interrupted,
     })
+}
+
+/// What a model's run needs besides its parameters: where it writes, what it records, and
+/// the header of its checkpoints.
+struct Session<'a> {
+    dir: &'a OutputDir,
+    output: &'a OutputOptions,
+    header: Header,
+}
+
+/// A run's state as its checkpoint holds it, `state` (the model and its records), with the
+/// lengths its output files had then (the animation, `profiles.csv`, frame PNGs), which
+/// only grow.
+struct Snapshot<S> {
+    state: S,
+    files: Vec<(String, u64)>,
+}
+
+impl Session<'_> {
+    /// Writes `snapshot` to the run's checkpoint, atomically, at `position` (`step N`,
+    /// `t = T`) of a `model` run; returns its size in bytes.
+    fn checkpoint<S: Serialize>(
+        &self,
+        model: &str,
+        position: String,
+        snapshot: &Snapshot<S>,
+    ) -> Result<u64> {
+        let header = Header {
+            model: model.to_string(),
+            position,
+            ..self.header.clone()
+        };
+        let mut files = Vec::with_capacity(snapshot.files.len());
+        for (name, length) in &snapshot.files {
+            let path = self.dir.file(name);
+            let mut bytes =
+                std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+            bytes.truncate(*length as usize);
+            files.push((name.as_str(), bytes));
+        }
+        let path = self.dir.checkpoint()?;
+        let files = files.iter().map(|(name, bytes)| (*name, bytes.as_slice()));
+        Ok(checkpoint::write(&path, &header, &snapshot.state, files)?)
+    }
+}
+
+/// How a model's run begins: afresh, or from a checkpoint's state and files.
+enum Start<S> {
+    Fresh,
+    Resumed {
+        state: S,
+        files: Vec<(String, Vec<u8>)>,
+    },
+}
+
+impl<S: serde::de::DeserializeOwned + SavedState> Start<S> {
+    /// From the checkpoint being resumed, if any, of a `model` run of `params`.
+    fn of(
+        resumed: Option<checkpoint::Checkpoint>,
+        params: &S::Params,
+        model: &str,
+    ) -> Result<Self> {
+        let Some(saved) = resumed else {
+            return Ok(Start::Fresh);
+        };
+        if saved.header.model != model {
+            bail!(
+                "the checkpoint is of a {} run, not {model}",
+                saved.header.model
+            );
+        }
+        let state: S = saved.state()?;
+        state
+            .check(params)
+            .context("the checkpoint cannot be resumed")?;
+        Ok(Start::Resumed {
+            state,
+            files: saved.files,
+        })
+    }
+}
+
+/// A model's checkpointed state, checked against the configuration it is resumed with.
+trait SavedState {
+    type Params;
+    /// Its model fits `params` (the configuration's) and its own arrays.
+    fn check(&self, params: &Self::Params) -> Result<()>;
+}
+
+/// The animation's part of a checkpoint: frames so far, and the canvas (kept when a run is
+/// extended, so the animation goes on at its size).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct FramesState {
+    count: u32,
+    width: u32,
+    height: u32,
+    rows: u64,
+}
+
+/// Writes the files a resumed run had written when checkpointed into its new staging
+/// folder; returns the animation's bytes so far, if there was one.
+fn restore_files(dir: &OutputDir, files: Vec<(String, Vec<u8>)>) -> Result<Option<Vec<u8>>> {
+    let mut gif = None;
+    for (name, bytes) in files {
+        if name == "dynamics.gif" {
+            gif = Some(bytes);
+            continue;
+        }
+        // Names are checked: a damaged list cannot write outside the folder.
+        let plain =
+            |part: &str| !part.is_empty() && part != ".." && part != "." && !part.contains('\\');
+        if !name.split('/').all(plain) || name.split('/').count() > 2 {
+            bail!("the checkpoint names a file {name:?} that no run writes");
+        }
+        if let Some((folder, _)) = name.split_once('/') {
+            dir.subfolder(folder)?;
+        }
+        let path = dir.file(&name);
+        std::fs::write(&path, bytes).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(gif)
 }
 
 /// The resolved configuration, which reruns the run exactly.
@@ -165,6 +404,7 @@ struct ModelRun {
     headline: String,
     /// Seconds of the simulation alone.
     simulation_time: f64,
+    interrupted: bool,
 }
 
 pub(crate) fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
@@ -283,6 +523,48 @@ impl Frames {
             max_frames: output.max_frames,
             count: 0,
         })
+    }
+
+    /// Reopens the animation of a resumed run at its checkpoint: `count` frames, `written`
+    /// its bytes then (the frame PNGs are back in the folder already).
+    fn resume(
+        dir: &OutputDir,
+        output: &OutputOptions,
+        state: FramesState,
+        written: &[u8],
+        files: &mut Vec<String>,
+    ) -> Result<Frames> {
+        files.push("dynamics.gif".into());
+        let pngs = if output.frame_pngs {
+            files.push("frames/".into());
+            Some(dir.subfolder("frames")?)
+        } else {
+            None
+        };
+        let delay = u16::try_from(output.frame_delay).unwrap_or(u16::MAX);
+        let size = (state.width, state.height);
+        Ok(Frames {
+            gif: GifWriter::resume(&dir.file("dynamics.gif"), size, delay, written)?,
+            pngs,
+            max_frames: output.max_frames,
+            count: state.count,
+        })
+    }
+
+    /// The animation's files and their lengths so far, for a checkpoint.
+    fn files(&mut self) -> Result<Vec<(String, u64)>> {
+        let mut files = vec![("dynamics.gif".to_string(), self.gif.written()?)];
+        if let Some(folder) = &self.pngs {
+            for k in 1..=self.count {
+                let name = format!("{k:05}.png");
+                let path = folder.join(&name);
+                let length = std::fs::metadata(&path)
+                    .with_context(|| format!("cannot read {}", path.display()))?
+                    .len();
+                files.push((format!("frames/{name}"), length));
+            }
+        }
+        Ok(files)
     }
 
     /// Whether another frame may be recorded.

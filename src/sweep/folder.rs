@@ -71,9 +71,13 @@ impl Folder {
         self.points().join(format!("{}.failed.json", self.name(i)))
     }
 
-    /// Whether point `i` is done.
+    /// Whether point `i` is done: it has a summary, and it was not interrupted (then its
+    /// checkpoint resumes it).
     pub fn done(&self, i: usize) -> bool {
-        self.point(i).join(SUMMARY).is_file()
+        let summary = self.point(i).join(SUMMARY);
+        summary.is_file()
+            && !fs::read_to_string(&summary)
+                .is_ok_and(|text| text.contains("\"stop_reason\": \"interrupted\""))
     }
 
     /// What the folder holds for point `i`.
@@ -150,6 +154,85 @@ impl Folder {
     }
 }
 
+/// The lock of a sweep folder, held by the one process running (a shard of) the sweep
+/// there: `.lock-all`, or `.lock-K-of-N` for a shard, holding its process number. Removed
+/// when dropped.
+pub struct Lock {
+    path: PathBuf,
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+/// Takes the lock of `root` for `shard` (`None`: every point). Refused while a live process
+/// holds a lock whose points may overlap (the whole sweep, the same shard, or a shard of
+/// another count); a lock whose process is gone (killed) is stale, cleared with a message.
+pub fn lock(root: &Path, shard: Option<(usize, usize)>) -> Result<Lock> {
+    fs::create_dir_all(root).with_context(|| format!("cannot create folder {}", root.display()))?;
+    let name = |shard: Option<(usize, usize)>| match shard {
+        None => ".lock-all".to_string(),
+        Some((k, n)) => format!(".lock-{k}-of-{n}"),
+    };
+    let parse = |file: &str| -> Option<Option<(usize, usize)>> {
+        let rest = file.strip_prefix(".lock-")?;
+        if rest == "all" {
+            return Some(None);
+        }
+        let (k, n) = rest.split_once("-of-")?;
+        Some(Some((k.parse().ok()?, n.parse().ok()?)))
+    };
+    let overlap = |other: Option<(usize, usize)>| match (shard, other) {
+        (Some((k, n)), Some((k2, n2))) => n != n2 || k == k2,
+        _ => true,
+    };
+    for entry in fs::read_dir(root).with_context(|| format!("cannot read {}", root.display()))? {
+        let entry = entry.with_context(|| format!("cannot read {}", root.display()))?;
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(other) = parse(&file) else {
+            continue;
+        };
+        let pid = fs::read_to_string(entry.path())
+            .ok()
+            .and_then(|t| t.trim().parse::<u32>().ok());
+        let alive = pid.is_some_and(|p| Path::new(&format!("/proc/{p}")).exists());
+        if !alive {
+            if fs::remove_file(entry.path()).is_ok() {
+                eprintln!(
+                    "strata: removed the stale lock {} (its process is gone)",
+                    entry.path().display()
+                );
+            }
+        } else if overlap(other) {
+            bail!(
+                "{}: another strata sweep (process {}) is running into this folder ({}); \
+                 wait for it, or stop it first",
+                root.display(),
+                pid.unwrap_or_default(),
+                file
+            );
+        }
+    }
+    let path = root.join(name(shard));
+    let mut file = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&path)
+        .with_context(|| {
+            format!(
+                "{}: cannot take the lock {} (another process took it just now?)",
+                root.display(),
+                path.display()
+            )
+        })?;
+    use std::io::Write;
+    write!(file, "{}", std::process::id())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(Lock { path })
+}
+
 /// How a sweep folder was found.
 pub enum Opened {
     Fresh,
@@ -174,7 +257,7 @@ pub fn open(root: &Path, sweep: &Sweep, force: bool) -> Result<Opened> {
                 .filter_map(|e| e.ok())
                 .all(|e| {
                     let name = e.file_name().to_string_lossy().into_owned();
-                    name.starts_with(&format!(".{SWEEP_FILE}.tmp-"))
+                    name.starts_with(&format!(".{SWEEP_FILE}.tmp-")) || name.starts_with(".lock-")
                 });
             let stored = root.join(SWEEP_FILE);
             if empty {
@@ -186,8 +269,20 @@ pub fn open(root: &Path, sweep: &Sweep, force: bool) -> Result<Opened> {
                     root.display()
                 );
             } else if force {
-                fs::remove_dir_all(root)
-                    .with_context(|| format!("cannot remove {}", root.display()))?;
+                // Everything but the locks, ours among them.
+                for entry in fs::read_dir(root)
+                    .with_context(|| format!("cannot read {}", root.display()))?
+                    .filter_map(|e| e.ok())
+                    .filter(|e| !e.file_name().to_string_lossy().starts_with(".lock-"))
+                {
+                    let path = entry.path();
+                    if path.is_dir() {
+                        fs::remove_dir_all(&path)
+                    } else {
+                        fs::remove_file(&path)
+                    }
+                    .with_context(|| format!("cannot remove {}", path.display()))?;
+                }
                 Opened::Fresh
             } else {
                 let earlier = Sweep::load(&stored).with_context(|| {

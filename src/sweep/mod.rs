@@ -32,6 +32,8 @@ pub struct Request {
     pub threads: Option<usize>,
     /// `K/N`: run only shard K of N.
     pub shard: Option<String>,
+    /// `key.path=value` overrides of the base run.
+    pub overrides: Vec<String>,
 }
 
 /// Runs the sweep a request asks for.
@@ -44,7 +46,8 @@ pub fn main(args: Request, command: &[String]) -> Result<()> {
         None => rayon::current_num_threads(),
     };
     let out = crate::output::folder_for(&file, args.out)?;
-    sweep(&file, &out, args.force, threads, shard, command)
+    let sweep = Sweep::load_with(&file, &args.overrides)?;
+    run_sweep(&sweep, &file, &out, args.force, threads, shard, command)
 }
 
 /// `K/N` with `K < N`.
@@ -67,8 +70,11 @@ fn parse_shard(text: &str) -> Result<(usize, usize)> {
     }
 }
 
-/// Runs the points of `file` (of shard `K/N` only, if given) into `out`.
-fn sweep(
+/// Runs the points of `sweep`, read from `file` (of shard `K/N` only, if given), into
+/// `out`. Ctrl-C stops the running points (each resumable) and starts no more; a rerun
+/// goes on from there.
+fn run_sweep(
+    sweep: &Sweep,
     file: &Path,
     out: &Path,
     force: bool,
@@ -76,12 +82,12 @@ fn sweep(
     shard: Option<(usize, usize)>,
     command: &[String],
 ) -> Result<()> {
-    let sweep = Sweep::load(file)?;
     // Points run side by side: each may use its share of the memory.
     let memory = memory_budget() / threads as u64;
     sweep.check_memory(memory)?;
-    report_warnings(&sweep);
-    let opened = folder::open(out, &sweep, force)?;
+    report_warnings(sweep);
+    let _lock = folder::lock(out, shard)?;
+    let opened = folder::open(out, sweep, force)?;
     let folder = Folder::new(out, sweep.points.len());
     let mine = |i: usize| shard.is_none_or(|(k, n)| i % n == k);
     folder.clean_leftovers(mine)?;
@@ -114,7 +120,10 @@ fn sweep(
         pending
             .par_iter()
             .map(|&i| {
-                let failed = run_point(&sweep, &folder, i, file, memory, command)?;
+                if crate::interrupt::requested() {
+                    return Ok(());
+                }
+                let failed = run_point(sweep, &folder, i, file, memory, command)?;
                 if let Ok(mut progress) = progress.lock() {
                     progress.point_done(failed);
                 }
@@ -126,6 +135,14 @@ fn sweep(
         progress.finish();
     }
     results.into_iter().collect::<Result<()>>()?;
+    if crate::interrupt::requested() {
+        let done = owned.iter().filter(|&&i| folder.done(i)).count();
+        eprintln!(
+            "strata: sweep interrupted: {done} of {whose} done; the points that were running \
+             stopped with a checkpoint. Run the same command again to go on from there."
+        );
+        return Ok(());
+    }
 
     match shard {
         Some((k, n)) => {
@@ -149,7 +166,7 @@ fn sweep(
             let records = (0..sweep.points.len())
                 .map(|i| folder.record(i))
                 .collect::<Result<Vec<_>>>()?;
-            write_results(&sweep, &records, out, &label)
+            write_results(sweep, &records, out, &label)
         }
     }
 }
@@ -192,8 +209,18 @@ fn run_point(
         force: false,
     };
     let start = Instant::now();
+    // A point stopped by an interruption (or killed after a checkpoint) goes on from its
+    // checkpoint.
+    let resumable = settings
+        .out
+        .join(strata_files::checkpoint::CHECKPOINT)
+        .is_file();
     let result = panic::catch_unwind(AssertUnwindSafe(|| {
-        crate::run::run_quietly(&settings, memory, command)
+        if resumable {
+            crate::run::resume_quietly(&settings.out, memory, command)
+        } else {
+            crate::run::run_quietly(&settings, memory, command)
+        }
     }));
     let error = match result {
         Ok(Ok(_)) => return Ok(false),

@@ -195,14 +195,33 @@ fn results_are_not_overwritten_without_force() {
     assert!(forced.status.success(), "{}", text(&forced.stderr));
     assert_eq!(summary(&out).steps(), 200);
 
-    // A folder that is not a strata output is never replaced, even with --force.
+    // What strata did not write is never removed, even with --force: a note and a
+    // subfolder put into a run folder, or a folder that was never one.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::create_dir_all(out.join("mine/deeper")).unwrap();
+    std::fs::write(out.join("mine/deeper/data.txt"), "mine too").unwrap();
+    let forced = strata(&again);
+    assert!(forced.status.success(), "{}", text(&forced.stderr));
+    let stderr = text(&forced.stderr);
+    assert!(
+        stderr.contains("kept what strata did not write") && stderr.contains("notes.txt"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(out.join("mine/deeper/data.txt").is_file());
+    assert_eq!(summary(&out).steps(), 200);
     let other = dir.join("other");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("notes.txt"), "mine").unwrap();
     let other_arg = other.to_string_lossy().into_owned();
-    let refused = strata(&["run", "examples/fig3b.toml", "--out", &other_arg, "--force"]);
+    let refused = strata(&["run", "examples/fig3b.toml", "--out", &other_arg]);
     assert!(!refused.status.success());
-    assert!(other.join("notes.txt").is_file());
+    let forced = strata(&["run", "examples/fig3b.toml", "--out", &other_arg, "--force"]);
+    assert!(forced.status.success(), "{}", text(&forced.stderr));
+    assert!(other.join("notes.txt").is_file() && other.join("summary.json").is_file());
     // No staging folder is left behind.
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
@@ -318,8 +337,8 @@ fn analyze_reads_saved_piles() {
     let files = std::fs::read_dir(&out).unwrap().count();
     assert_eq!(
         files,
-        s["files"].as_array().unwrap().len() + 2,
-        "summary and config only"
+        s["files"].as_array().unwrap().len() + 3,
+        "summary, config and checkpoint only"
     );
     // A continuum deposit.
     let deposit = dir.join("fig6a");

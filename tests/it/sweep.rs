@@ -777,3 +777,98 @@ fn a_changed_sweep_is_not_resumed_but_force_starts_afresh() {
     assert!(other.join("notes.txt").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Ctrl-C stops the running points after their step, each with a checkpoint, and starts no
+/// more (exit 130); the same command then resumes them and runs the rest, to the result of
+/// a sweep never interrupted. Meanwhile a second process is refused the folder, and a lock
+/// left by a killed one is cleared.
+#[test]
+fn ctrl_c_stops_a_sweep_that_resumes_and_a_lock_keeps_one_process_per_folder() {
+    let dir = scratch("ctrl-c");
+    let file = write(
+        &dir,
+        "slow.toml",
+        &format!(
+            "{}
+[[axis]]
+keys = [\"continuum.g12\", \"continuum.g21\"]
+from = 0.0
+to = 0.1
+step = 0.02
+
+[output]
+pictures = false
+",
+            continuum(400, 1200.0)
+        ),
+    );
+    let file = path(&file);
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["sweep", &file, "--out", &path(&out), "--threads", "2"])
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while committed_points(&out).is_empty() {
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended early");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no point started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let second = strata(&["sweep", &file, "--out", &path(&out)]);
+    let stderr = text(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("another strata sweep"), "{stderr}");
+    let interrupted = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(interrupted.success());
+    let done = child.wait_with_output().unwrap();
+    let stderr = text(&done.stderr);
+    assert_eq!(done.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("sweep interrupted"), "{stderr}");
+    assert!(!out.join("sweep.csv").exists());
+    assert!(!out.join(".lock-all").exists(), "the lock is released");
+
+    std::fs::write(out.join(".lock-all"), "4194302").unwrap();
+    let resumed = sweep_ok(&[&file, "--out", &path(&out)]);
+    let stderr = text(&resumed.stderr);
+    assert!(stderr.contains("removed the stale lock"), "{stderr}");
+    let whole = dir.join("whole");
+    sweep_ok(&[&file, "--out", &path(&whole)]);
+    assert_eq!(without_timings(&out), without_timings(&whole));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `strata sweep --set` changes the base run of every point, not a key an axis sets.
+#[test]
+fn set_on_a_sweep_applies_to_its_base() {
+    let dir = scratch("sweep-set");
+    let file = lattice_sweep(&dir, "");
+    let file = path(&file);
+    let out = dir.join("out");
+    sweep_ok(&[&file, "--out", &path(&out), "--set", "stop.steps=77"]);
+    for point in committed_points(&out) {
+        let summary =
+            strata_files::summary::Summary::read(&out.join("points").join(&point)).unwrap();
+        assert_eq!(summary.steps(), 77, "point {point}");
+    }
+    let refused = strata(&[
+        "sweep",
+        &file,
+        "--out",
+        &path(&dir.join("no")),
+        "--set",
+        "lattice.s11=3",
+    ]);
+    let stderr = text(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("an axis sets `lattice.s11`"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -258,7 +258,12 @@ fn complete_pairs(runs: &[(bool, f64)]) -> Vec<(f64, f64)> {
 /// The runs of one kind of a vertical, with the streaks removed: the thinnest run under
 /// `streak` thickness joins the runs on both sides of it (which are of the other kind), and
 /// so on until no run is that thin. A layer broken by thin dips stays one layer.
+///
+/// The runs are a linked list and the candidates a heap (thinnest first, the lowest of
+/// equals first), so a mixed column of many thin runs costs `k log k`, not `k^2`.
 fn without_streaks(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
     let mut runs: Vec<(bool, f64)> = Vec::new();
     for &(small, thickness) in vertical {
         match runs.last_mut() {
@@ -266,26 +271,61 @@ fn without_streaks(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
             _ => runs.push((small, thickness)),
         }
     }
-    while runs.len() > 1 {
-        let Some((i, _)) = runs
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.1 < streak)
-            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
-        else {
+    let n = runs.len();
+    let (mut prev, mut next): (Vec<usize>, Vec<usize>) = (
+        (0..n).map(|i| i.wrapping_sub(1)).collect(),
+        (1..=n).collect(),
+    );
+    let mut alive = vec![true; n];
+    let mut left = n;
+    // Thicknesses are positive: their bits order them as numbers do.
+    let mut heap: BinaryHeap<Reverse<(u64, usize)>> = runs
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.1 < streak)
+        .map(|(i, r)| Reverse((r.1.to_bits(), i)))
+        .collect();
+    while left > 1 {
+        let Some(Reverse((bits, i))) = heap.pop() else {
             break;
         };
-        let (_, thickness) = runs.remove(i);
-        if i == 0 {
-            runs[0].1 += thickness;
-        } else if i == runs.len() {
-            runs[i - 1].1 += thickness;
+        if !alive[i] || runs[i].1.to_bits() != bits {
+            continue;
+        }
+        let thickness = runs[i].1;
+        alive[i] = false;
+        left -= 1;
+        let (p, q) = (prev[i], next[i]);
+        let grown = if p >= n {
+            // The first run: it joins the run above it.
+            runs[q].1 += thickness;
+            prev[q] = p;
+            q
+        } else if q >= n {
+            // The last run: it joins the run below it.
+            runs[p].1 += thickness;
+            next[p] = q;
+            p
         } else {
-            let next = runs.remove(i);
-            runs[i - 1].1 += thickness + next.1;
+            // A run inside: the runs on both sides join with it into the one below.
+            runs[p].1 += thickness + runs[q].1;
+            alive[q] = false;
+            left -= 1;
+            let after = next[q];
+            next[p] = after;
+            if after < n {
+                prev[after] = p;
+            }
+            p
+        };
+        if runs[grown].1 < streak {
+            heap.push(Reverse((runs[grown].1.to_bits(), grown)));
         }
     }
-    runs
+    runs.into_iter()
+        .zip(alive)
+        .filter_map(|(run, alive)| alive.then_some(run))
+        .collect()
 }
 
 fn mean(values: impl Iterator<Item = f64>) -> f64 {
@@ -377,10 +417,12 @@ pub fn verdict(
 /// The columns the perpendicular lines start above: fractions [`VERTICALS`] of the extent
 /// of the pile (the columns holding more than the lowest column does, plus one).
 fn vertical_columns(heights: impl Iterator<Item = f64> + Clone) -> Vec<usize> {
+    let columns = heights.clone().count();
     let extent = extent(heights);
     VERTICALS
         .iter()
         .map(|f| (f * extent as f64) as usize)
+        .filter(|&i| i < columns)
         .collect()
 }
 
@@ -868,7 +910,7 @@ pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
 /// continuum's at the spacing in time of [`Continuum::sample_due`], whatever the step. The
 /// lattice's front is the column, counted from 1, of its last rolling grain (0 when none
 /// rolls); the continuum's is [`Continuum::front_position`].
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrontRecord {
     pub times: Vec<f64>,
     pub fronts: Vec<f64>,
@@ -990,4 +1032,74 @@ pub fn run_continuum(params: ContinuumParams, stop: &ContinuumStop) -> (Continuu
     );
     let kink = findings.kink.unwrap_or_else(Kink::unknown);
     (model, findings.pile, kink)
+}
+
+#[cfg(test)]
+mod tests {
+    /// The rule of [`super::without_streaks`] as written: the thinnest run under `streak`
+    /// (the lowest of equals) joins its neighbours, again and again.
+    fn plain(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
+        let mut runs: Vec<(bool, f64)> = Vec::new();
+        for &(small, thickness) in vertical {
+            match runs.last_mut() {
+                Some(last) if last.0 == small => last.1 += thickness,
+                _ => runs.push((small, thickness)),
+            }
+        }
+        while runs.len() > 1 {
+            let Some((i, _)) = runs
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.1 < streak)
+                .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            else {
+                break;
+            };
+            let (_, thickness) = runs.remove(i);
+            if i == 0 {
+                runs[0].1 += thickness;
+            } else if i == runs.len() {
+                runs[i - 1].1 += thickness;
+            } else {
+                let next = runs.remove(i);
+                runs[i - 1].1 += thickness + next.1;
+            }
+        }
+        runs
+    }
+
+    #[test]
+    fn streaks_are_removed_as_the_plain_rule_removes_them() {
+        // A small linear congruential sequence: verticals of 0 to 60 slices, thicknesses
+        // of 1 to 4 (many ties) or fractions.
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 33
+        };
+        for case in 0..3000 {
+            let len = (next() % 61) as usize;
+            let vertical: Vec<(bool, f64)> = (0..len)
+                .map(|_| {
+                    let thickness = if case % 2 == 0 {
+                        (1 + next() % 4) as f64
+                    } else {
+                        (1 + next() % 1000) as f64 / 250.0
+                    };
+                    (next() % 2 == 0, thickness)
+                })
+                .collect();
+            let streak = (next() % 5) as f64 + 0.5;
+            let (fast, plain) = (
+                super::without_streaks(&vertical, streak),
+                plain(&vertical, streak),
+            );
+            let bits = |runs: &[(bool, f64)]| -> Vec<(bool, u64)> {
+                runs.iter().map(|&(s, t)| (s, t.to_bits())).collect()
+            };
+            assert_eq!(bits(&fast), bits(&plain), "{vertical:?}, streak {streak}");
+        }
+    }
 }

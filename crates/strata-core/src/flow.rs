@@ -41,6 +41,21 @@ pub struct InvalidParams {
     pub message: String,
 }
 
+/// A model state read back (from a checkpoint) that does not fit its own parameters: what
+/// does not fit.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the saved model state does not fit its parameters: {0}")]
+pub struct InvalidState(pub String);
+
+/// `Err(InvalidState)` naming `what` unless `ok`.
+pub(crate) fn require(ok: bool, what: &str) -> Result<(), InvalidState> {
+    if ok {
+        Ok(())
+    } else {
+        Err(InvalidState(what.to_string()))
+    }
+}
+
 impl InvalidParams {
     pub fn new(key: &'static str, message: impl Into<String>) -> Self {
         InvalidParams {

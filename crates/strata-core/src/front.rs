@@ -53,7 +53,7 @@ pub fn of(model: &Continuum) -> Option<f64> {
 
 /// The front at the times of [`Continuum::sample_due`]: its time and position, NaN where
 /// the surface has none.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrontSeries {
     pub times: Vec<f64>,
     pub positions: Vec<f64>,

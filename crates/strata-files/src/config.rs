@@ -80,6 +80,8 @@ pub struct OutputOptions {
     pub frame_pngs: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile_every: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_every: Option<Every>,
     pub pictures: bool,
 }
 
@@ -96,7 +98,7 @@ pub struct Resolved {
 }
 
 /// The `[stop]` table, resolved: the lattice's limits or the continuum's time.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ResolvedStop {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_height: Option<u32>,
@@ -120,12 +122,22 @@ impl RunConfig {
 
     /// As [`RunConfig::load`], from the text of a file named `file` in messages.
     pub fn parse(file: &str, text: &str, overrides: &[String]) -> Result<RunConfig, ConfigError> {
-        let mut table: toml::Table =
+        let table: toml::Table =
             text.parse()
                 .map_err(|e: toml::de::Error| ConfigError::Syntax {
                     file: file.to_string(),
                     message: e.to_string().trim().replace('\n', " "),
                 })?;
+        Self::from_table(file, table, overrides)
+    }
+
+    /// As [`RunConfig::parse`], from the file's table already parsed (a sweep's base, once
+    /// for all its points).
+    pub fn from_table(
+        file: &str,
+        mut table: toml::Table,
+        overrides: &[String],
+    ) -> Result<RunConfig, ConfigError> {
         let mut overridden = BTreeSet::new();
         for arg in overrides {
             overridden.insert(apply_override(&mut table, arg)?);
@@ -269,7 +281,7 @@ impl MemoryNeed {
 }
 
 /// Applies one `key.path=value` override to the raw table; returns the dotted key.
-fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String, ConfigError> {
+pub(crate) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String, ConfigError> {
     let bad = |message: &str| ConfigError::Override {
         arg: arg.to_string(),
         message: message.to_string(),
@@ -703,6 +715,12 @@ fn validate_output(
             None
         } else {
             t.num(&ok::PROFILE_EVERY)?
+        },
+        checkpoint_every: if lattice {
+            t.int(&ok::CHECKPOINT_EVERY_LATTICE)?
+                .map(|k| Every::Steps(k as u64))
+        } else {
+            t.num(&ok::CHECKPOINT_EVERY_CONTINUUM)?.map(Every::Time)
         },
         pictures: t.boolean(&ok::PICTURES)?,
     };

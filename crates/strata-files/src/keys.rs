@@ -503,6 +503,8 @@ pub mod output {
         meaning: "also write every frame as `frames/NNNNN.png`",
     };
     pub const PROFILE_EVERY: Num = num!("profile_every", above 0.0, MAX_TIME, Otherwise("none"), "continuum only: write the profiles every this many time units into `profiles.csv` (`t,x,h,R1,R2,phi1,theta`), after the first step at or past each multiple (`t` is that step's time; no step is shortened, so recording does not change the run)");
+    pub const CHECKPOINT_EVERY_LATTICE: Int = int!("checkpoint_every", 1, MAX_STEPS, Otherwise("none"), "also write the run's full state to `checkpoint.strata` every this many steps (lattice) or time units (continuum), atomically, so that a run killed outright loses at most this much (`strata resume`); an interrupted and a finished run write one in any case");
+    pub const CHECKPOINT_EVERY_CONTINUUM: Num = num!("checkpoint_every", above 0.0, MAX_TIME, Otherwise("none"), "also write the run's full state to `checkpoint.strata` every this many steps (lattice) or time units (continuum), atomically, so that a run killed outright loses at most this much (`strata resume`); an interrupted and a finished run write one in any case");
     pub const PICTURES: Bool = Bool {
         name: "pictures",
         default: true,
@@ -520,6 +522,7 @@ pub mod output {
             Key::Int(&MAX_FRAMES),
             Key::Int(&FRAME_DELAY),
             Key::Bool(&FRAME_PNGS),
+            Key::Int(&CHECKPOINT_EVERY_LATTICE),
             Key::Bool(&PICTURES),
         ],
     };
@@ -535,6 +538,7 @@ pub mod output {
             Key::Int(&FRAME_DELAY),
             Key::Bool(&FRAME_PNGS),
             Key::Num(&PROFILE_EVERY),
+            Key::Num(&CHECKPOINT_EVERY_CONTINUUM),
             Key::Bool(&PICTURES),
         ],
     };

@@ -6,11 +6,15 @@
 //!   which the validation reads and docs/configuration.md is written from;
 //! - [`sweep`]: sweep files, expanded into validated runs;
 //! - [`summary`]: `summary.json`, the typed record of a finished run;
-//! - [`npy`]: NumPy `.npy` arrays (`pile.npy`, `deposit.npy`).
+//! - [`npy`]: NumPy `.npy` arrays (`pile.npy`, `deposit.npy`);
+//! - [`checkpoint`]: `checkpoint.strata`, the full state of a run, for `strata resume`;
+//! - [`fuzzing`]: the bodies of the fuzz targets, which the regression tests run too.
 //!
 //! The models never see raw input: only what this crate has validated.
 
+pub mod checkpoint;
 pub mod config;
+pub mod fuzzing;
 pub mod keys;
 pub mod npy;
 mod reader;

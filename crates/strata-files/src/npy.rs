@@ -92,6 +92,9 @@ impl Array {
     }
 }
 
+/// The longest `.npy` header read.
+const MAX_HEADER: usize = 1 << 16;
+
 fn invalid(message: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidData, message)
 }
@@ -112,6 +115,12 @@ pub fn read(input: &mut impl Read) -> io::Result<Array> {
         }
         v => return Err(invalid(format!("unsupported .npy version {v}"))),
     };
+    // NumPy writes headers of a few hundred bytes; a longer one is not a NumPy array.
+    if header_len > MAX_HEADER {
+        return Err(invalid(format!(
+            "a header of {header_len} bytes (at most {MAX_HEADER})"
+        )));
+    }
     let mut dict = vec![0u8; header_len];
     input.read_exact(&mut dict)?;
     let dict = String::from_utf8_lossy(&dict);
@@ -148,8 +157,20 @@ pub fn read(input: &mut impl Read) -> io::Result<Array> {
                 .map_err(|_| invalid(format!("bad dimension {s}")))
         })
         .collect::<io::Result<Vec<usize>>>()?;
-    let size = shape.iter().product::<usize>() * if dtype == Dtype::F32 { 4 } else { 1 };
-    let mut data = vec![0u8; size];
-    input.read_exact(&mut data)?;
+    let width = if dtype == Dtype::F32 { 4 } else { 1 };
+    let size = shape
+        .iter()
+        .try_fold(width, |size: usize, &d| size.checked_mul(d))
+        .ok_or_else(|| invalid(format!("a shape {shape:?} too large to hold")))?;
+    // Read as far as the file goes, so that a header announcing more than the file holds
+    // allocates no more than the file's size.
+    let mut data = Vec::with_capacity(size.min(1 << 24));
+    input.take(size as u64).read_to_end(&mut data)?;
+    if data.len() != size {
+        return Err(invalid(format!(
+            "the header announces {size} bytes of data; the file holds {}",
+            data.len()
+        )));
+    }
     Ok(Array { dtype, shape, data })
 }

@@ -156,11 +156,26 @@ pub struct ContinuumRecord {
     pub dt: Range,
     /// Cells updated, over all steps (idle cells are skipped).
     pub cell_updates: u64,
+    /// Why the run ended: `time` (its stop) or `interrupted` (a signal; `strata resume`
+    /// goes on). Summaries written before it was recorded read as `time`.
+    #[serde(default)]
+    pub stop_reason: ContinuumStopReason,
     /// The segregation front over the second half of the run: settled or not, its range
     /// and the period of its swing (docs/analysis.md). Absent from summaries written
     /// before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub front: Option<FrontSummary>,
+}
+
+/// Why a continuum run ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContinuumStopReason {
+    /// It reached `stop.time`.
+    #[default]
+    Time,
+    /// A signal (Ctrl-C, SIGTERM) stopped it after a step.
+    Interrupted,
 }
 
 /// How well the run kept its grains.

@@ -261,18 +261,34 @@ pub struct Sweep {
 impl Sweep {
     /// Reads and validates a sweep file; a base run file it names is read relative to it.
     pub fn load(path: &Path) -> Result<Sweep, SweepError> {
+        Self::load_with(path, &[])
+    }
+
+    /// As [`Sweep::load`], with `key.path=value` overrides of the base run (`strata sweep
+    /// --set`), applied before the axes (a key an axis sets cannot be overridden).
+    pub fn load_with(path: &Path, base_overrides: &[String]) -> Result<Sweep, SweepError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
             file: file.clone(),
             source,
         })?;
         let folder = path.parent().unwrap_or(Path::new(""));
-        Self::parse(&file, &text, folder)
+        Self::parse_with(&file, &text, folder, base_overrides)
     }
 
     /// As [`Sweep::load`], from the text of a file named `file` in messages, with a base run
     /// file read relative to `folder`.
     pub fn parse(file: &str, text: &str, folder: &Path) -> Result<Sweep, SweepError> {
+        Self::parse_with(file, text, folder, &[])
+    }
+
+    /// As [`Sweep::parse`], with overrides of the base run (see [`Sweep::load_with`]).
+    pub fn parse_with(
+        file: &str,
+        text: &str,
+        folder: &Path,
+        base_overrides: &[String],
+    ) -> Result<Sweep, SweepError> {
         let root: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| SweepError::Syntax {
@@ -312,6 +328,13 @@ impl Sweep {
             (Some(path), None) => read_base(&ctx, &folder.join(path))?,
             (None, Some(table)) => (table.clone(), format!("{file} [base]")),
         };
+        let mut base = base;
+        let mut overridden = Vec::new();
+        for arg in base_overrides {
+            let key = crate::config::apply_override(&mut base, arg)
+                .map_err(|e| ctx.file_error(format!("the base run: {e}")))?;
+            overridden.push((arg, key));
+        }
 
         let axes = match root.get("axis") {
             None => Vec::new(),
@@ -324,6 +347,14 @@ impl Sweep {
                 axes
             }
         };
+        if let Some((arg, key)) = overridden
+            .iter()
+            .find(|(_, key)| axes.iter().any(|a: &Axis| a.keys.contains(key)))
+        {
+            return Err(ctx.file_error(format!(
+                "--set {arg}: an axis sets `{key}` at every point; change the axis instead"
+            )));
+        }
         let explicit = match root.get("point") {
             None => None,
             Some(value) => {
@@ -376,7 +407,6 @@ impl Sweep {
         let pictures = t.boolean("pictures")?;
         t.finish()?;
 
-        let base_text = base.to_string();
         let mut points = Vec::with_capacity(assignments.len());
         for (index, (coordinates, assignments)) in
             coordinates.into_iter().zip(assignments).enumerate()
@@ -388,7 +418,7 @@ impl Sweep {
             if let Some(pictures) = pictures {
                 overrides.push(format!("output.pictures={pictures}"));
             }
-            let config = RunConfig::parse(&base_name, &base_text, &overrides)
+            let config = RunConfig::from_table(&base_name, base.clone(), &overrides)
                 .map_err(|error| point_error(file, index, &assignments, error))?;
             points.push(Point {
                 coordinates,

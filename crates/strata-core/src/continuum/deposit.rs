@@ -4,7 +4,7 @@
 //! from the top of the record.
 
 /// One layer of a column's record.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Layer {
     pub thickness: f64,
     /// Fraction of small grains, `phi1`.
@@ -19,7 +19,7 @@ pub struct Layer {
 /// layer of each column is kept apart, in two flat arrays (thickness, composition), so that
 /// the deposit of every step, most often merged into it or taken from it, touches no list
 /// and is recorded for all columns at once ([`Deposit::record_step`]).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Deposit {
     /// The layers of each column below its top layer, bottom first.
     below: Vec<Vec<Layer>>,
@@ -90,6 +90,13 @@ sweep_kernel! {
 
 impl Deposit {
     /// An empty record of `cells` columns.
+    /// Whether the record is one of `cells` columns.
+    pub(super) fn fits(&self, cells: usize) -> bool {
+        self.below.len() == cells
+            && self.top_thickness.len() == cells
+            && self.top_phi1.len() == cells
+    }
+
     pub fn new(cells: usize, tolerance: f64) -> Self {
         Deposit {
             below: vec![Vec::new(); cells],

@@ -59,7 +59,7 @@ mod sweep;
 
 use serde::{Deserialize, Serialize};
 
-use crate::flow::{Boundary, InvalidParams, Regime};
+use crate::flow::{require, Boundary, InvalidParams, InvalidState, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use deposit::Deposit;
@@ -111,9 +111,26 @@ pub struct ContinuumSpec {
 /// (read through `Deref`, as `params.theta11`), and [`ContinuumParams::new`] is the only
 /// way to make one, so a run whose grid, speed, rates or time step would break the solver
 /// cannot be built.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(transparent)]
+///
+/// Read back (from a checkpoint) through [`ContinuumParams::new`], so the checks hold there
+/// too.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ContinuumSpec", into = "ContinuumSpec")]
 pub struct ContinuumParams(ContinuumSpec);
+
+impl TryFrom<ContinuumSpec> for ContinuumParams {
+    type Error = InvalidParams;
+
+    fn try_from(spec: ContinuumSpec) -> Result<Self, InvalidParams> {
+        ContinuumParams::new(spec)
+    }
+}
+
+impl From<ContinuumParams> for ContinuumSpec {
+    fn from(params: ContinuumParams) -> ContinuumSpec {
+        params.0
+    }
+}
 
 impl ContinuumParams {
     /// Checks `spec`: a positive length on at least two cells, a positive speed, finite
@@ -223,7 +240,7 @@ impl ContinuumStop {
 
 /// Volumes per species (`[small, large]`): `poured + initial = static + rolling + outflow`
 /// to rounding.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Volumes {
     pub poured: [f64; 2],
     /// What the pile and the flow held at the start (zero for the paper's start).
@@ -365,15 +382,16 @@ pub fn laid_composition(capture: [f64; 2], phi1: f64) -> f64 {
 
 /// The four fields, one value per cell: rolling thicknesses `R1`, `R2`, pile height `h`,
 /// surface composition `phi1`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Fields {
     r: [Vec<f64>; 2],
     h: Vec<f64>,
     phi1: Vec<f64>,
 }
 
-/// The state of a continuum run.
-#[derive(Clone, Debug)]
+/// The state of a continuum run. The whole state serializes (a checkpoint, issue 12);
+/// [`Continuum::check`] tells whether a state read back fits its parameters.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Continuum {
     params: ContinuumParams,
     dx: f64,
@@ -473,6 +491,28 @@ impl Continuum {
         }
     }
 
+    /// Whether a state read back (from a checkpoint) fits its parameters: every field and
+    /// scratch array of the length its cells ask for, the grid spacing that of the
+    /// parameters. A state that passes cannot index out of bounds.
+    pub fn check(&self) -> Result<(), InvalidState> {
+        let n = self.params.cells;
+        let fields = |f: &Fields| {
+            [&f.r[0], &f.r[1], &f.h, &f.phi1]
+                .iter()
+                .all(|v| v.len() == n)
+        };
+        require(fields(&self.fields) && fields(&self.next), "the fields")?;
+        require(
+            self.gamma.iter().chain([&self.rate]).all(|v| v.len() == n)
+                && self.flux.iter().all(|v| v.len() == n + 1)
+                && self.rest.len() == n.div_ceil(32),
+            "the scratch of a step",
+        )?;
+        require(self.deposit.fits(n), "the deposit record")?;
+        require(self.front <= n, "the front of the flow")?;
+        require(self.dx == self.params.dx(), "the grid spacing")
+    }
+
     pub fn params(&self) -> &ContinuumParams {
         &self.params
     }
@@ -568,6 +608,12 @@ impl Continuum {
             return (i + 1) as f64 * self.dx;
         }
         0.0
+    }
+
+    /// No step is longer than this: `courant dx / v`, the bound of the advection alone
+    /// ([`Continuum::step_towards`] takes the smallest of all bounds).
+    pub fn longest_step(&self) -> f64 {
+        self.params.courant * self.dx / self.params.v
     }
 
     /// Whether a record last sampled at time `last` (`None`: never) takes a sample now: when

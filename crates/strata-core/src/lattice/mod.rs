@@ -14,7 +14,7 @@ pub mod plain;
 
 use serde::{Deserialize, Serialize};
 
-use crate::flow::{Boundary, InvalidParams, Regime};
+use crate::flow::{require, Boundary, InvalidParams, InvalidState, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
 pub use pile::Pile;
@@ -74,9 +74,25 @@ pub const MIN_COLUMNS: usize = 2;
 /// (read through `Deref`, as `params.n1`), and [`LatticeParams::new`] is the only way to
 /// make one, so a silo of fewer than two columns (whose last column would be its first)
 /// cannot be built.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
-#[serde(transparent)]
+///
+/// Read back (from a checkpoint) through [`LatticeParams::new`], so the check holds there too.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "LatticeSpec", into = "LatticeSpec")]
 pub struct LatticeParams(LatticeSpec);
+
+impl TryFrom<LatticeSpec> for LatticeParams {
+    type Error = InvalidParams;
+
+    fn try_from(spec: LatticeSpec) -> Result<Self, InvalidParams> {
+        LatticeParams::new(spec)
+    }
+}
+
+impl From<LatticeParams> for LatticeSpec {
+    fn from(params: LatticeParams) -> LatticeSpec {
+        params.0
+    }
+}
 
 impl LatticeParams {
     /// Checks `spec`: at least [`MIN_COLUMNS`] columns.
@@ -174,8 +190,8 @@ impl LatticeStop {
 pub enum StopReason {
     MaxHeight,
     Steps,
-    /// The observer asked to stop.
-    Stopped,
+    /// The observer asked to stop: the run was interrupted before its stop.
+    Interrupted,
 }
 
 /// Grain counts per species (`[small, large]`), the invariant `poured = static + rolling +
@@ -190,7 +206,7 @@ pub struct Census {
 
 /// How one packet meets the surface of its column (docs/model.md, the step's capture): the one
 /// place the capture and screening rules are written, for every column but a wall.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 struct CaptureRule {
     /// `slopes[species][code]`: repose slope of a rolling grain of `species` on a surface
     /// cell of that code.
@@ -237,7 +253,7 @@ fn below(heights_to_edge: &[u32], i: usize) -> u32 {
 
 /// Rolling packets in a frame that moves with the flow: column `i` lives at
 /// `buf[base + i]`, so advection is `base -= 1` and no packet is copied.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Packets {
     /// `(r1, r2)` per slot; every slot outside the window `base..base + L` is empty.
     buf: Vec<[u32; 2]>,
@@ -279,7 +295,7 @@ impl Packets {
 }
 
 /// A set of columns, one bit each, for skipping columns where nothing can happen.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct ColumnSet {
     words: Vec<u64>,
 }
@@ -316,7 +332,10 @@ impl ColumnSet {
 /// surface would stop a small or a large grain right now ("traps"). A step then visits only
 /// the columns where a grain stops, found a word at a time: a rolling packet on a column
 /// that is no trap for it just moves on, and that is decided without looking at it.
-#[derive(Clone, Debug)]
+///
+/// The whole state serializes (a checkpoint, issue 12); [`Lattice::check`] tells whether a
+/// state read back fits its parameters.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Lattice {
     params: LatticeParams,
     pile: Pile,
@@ -361,6 +380,32 @@ impl Lattice {
             lattice.refresh_traps(i);
         }
         lattice
+    }
+
+    /// Whether a state read back (from a checkpoint) fits its parameters: every array of
+    /// the length its columns ask for, the pile's heights those of its runs, the capture
+    /// rule that of the parameters. A state that passes cannot index out of bounds.
+    pub fn check(&self) -> Result<(), InvalidState> {
+        let l = self.params.columns;
+        let words = l.div_ceil(64);
+        let sets = [&self.rolling[0], &self.rolling[1], &self.screened]
+            .into_iter()
+            .chain(&self.traps);
+        require(self.pile.fits(l), "the pile")?;
+        require(
+            self.packets.columns == l && self.packets.buf.len() == 2 * l && self.packets.base <= l,
+            "the rolling packets",
+        )?;
+        require(
+            sets.into_iter().all(|s| s.words.len() == words) && self.active_words <= words,
+            "the column sets",
+        )?;
+        let rule = CaptureRule::new(&self.params);
+        require(
+            (rule.slopes, rule.thick, rule.epsilon)
+                == (self.rule.slopes, self.rule.thick, self.rule.epsilon),
+            "the capture rule",
+        )
     }
 
     pub fn params(&self) -> &LatticeParams {
@@ -425,7 +470,7 @@ impl Lattice {
             }
             self.step();
             if observer.after_step(self).is_break() {
-                return StopReason::Stopped;
+                return StopReason::Interrupted;
             }
         }
     }

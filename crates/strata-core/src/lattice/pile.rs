@@ -14,7 +14,7 @@ const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
 ///
 /// The top run of each column is kept apart, in a flat array, so that stacking a grain on a
 /// surface of its own species (by far the most common case) touches no list.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Pile {
     /// `runs[i]`: the runs of column `i` below its top run, bottom first.
     runs: Vec<Vec<u32>>,
@@ -32,6 +32,19 @@ pub(super) fn run_code(word: u32) -> u8 {
 }
 
 impl Pile {
+    /// Whether the pile is one of `columns` columns whose heights are those of their runs.
+    pub(super) fn fits(&self, columns: usize) -> bool {
+        let length = |w: u32| u64::from(w & LEN_MASK);
+        self.runs.len() == columns
+            && self.top_runs.len() == columns
+            && self.heights.len() == columns + 1
+            && self.heights[columns] == 0
+            && (0..columns).all(|i| {
+                let below: u64 = self.runs[i].iter().map(|&w| length(w)).sum();
+                below + length(self.top_runs[i]) == u64::from(self.heights[i])
+            })
+    }
+
     /// `columns` columns, each holding `substrate` grains of substrate.
     pub fn new(columns: usize, substrate: u32) -> Self {
         let mut pile = Pile {

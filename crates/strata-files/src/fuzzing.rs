@@ -1,0 +1,193 @@
+//! The bodies of the fuzz targets of `fuzz/` (docs/reliability.md, "Fuzzing"): each takes
+//! any bytes and must neither panic nor allocate beyond its input's size. The regression
+//! tests run them on every input the fuzzer found (`tests/inputs/fuzzed/`), with the
+//! stable toolchain.
+
+use std::path::Path;
+
+use strata_core::analysis::{self, FrontRecord};
+use strata_core::continuum::{Continuum, Deposit};
+use strata_core::lattice::{Lattice, Pile};
+
+use crate::config::{Model, RunConfig};
+use crate::npy::{self, Dtype};
+use crate::sweep::Sweep;
+
+/// Any bytes as a run file, its first line as a `--set` override: validated or refused with
+/// an error; a valid one writes itself back and reads back the same.
+pub fn run_file(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let (first, rest) = text.split_once('\n').unwrap_or((text, ""));
+    let _ = RunConfig::parse("fuzz.toml", text, &[]);
+    if let Ok(config) = RunConfig::parse("fuzz.toml", rest, &[first.to_string()]) {
+        // A valid run writes itself back, and reads back the same.
+        let again = RunConfig::parse("resolved.toml", &config.to_toml_string(), &[])
+            .expect("a resolved configuration reads back");
+        assert_eq!(again.resolved(), config.resolved());
+        let _ = config.memory_need();
+    }
+}
+
+/// Any bytes as a sweep file: expanded and validated, or refused; a valid one reads back from
+/// its resolved form as the same sweep.
+pub fn sweep_file(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    // A base run named by path is looked for in a folder that does not exist.
+    let folder = Path::new("/nonexistent-strata-fuzz");
+    if let Ok(sweep) = Sweep::parse("fuzz.toml", text, folder) {
+        let _ = sweep.check_memory(1 << 30);
+        // Its resolved form reads back as the same sweep.
+        let again = Sweep::parse("resolved.toml", &sweep.to_toml_string(), folder)
+            .expect("a resolved sweep reads back");
+        assert_eq!(sweep.difference(&again), None);
+    }
+}
+
+/// Any bytes as the `.npy` file `strata analyze` reads: a pile (`u1`) or a deposit (`<f4`),
+/// analysed as the command does, or refused.
+pub fn analyze_npy(data: &[u8]) {
+    let Ok(array) = npy::read(&mut &data[..]) else {
+        return;
+    };
+    let [rows, columns] = array.shape[..] else {
+        return;
+    };
+    match array.dtype {
+        Dtype::U8 => {
+            let pile = Pile::from_raster(rows, columns, &array.data);
+            let _ = analysis::lattice_run(&pile, None, 20.0);
+        }
+        Dtype::F32 => {
+            let deposit = Deposit::from_raster(rows, columns, &array.to_f32(), 0.1, 0.01);
+            let h: Vec<f64> = (0..columns).map(|i| deposit.thickness(i)).collect();
+            let _ = analysis::continuum_run(&deposit, &h, 0.25, 1.0, 1.0, None);
+        }
+    }
+}
+
+/// Reads the fuzzer's bytes as numbers.
+struct Numbers<'a>(&'a [u8]);
+
+impl Numbers<'_> {
+    fn byte(&mut self) -> u8 {
+        let (first, rest) = self.0.split_first().map_or((0, &[][..]), |(a, b)| (*a, b));
+        self.0 = rest;
+        first
+    }
+
+    fn int(&mut self) -> i64 {
+        // Mostly small numbers, sometimes any.
+        let tag = self.byte();
+        let raw = i64::from_le_bytes(std::array::from_fn(|_| self.byte()));
+        if tag % 4 == 0 {
+            raw
+        } else {
+            raw.rem_euclid(i64::from(tag) + 2)
+        }
+    }
+
+    fn float(&mut self) -> String {
+        let tag = self.byte();
+        let raw = f64::from_le_bytes(std::array::from_fn(|_| self.byte()));
+        match tag % 8 {
+            0 => "nan".into(),
+            1 => "inf".into(),
+            2 => "-inf".into(),
+            3 => format!("{raw:?}"),
+            _ => format!("{:?}", (self.int() as f64) / 16.0),
+        }
+    }
+}
+
+/// The models on any configuration that validates: a run file whose every value comes from
+/// `data` (any integer, any float, NaN and infinities included) is validated as `strata
+/// run` does; a valid one that fits in 8 MB runs 300 steps, keeps its grains and a state
+/// that fits its parameters, and is analysed. Returns whether a model ran.
+pub fn models(data: &[u8]) -> bool {
+    let mut n = Numbers(data);
+    let thick = if n.byte() % 2 == 0 { "thin" } else { "thick" };
+    let wall = if n.byte() % 2 == 0 { "wall" } else { "open" };
+    let text =
+        if n.byte() % 2 == 0 {
+            format!(
+                "[lattice]\ncolumns = {}\nregime = \"{thick}\"\nN1 = {}\nN2 = {}\nepsilon = {}\n\
+             s11 = {}\ns12 = {}\ns21 = {}\ns22 = {}\nsubstrate = {}\nboundary = \"{wall}\"\n\
+             [stop]\nsteps = {}\n[output]\npictures = false\n",
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int(),
+                n.int()
+            )
+        } else {
+            format!(
+            "[continuum]\nlength = {}\ncells = {}\nregime = \"{thick}\"\nR1_0 = {}\nR2_0 = {}\n\
+             epsilon = {}\nv = {}\ntheta11 = {}\ntheta12 = {}\ntheta21 = {}\ntheta22 = {}\n\
+             g11 = {}\ng22 = {}\ng12 = {}\ng21 = {}\nboundary = \"{wall}\"\ncourant = {}\n\
+             [stop]\ntime = {}\n[output]\npictures = false\n",
+            n.float(), n.int(), n.float(), n.float(), n.float(), n.float(), n.float(),
+            n.float(), n.float(), n.float(), n.float(), n.float(), n.float(), n.float(),
+            n.float(), n.float()
+        )
+        };
+    let Ok(config) = RunConfig::parse("fuzz.toml", &text, &[]) else {
+        return false;
+    };
+    if config.memory_need().refusal(8 << 20).is_some() {
+        return false;
+    }
+    match config.model() {
+        Model::Lattice { params, .. } => {
+            if params.columns > 4096 || u64::from(params.n1) + u64::from(params.n2) > 1 << 16 {
+                return false;
+            }
+            let mut lattice = Lattice::new(params.clone());
+            let mut front = FrontRecord::default();
+            for _ in 0..300 {
+                lattice.step();
+                let _ = strata_core::Observer::after_step(&mut front, &lattice);
+            }
+            let c = lattice.census();
+            for s in 0..2 {
+                assert_eq!(c.poured[s], c.static_[s] + c.rolling[s] + c.outflow[s]);
+            }
+            lattice.check().expect("the state fits its parameters");
+            let flux = f64::from(params.n1) + f64::from(params.n2);
+            let _ = analysis::lattice_run(lattice.pile(), Some(&front), flux);
+        }
+        Model::Continuum { params, stop } => {
+            if params.cells > 4096 {
+                return false;
+            }
+            let mut model = Continuum::new(params.clone());
+            let mut front = FrontRecord::default();
+            for _ in 0..300 {
+                if model.time() >= stop.time() {
+                    break;
+                }
+                model.step_towards(stop.time());
+                let _ = strata_core::Observer::after_step(&mut front, &model);
+            }
+            model.check().expect("the state fits its parameters");
+            let flux = params.r1_0 + params.r2_0;
+            let _ = analysis::continuum_run(
+                model.deposit(),
+                model.h(),
+                model.dx(),
+                flux,
+                params.v,
+                Some(&front),
+            );
+        }
+    }
+    true
+}

@@ -1,0 +1,97 @@
+//! The fuzz targets' bodies (`strata_files::fuzzing`) with the stable toolchain, on every
+//! input the fuzzer found a panic, a hang or an unbounded allocation with
+//! (`tests/inputs/fuzzed/TARGET/`, kept fixed), and on the repository's own inputs, which
+//! the fuzzer started from (docs/reliability.md, "Fuzzing").
+
+use std::path::{Path, PathBuf};
+
+use strata_files::fuzzing;
+
+/// The files of the folders `folders` of the repository (and of what the fuzzer found for
+/// `target`), sorted.
+fn inputs(target: &str, folders: &[&str]) -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let found = format!("tests/inputs/fuzzed/{target}");
+    let mut files: Vec<PathBuf> = folders
+        .iter()
+        .copied()
+        .chain([found.as_str()])
+        .flat_map(|folder| {
+            std::fs::read_dir(root.join(folder))
+                .map(|entries| {
+                    entries
+                        .map(|e| e.unwrap().path())
+                        .filter(|p| p.is_file())
+                        .collect::<Vec<_>>()
+                })
+                .unwrap_or_default()
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+fn each(files: &[PathBuf], check: fn(&[u8])) {
+    assert!(!files.is_empty());
+    for file in files {
+        let data = std::fs::read(file).unwrap();
+        let outcome = std::panic::catch_unwind(|| check(&data));
+        assert!(outcome.is_ok(), "{} panics", file.display());
+    }
+}
+
+#[test]
+fn run_files() {
+    let files = inputs(
+        "run_file",
+        &["examples", "tests/inputs/bad", "tests/inputs/too-big"],
+    );
+    each(&files, fuzzing::run_file);
+}
+
+#[test]
+fn sweep_files() {
+    let files = inputs(
+        "sweep_file",
+        &["examples/sweeps", "tests/inputs/bad-sweeps"],
+    );
+    each(&files, fuzzing::sweep_file);
+}
+
+#[test]
+fn npy_files() {
+    each(&inputs("analyze_npy", &[]), fuzzing::analyze_npy);
+}
+
+/// The fuzzer's found inputs, and 3000 byte strings of a fixed pseudo-random sequence:
+/// configurations of both models with values of every kind, most refused, the valid ones
+/// run and checked for conservation.
+#[test]
+fn model_configurations() {
+    let found = inputs("models", &[]);
+    for file in &found {
+        fuzzing::models(&std::fs::read(file).unwrap());
+    }
+    let mut seed = 2024u64;
+    let mut ran = [0, 0];
+    for case in 0..3000 {
+        let data: Vec<u8> = (0..600)
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let byte = (seed >> 56) as u8;
+                // Half the cases of bytes 4 to 7 only: small values, mostly valid.
+                if case % 2 == 0 {
+                    byte
+                } else {
+                    4 + byte % 4
+                }
+            })
+            .collect();
+        if fuzzing::models(&data) {
+            ran[usize::from(data[2] % 2 == 1)] += 1;
+        }
+    }
+    assert!(ran[0] >= 20 && ran[1] >= 5, "runs of each model: {ran:?}");
+}

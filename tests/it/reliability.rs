@@ -1,0 +1,343 @@
+//! What docs/reliability.md promises, tried from outside as a user would: signals sent to
+//! the running binary, killed runs, resumed runs compared byte for byte with runs never
+//! interrupted, damaged checkpoints, unwritable folders.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use super::common::{scratch, strata, text};
+
+/// A lattice run of about a second: Fig. 3a on 1000 columns, with frames and frame PNGs.
+const LATTICE: &[&str] = &[
+    "examples/fig3a.toml",
+    "--set",
+    "lattice.columns=1000",
+    "--set",
+    "stop.max_height=4000",
+    "--set",
+    "output.frames_every=1000",
+    "--set",
+    "output.frame_pngs=true",
+    "--set",
+    "output.checkpoint_every=20000",
+];
+
+/// A continuum run of about a second: Fig. 6a on 800 cells, with frames, frame PNGs and
+/// profiles.
+const CONTINUUM: &[&str] = &[
+    "examples/fig6a.toml",
+    "--set",
+    "continuum.cells=800",
+    "--set",
+    "stop.time=400",
+    "--set",
+    "output.profile_every=50",
+    "--set",
+    "output.frame_pngs=true",
+    "--set",
+    "output.checkpoint_every=60",
+];
+
+fn path(p: &Path) -> String {
+    p.to_string_lossy().into_owned()
+}
+
+/// `strata run` of `args` into `out`, started in the background.
+fn start(args: &[&str], out: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .arg("run")
+        .args(args)
+        .args(["--out", &path(out)])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("strata starts")
+}
+
+/// Runs `args` into `out` to the end; returns its wall time.
+fn reference(args: &[&str], out: &Path) -> Duration {
+    let begun = Instant::now();
+    let done = start(args, out).wait_with_output().unwrap();
+    assert!(done.status.success(), "{}", text(&done.stderr));
+    begun.elapsed()
+}
+
+fn signal(child: &Child, name: &str) {
+    let sent = Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+}
+
+/// Every file of `a` is in `b` with the same bytes (`summary.json` but for its timings and
+/// command; the checkpoints aside), and `b` holds nothing else.
+fn assert_same_outputs(a: &Path, b: &Path) {
+    fn walk(root: &Path, dir: &Path, out: &mut Vec<PathBuf>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().to_path_buf());
+            }
+        }
+    }
+    let (mut left, mut right) = (Vec::new(), Vec::new());
+    walk(a, a, &mut left);
+    walk(b, b, &mut right);
+    left.sort();
+    right.sort();
+    assert_eq!(left, right, "the same files");
+    for name in left {
+        let (x, y) = (a.join(&name), b.join(&name));
+        if name == Path::new("summary.json") {
+            let read = |p: &Path| {
+                let mut v: serde_json::Value =
+                    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+                for key in ["wall_time", "simulation_time", "command"] {
+                    v.as_object_mut().unwrap().remove(key);
+                }
+                v
+            };
+            assert_eq!(read(&x), read(&y), "{}", name.display());
+        } else if name != Path::new("checkpoint.strata") {
+            let same = std::fs::read(&x).unwrap() == std::fs::read(&y).unwrap();
+            assert!(same, "{} differs", name.display());
+        }
+    }
+}
+
+/// No hidden staging folder beside the run folders.
+fn assert_no_staging(dir: &Path) {
+    let leftovers: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".partial-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+fn resume(out: &Path) -> Output {
+    strata(&["resume", &path(out)])
+}
+
+fn stop_reason(out: &Path) -> String {
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    summary["stop_reason"].as_str().unwrap().to_string()
+}
+
+/// Ctrl-C (or SIGTERM) at three moments of a run of each model: exit 130 with the state reached written
+/// (`stop_reason = "interrupted"`), no staging folder; resumed, the outputs of a run never
+/// interrupted.
+#[test]
+fn interrupted_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
+    for (name, args) in [("lattice", LATTICE), ("continuum", CONTINUUM)] {
+        let dir = scratch(&format!("interrupt-{name}"));
+        let whole = dir.join("whole");
+        let took = reference(args, &whole);
+        let mut interrupted = 0;
+        for (k, fraction) in [0.25, 0.5, 0.75].into_iter().enumerate() {
+            let out = dir.join(format!("cut{k}"));
+            let child = start(args, &out);
+            std::thread::sleep(took.mul_f64(fraction));
+            // A cluster's time limit sends SIGTERM; Ctrl-C, SIGINT.
+            signal(&child, if k == 1 { "TERM" } else { "INT" });
+            let done = child.wait_with_output().unwrap();
+            let stderr = text(&done.stderr);
+            assert!(!stderr.contains("panicked"), "{stderr}");
+            assert_no_staging(&dir);
+            // A signal that comes once the stop is reached (while the outputs are written)
+            // ends nothing early: the run is complete, and says it stopped on time.
+            if done.status.code() == Some(130) && stop_reason(&out) == "interrupted" {
+                interrupted += 1;
+                assert!(out.join("checkpoint.strata").is_file());
+                let resumed = resume(&out);
+                assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+            } else {
+                assert!(
+                    matches!(done.status.code(), Some(0 | 130)),
+                    "{name}: {stderr}"
+                );
+            }
+            assert_same_outputs(&whole, &out);
+        }
+        assert!(
+            interrupted >= 2,
+            "{name}: only {interrupted} runs interrupted"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// SIGKILL at three moments, then `strata resume` from the last checkpoint
+/// (`output.checkpoint_every`): the outputs of a run never killed. The staging folder the
+/// killed run left is cleared, with a message.
+#[test]
+fn killed_runs_resume_from_their_last_checkpoint() {
+    for (name, args) in [("lattice", LATTICE), ("continuum", CONTINUUM)] {
+        let dir = scratch(&format!("kill-{name}"));
+        let whole = dir.join("whole");
+        let took = reference(args, &whole);
+        let mut resumed = 0;
+        for (k, fraction) in [0.4, 0.6, 0.8].into_iter().enumerate() {
+            let out = dir.join(format!("killed{k}"));
+            let mut child = start(args, &out);
+            std::thread::sleep(took.mul_f64(fraction));
+            child.kill().unwrap();
+            let status = child.wait().unwrap();
+            if status.success() {
+                assert_same_outputs(&whole, &out);
+                continue;
+            }
+            if !out.join("checkpoint.strata").is_file() {
+                continue;
+            }
+            resumed += 1;
+            let again = resume(&out);
+            let stderr = text(&again.stderr);
+            assert!(again.status.success(), "{stderr}");
+            assert!(stderr.contains("left by a run that was killed"), "{stderr}");
+            assert_no_staging(&dir);
+            assert_same_outputs(&whole, &out);
+        }
+        assert!(resumed >= 1, "{name}: no killed run had a checkpoint");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// A finished run extended by raising its stop: the outputs of a run straight to the later
+/// stop, but for the animation, which keeps the first run's canvas.
+#[test]
+fn finished_runs_extend_as_if_never_stopped() {
+    let dir = scratch("extend");
+    for (name, short, long) in [
+        ("lattice", "stop.max_height=400", "stop.max_height=900"),
+        ("continuum", "stop.time=150", "stop.time=300"),
+    ] {
+        let example = if name == "lattice" {
+            "examples/fig3a.toml"
+        } else {
+            "examples/fig6a.toml"
+        };
+        let base = ["--set", "output.pictures=false"];
+        let (whole, part) = (dir.join(format!("{name}-whole")), dir.join(name));
+        let mut args = vec![example, "--set", long];
+        args.extend(base);
+        reference(&args, &whole);
+        let mut args = vec![example, "--set", short];
+        args.extend(base);
+        reference(&args, &part);
+        let extended = strata(&["resume", &path(&part), "--set", long]);
+        assert!(extended.status.success(), "{}", text(&extended.stderr));
+        assert_same_outputs(&whole, &part);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A second Ctrl-C aborts at once: nothing more is written, no staging folder survives.
+#[test]
+fn a_second_interrupt_aborts_without_leftovers() {
+    let dir = scratch("abort");
+    let out = dir.join("run");
+    let child = start(CONTINUUM, &out);
+    std::thread::sleep(Duration::from_millis(150));
+    signal(&child, "INT");
+    signal(&child, "INT");
+    let done = child.wait_with_output().unwrap();
+    assert_eq!(done.status.code(), Some(130), "{}", text(&done.stderr));
+    assert_no_staging(&dir);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A damaged checkpoint, one of another version, one whose folder holds another
+/// configuration, and a resume that would change more than the stop: each refused with a
+/// clear error, nothing changed.
+#[test]
+fn resume_refuses_what_it_cannot_continue() {
+    use strata_files::checkpoint::{self, Header};
+    let dir = scratch("refuse");
+    let out = dir.join("run");
+    reference(&["examples/fig3b.toml", "--set", "stop.steps=300"], &out);
+    let saved = out.join("checkpoint.strata");
+    let bytes = std::fs::read(&saved).unwrap();
+    let summary = std::fs::read(out.join("summary.json")).unwrap();
+    let refused = |args: &[&str], says: &str| {
+        let result = strata(args);
+        let stderr = text(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), summary);
+    };
+    let run = path(&out);
+    refused(
+        &["resume", &run, "--set", "lattice.N1=3"],
+        "changes only the stop",
+    );
+    let mut damaged = bytes.clone();
+    let middle = damaged.len() / 2;
+    damaged[middle] ^= 1;
+    std::fs::write(&saved, &damaged).unwrap();
+    refused(&["resume", &run], "damaged");
+    std::fs::write(&saved, &bytes[..bytes.len() / 3]).unwrap();
+    refused(&["resume", &run], "damaged");
+    let header = Header {
+        version: "0.0.1".into(),
+        model: "lattice".into(),
+        config: String::new(),
+        config_file: String::new(),
+        position: "step 1".into(),
+    };
+    checkpoint::write(&saved, &header, &(), []).unwrap();
+    refused(&["resume", &run], "written by strata 0.0.1");
+    std::fs::write(&saved, &bytes).unwrap();
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    std::fs::write(out.join("config.toml"), config.replace("N1 = 10", "N1 = 9")).unwrap();
+    refused(&["resume", &run], "another configuration");
+    std::fs::write(out.join("config.toml"), &config).unwrap();
+    let fine = resume(&out);
+    assert!(fine.status.success(), "{}", text(&fine.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A run whose outputs cannot be written says which file, and leaves nothing half-written:
+/// an output folder under a file, and a disk that fills (a file-size limit, `ulimit -f`).
+#[test]
+fn unwritable_outputs_are_named_and_leave_nothing() {
+    let dir = scratch("unwritable");
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let under = path(&blocker.join("run"));
+    let result = strata(&["run", "examples/fig3b.toml", "--out", &under]);
+    let stderr = text(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("a-file"), "{stderr}");
+
+    // 64 blocks of 512 bytes: the summary fits, pile.npy (2 MB) does not.
+    let out = dir.join("full");
+    let shell = format!(
+        "ulimit -f 64; trap '' XFSZ; exec '{}' run examples/fig3a.toml --out '{}' --set \
+         output.pictures=false",
+        env!("CARGO_BIN_EXE_strata"),
+        path(&out)
+    );
+    let result = Command::new("sh")
+        .args(["-c", &shell])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let stderr = text(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("pile.npy") || stderr.contains("checkpoint"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!out.join("summary.json").exists());
+    assert_no_staging(&dir);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
