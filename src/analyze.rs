@@ -94,10 +94,23 @@ pub fn analyze(path: &Path) -> Result<serde_json::Value> {
         File::open(&file).with_context(|| format!("cannot open {}", file.display()))?,
     ))
     .with_context(|| format!("{}: not a pile or deposit array", file.display()))?;
+    analyze_loaded(&array, &file.display().to_string(), &run)
+}
+
+/// Analyses an array as `pile.npy` (`u1`) or `deposit.npy` (`<f4`) hold one, with no run
+/// folder around it (the Python module's `strata.analyze` of a NumPy array).
+pub fn analyze_array(array: &npy::Array) -> Result<serde_json::Value> {
+    let run = Run {
+        summary: None,
+        series: None,
+    };
+    analyze_loaded(array, "the array", &run)
+}
+
+fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_json::Value> {
     let [rows, columns] = array.shape[..] else {
         bail!(
-            "{}: an array of shape {:?}, not [rows, columns]",
-            file.display(),
+            "{source}: an array of shape {:?}, not [rows, columns]",
             array.shape
         );
     };
@@ -136,7 +149,7 @@ pub fn analyze(path: &Path) -> Result<serde_json::Value> {
     };
     let report = Report {
         model,
-        source: file.display().to_string(),
+        source: source.to_string(),
         verdict: findings.pile.verdict,
         wavelength: findings.pile.layering.wavelength,
         layer_pairs: findings.pile.layering.layer_pairs,

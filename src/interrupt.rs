@@ -2,9 +2,10 @@
 //! (they then write their folders and a checkpoint, and strata exits with 130); a second
 //! aborts at once, removing the staging folders of the outputs being written.
 
+use std::cell::RefCell;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
@@ -47,9 +48,14 @@ pub fn install() -> std::io::Result<()> {
     Ok(())
 }
 
-/// Whether an interruption was asked for.
+/// Whether an interruption was asked for: by a signal, or of this thread's runs.
 pub fn requested() -> bool {
     REQUESTED.load(Ordering::Relaxed)
+        || TOKEN.with(|t| {
+            t.borrow()
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+        })
 }
 
 /// Registers a staging folder for removal on abort.
@@ -66,4 +72,19 @@ pub fn unstage(folder: &std::path::Path) {
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .retain(|f| f != folder);
+}
+
+thread_local! {
+    /// A stop asked of the runs of this thread alone (see [`with_token`]).
+    static TOKEN: RefCell<Option<Arc<AtomicBool>>> = const { RefCell::new(None) };
+}
+
+/// Runs `work` on this thread with `token`: setting it stops the runs `work` makes after
+/// their step, as a first Ctrl-C stops every run. For a host that handles the signal
+/// itself and runs several runs at once (the Python module, on `KeyboardInterrupt`).
+pub fn with_token<T>(token: Arc<AtomicBool>, work: impl FnOnce() -> T) -> T {
+    TOKEN.with(|t| *t.borrow_mut() = Some(token));
+    let value = work();
+    TOKEN.with(|t| *t.borrow_mut() = None);
+    value
 }

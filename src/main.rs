@@ -1,18 +1,9 @@
 //! `strata`: the command line of the strata toolkit. The models live in `strata-core`, the
-//! files they read and write in `strata-files`; this binary turns the command line into
-//! requests (here), runs them, draws pictures, shows progress and writes output folders.
+//! files they read and write in `strata-files`, the runs, pictures, progress and output
+//! folders in the `strata` library (`src/lib.rs`, shared with the Python module); this
+//! binary turns the command line into requests (here) and runs them.
 
-mod analyze;
 mod cli;
-mod interrupt;
-mod output;
-mod plots;
-mod progress;
-mod render;
-mod run;
-mod sweep;
-mod theory;
-mod validate;
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -22,6 +13,7 @@ use clap::Parser;
 use strata_files::config::RunConfig;
 
 use cli::{Args, Command, SweepCommand};
+use strata::{analyze, interrupt, run, sweep, theory, validate};
 
 /// The demo: the paper's Fig. 3a with its dynamics (Fig. 4) and Fig. 3b, from the files in
 /// `examples/`, built in so that the demo needs no file.

@@ -29,61 +29,72 @@ pub struct Request {
 
 /// Prints the predictions the arguments ask for.
 pub fn run(args: &Request) -> Result<()> {
-    let (json, text) = match &args.config {
-        None => {
-            let t = Experiment::default().theory();
-            (to_json("experiment", None, &t)?, experiment_text(&t))
-        }
+    let loaded = match &args.config {
+        None => None,
         Some(path) => {
             let file = path.display().to_string();
             let config = RunConfig::load(path, &args.overrides)?;
             for warning in config.warnings() {
                 eprintln!("strata: warning: {file}: {warning}");
             }
-            match config.model() {
-                Model::Continuum { params, .. } => {
-                    let options = TheoryOptions {
-                        theta0: args.theta0,
-                        v_up: args.v_up,
-                    };
-                    let t = theory::continuum_theory(params, &options)
-                        .with_context(|| format!("{file}: section V"))?;
-                    let header = format!(
-                        "{file}: continuum, {} flow, {}; lengths in the file's units (v/g11 = {})",
-                        regime(t.regime),
-                        boundary(t.boundary),
-                        num(params.v / params.g11)
-                    );
-                    (
-                        to_json("continuum", Some(&file), &t)?,
-                        continuum_text(&header, &t),
-                    )
-                }
-                Model::Lattice { params, .. } => {
-                    if args.theta0.is_some() {
-                        bail!("--theta0: applies to continuum run files only ({file} is a lattice run)");
-                    }
-                    let t = theory::lattice_theory(params, args.v_up)
-                        .with_context(|| format!("{file}: --v-up"))?;
-                    let header = format!(
-                        "{file}: lattice, {} flow, {}; lengths in cells, v = 1 column per step",
-                        regime(params.regime),
-                        boundary(params.boundary)
-                    );
-                    (
-                        to_json("lattice", Some(&file), &t)?,
-                        lattice_text(&header, &t),
-                    )
-                }
-            }
+            Some((config, file))
         }
     };
+    let config = loaded.as_ref().map(|(c, f)| (c, f.as_str()));
+    let (json, text) = predictions(config, args.v_up, args.theta0)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&json)?);
     } else {
         print!("{text}");
     }
     Ok(())
+}
+
+/// The predictions of section V for `config` (a run file named `file` in messages), or
+/// with `None` for the experiment of section V.C: as JSON (what `--json` prints) and as
+/// text. `v_up` and `theta0` stand in for the kink's speed and the pile's angle.
+pub fn predictions(
+    config: Option<(&RunConfig, &str)>,
+    v_up: Option<f64>,
+    theta0: Option<f64>,
+) -> Result<(serde_json::Value, String)> {
+    let Some((config, file)) = config else {
+        let t = Experiment::default().theory();
+        return Ok((to_json("experiment", None, &t)?, experiment_text(&t)));
+    };
+    match config.model() {
+        Model::Continuum { params, .. } => {
+            let options = TheoryOptions { theta0, v_up };
+            let t = theory::continuum_theory(params, &options)
+                .with_context(|| format!("{file}: section V"))?;
+            let header = format!(
+                "{file}: continuum, {} flow, {}; lengths in the file's units (v/g11 = {})",
+                regime(t.regime),
+                boundary(t.boundary),
+                num(params.v / params.g11)
+            );
+            Ok((
+                to_json("continuum", Some(file), &t)?,
+                continuum_text(&header, &t),
+            ))
+        }
+        Model::Lattice { params, .. } => {
+            if theta0.is_some() {
+                bail!("--theta0: applies to continuum run files only ({file} is a lattice run)");
+            }
+            let t =
+                theory::lattice_theory(params, v_up).with_context(|| format!("{file}: --v-up"))?;
+            let header = format!(
+                "{file}: lattice, {} flow, {}; lengths in cells, v = 1 column per step",
+                regime(params.regime),
+                boundary(params.boundary)
+            );
+            Ok((
+                to_json("lattice", Some(file), &t)?,
+                lattice_text(&header, &t),
+            ))
+        }
+    }
 }
 
 fn to_json<T: Serialize>(model: &str, file: Option<&str>, t: &T) -> Result<serde_json::Value> {

@@ -159,7 +159,7 @@ impl GifWriter {
     /// Creates the file and writes the header: a `width x height` GIF whose frames show
     /// for `delay_centis` hundredths of a second each and which loops forever.
     pub fn create(path: &Path, width: u32, height: u32, delay_centis: u16) -> io::Result<Self> {
-        Self::open(path, width, height, delay_centis, &[])
+        Self::resume(path, (width, height), delay_centis, &[])
     }
 
     /// Reopens an animation whose file held `written` (header and frames, no trailer) when

@@ -509,25 +509,28 @@ impl Frames {
         (width, height): (u32, u32),
         files: &mut Vec<String>,
     ) -> Result<Frames> {
-        files.push("dynamics.gif".into());
-        let pngs = if output.frame_pngs {
-            files.push("frames/".into());
-            Some(dir.subfolder("frames")?)
-        } else {
-            None
-        };
-        let delay = u16::try_from(output.frame_delay).unwrap_or(u16::MAX);
-        Ok(Frames {
-            gif: GifWriter::create(&dir.file("dynamics.gif"), width, height, delay)?,
-            pngs,
-            max_frames: output.max_frames,
+        let state = FramesState {
             count: 0,
-        })
+            width,
+            height,
+            rows: 0,
+        };
+        Self::start(dir, output, state, &[], files)
     }
 
     /// Reopens the animation of a resumed run at its checkpoint: `count` frames, `written`
     /// its bytes then (the frame PNGs are back in the folder already).
     fn resume(
+        dir: &OutputDir,
+        output: &OutputOptions,
+        state: FramesState,
+        written: &[u8],
+        files: &mut Vec<String>,
+    ) -> Result<Frames> {
+        Self::start(dir, output, state, written, files)
+    }
+
+    fn start(
         dir: &OutputDir,
         output: &OutputOptions,
         state: FramesState,
@@ -542,9 +545,14 @@ impl Frames {
             None
         };
         let delay = u16::try_from(output.frame_delay).unwrap_or(u16::MAX);
-        let size = (state.width, state.height);
+        let (path, size) = (dir.file("dynamics.gif"), (state.width, state.height));
+        let gif = if written.is_empty() {
+            GifWriter::create(&path, size.0, size.1, delay)?
+        } else {
+            GifWriter::resume(&path, size, delay, written)?
+        };
         Ok(Frames {
-            gif: GifWriter::resume(&dir.file("dynamics.gif"), size, delay, written)?,
+            gif,
             pngs,
             max_frames: output.max_frames,
             count: state.count,

@@ -139,13 +139,7 @@ impl Folder {
             let leftover = rest.contains(".partial-") || rest.contains(".tmp-");
             if let (Some(i), true) = (number, leftover) {
                 if mine(i) {
-                    let path = entry.path();
-                    if path.is_dir() {
-                        fs::remove_dir_all(&path)
-                    } else {
-                        fs::remove_file(&path)
-                    }
-                    .with_context(|| format!("cannot remove {}", path.display()))?;
+                    remove(&entry.path())?;
                     removed += 1;
                 }
             }
@@ -233,6 +227,16 @@ pub fn lock(root: &Path, shard: Option<(usize, usize)>) -> Result<Lock> {
     Ok(Lock { path })
 }
 
+/// Removes a file or a folder.
+fn remove(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        fs::remove_dir_all(path)
+    } else {
+        fs::remove_file(path)
+    }
+    .with_context(|| format!("cannot remove {}", path.display()))
+}
+
 /// How a sweep folder was found.
 pub enum Opened {
     Fresh,
@@ -275,13 +279,7 @@ pub fn open(root: &Path, sweep: &Sweep, force: bool) -> Result<Opened> {
                     .filter_map(|e| e.ok())
                     .filter(|e| !e.file_name().to_string_lossy().starts_with(".lock-"))
                 {
-                    let path = entry.path();
-                    if path.is_dir() {
-                        fs::remove_dir_all(&path)
-                    } else {
-                        fs::remove_file(&path)
-                    }
-                    .with_context(|| format!("cannot remove {}", path.display()))?;
+                    remove(&entry.path())?;
                 }
                 Opened::Fresh
             } else {

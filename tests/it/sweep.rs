@@ -630,19 +630,18 @@ fn results_do_not_depend_on_the_thread_count() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-#[test]
-fn an_interrupted_sweep_resumes_to_the_same_result() {
-    let dir = scratch("interrupt");
-    // Ten points of about a quarter of a second each.
-    let file = write(
-        &dir,
+/// A continuum sweep over the cross rates from 0 to `to` by 0.02, points of about a
+/// quarter of a second each, without pictures.
+fn slow_sweep(dir: &Path, to: f64) -> PathBuf {
+    write(
+        dir,
         "slow.toml",
         &format!(
             "{}
 [[axis]]
 keys = [\"continuum.g12\", \"continuum.g21\"]
 from = 0.0
-to = 0.18
+to = {to}
 step = 0.02
 
 [output]
@@ -650,8 +649,13 @@ pictures = false
 ",
             continuum(400, 1200.0)
         ),
-    );
-    let file = path(&file);
+    )
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_to_the_same_result() {
+    let dir = scratch("interrupt");
+    let file = path(&slow_sweep(&dir, 0.18));
     let out = dir.join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
         .args(["sweep", &file, "--out", &path(&out), "--threads", "1"])
@@ -785,24 +789,7 @@ fn a_changed_sweep_is_not_resumed_but_force_starts_afresh() {
 #[test]
 fn ctrl_c_stops_a_sweep_that_resumes_and_a_lock_keeps_one_process_per_folder() {
     let dir = scratch("ctrl-c");
-    let file = write(
-        &dir,
-        "slow.toml",
-        &format!(
-            "{}
-[[axis]]
-keys = [\"continuum.g12\", \"continuum.g21\"]
-from = 0.0
-to = 0.1
-step = 0.02
-
-[output]
-pictures = false
-",
-            continuum(400, 1200.0)
-        ),
-    );
-    let file = path(&file);
+    let file = path(&slow_sweep(&dir, 0.1));
     let out = dir.join("out");
     let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
         .args(["sweep", &file, "--out", &path(&out), "--threads", "2"])

@@ -1,0 +1,68 @@
+"""Fig. 3a and 3b of the paper from Python, and a short scan: the wavelength against N.
+
+    pip install ./python matplotlib
+    python examples/python/fig3.py          # writes fig3.png and wavelength.png here
+
+Fig. 3a (large grains rougher, s22 > s11) stratifies; Fig. 3b (small grains rougher)
+segregates. The scan pours N small and N large grains a step into Fig. 3a's silo and
+measures the layer-pair thickness, which grows linearly with N (paper section V,
+`strata theory examples/fig3a.toml` for the prediction).
+"""
+
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+import strata
+
+EXAMPLES = Path(__file__).resolve().parents[1]
+# Cell codes of pile.npy: empty, small, large, substrate.
+COLOURS = np.array([[1, 1, 1], [0.15, 0.35, 0.85], [0.85, 0.25, 0.15], [0.4, 0.4, 0.4]])
+
+
+def show(ax, run, title):
+    """Draws a lattice pile, row 0 at the bottom."""
+    ax.imshow(COLOURS[run.pile], origin="lower", interpolation="nearest", aspect="auto")
+    ax.set_title(f"{title}: {run.summary['verdict']}")
+    ax.set_xlabel("column")
+    ax.set_ylabel("height")
+
+
+def main():
+    fig3a = strata.run(EXAMPLES / "fig3a.toml")
+    fig3b = strata.run(EXAMPLES / "fig3b.toml")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    show(axes[0], fig3a, "Fig. 3a")
+    show(axes[1], fig3b, "Fig. 3b")
+    fig.tight_layout()
+    fig.savefig("fig3.png", dpi=120)
+    print(f"Fig. 3a: {fig3a.summary['verdict']}, wavelength {fig3a.summary['wavelength']:.1f}")
+    print(f"Fig. 3b: {fig3b.summary['verdict']}")
+
+    # The scan: runs release the GIL, so threads use every core.
+    ns = [2, 4, 6, 8, 10, 12]
+
+    def wavelength(n):
+        run = strata.run(EXAMPLES / "fig3a.toml",
+                         set={"lattice.N1": n, "lattice.N2": n, "output.pictures": False})
+        return run.summary["wavelength"]
+
+    with ThreadPoolExecutor() as pool:
+        wavelengths = list(pool.map(wavelength, ns))
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.plot(ns, wavelengths, "o-")
+    ax.set_xlabel("N (small and large grains poured a step)")
+    ax.set_ylabel("wavelength (cells)")
+    fig.tight_layout()
+    fig.savefig("wavelength.png", dpi=120)
+    for n, w in zip(ns, wavelengths):
+        print(f"N = {n:2d}: wavelength {w:.1f}")
+
+
+if __name__ == "__main__":
+    main()
