@@ -106,6 +106,14 @@ pub(super) fn run(
             state,
             files: saved,
         } => {
+            let t = state.model.time();
+            if t > stop.time() {
+                anyhow::bail!(
+                    "the checkpoint is at t = {t}, past stop.time = {}: a run can be continued \
+                     or extended, not shortened",
+                    stop.time()
+                );
+            }
             let had_profiles = saved.iter().any(|(name, _)| name == "profiles.csv");
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {

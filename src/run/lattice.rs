@@ -87,6 +87,13 @@ pub(super) fn run(
             state,
             files: saved,
         } => {
+            let steps = state.lattice.steps();
+            if let Some(limit) = stop.steps().filter(|&limit| limit < steps) {
+                anyhow::bail!(
+                    "the checkpoint is at step {steps}, past stop.steps = {limit}: a run can be \
+                     continued or extended, not shortened"
+                );
+            }
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {
                 (Some(frames_state), Some(gif)) => {

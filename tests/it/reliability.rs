@@ -254,8 +254,8 @@ fn a_second_interrupt_aborts_without_leftovers() {
 }
 
 /// A damaged checkpoint, one of another version, one whose folder holds another
-/// configuration, and a resume that would change more than the stop: each refused with a
-/// clear error, nothing changed.
+/// configuration, a resume that would change more than the stop, and one that would end
+/// before the checkpoint: each refused with a clear error, nothing changed.
 #[test]
 fn resume_refuses_what_it_cannot_continue() {
     use strata_files::checkpoint::{self, Header};
@@ -277,6 +277,10 @@ fn resume_refuses_what_it_cannot_continue() {
     refused(
         &["resume", &run, "--set", "lattice.N1=3"],
         "changes only the stop",
+    );
+    refused(
+        &["resume", &run, "--set", "stop.steps=100"],
+        "not shortened",
     );
     let mut damaged = bytes.clone();
     let middle = damaged.len() / 2;
