@@ -251,6 +251,14 @@ fn check_replaceable(target: &Path, force: bool) -> Result<()> {
     if entries.next().is_none() || force {
         return Ok(());
     }
+    if target.join(CHECKPOINT).is_file() && !target.join(SUMMARY).is_file() {
+        bail!(
+            "{}: holds the checkpoint of a run that did not finish: `strata resume {}` goes on \
+             with it; pass --force to start afresh, or choose another folder with --out",
+            target.display(),
+            target.display()
+        );
+    }
     bail!(
         "{}: already holds results; pass --force to replace them (what strata did not write \
          there is kept), or choose another folder with --out",
