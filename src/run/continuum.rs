@@ -81,15 +81,8 @@ pub(super) fn run(
             let frames = match frame_every {
                 Some(_) => {
                     let rows = canvas_rows(params, stop);
-                    let (width, height) = deposit_size(params, dz, rows, &frame_options);
-                    let frames = Frames::create(dir, output, (width, height), &mut files)?;
-                    let state = FramesState {
-                        count: 0,
-                        width,
-                        height,
-                        rows: rows as u64,
-                    };
-                    Some((frames, state))
+                    let size = deposit_size(params, dz, rows, &frame_options);
+                    Some(Frames::create(dir, output, size, rows as u64, &mut files)?)
                 }
                 None => None,
             };
@@ -98,7 +91,7 @@ pub(super) fn run(
                 record: FrontRecord::default(),
                 segregation: FrontSeries::default(),
                 next: [1; 3],
-                frames: frames.as_ref().map(|(_, s)| *s),
+                frames: frames.as_ref().map(Frames::state),
             };
             (state, frames, false)
         }
@@ -117,16 +110,15 @@ pub(super) fn run(
             let had_profiles = saved.iter().any(|(name, _)| name == "profiles.csv");
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {
-                (Some(frames_state), Some(gif)) if frame_every.is_some() => {
-                    let frames = Frames::resume(dir, output, frames_state, &gif, &mut files)?;
-                    Some((frames, frames_state))
+                (Some(frames), Some(gif)) if frame_every.is_some() => {
+                    Some(Frames::resume(dir, output, frames, &gif, &mut files)?)
                 }
                 _ => None,
             };
             (state, frames, had_profiles)
         }
     };
-    let frame_rows = frames.as_ref().map_or(0, |(_, s)| s.rows as usize);
+    let frame_rows = frames.as_ref().map_or(0, |f| f.state().rows as usize);
     let mut profiles = match output.profile_every {
         Some(_) => {
             files.push("profiles.csv".into());
@@ -176,7 +168,7 @@ pub(super) fn run(
         let t = model.time();
         let due = [0, 1, 2].map(|k| t >= at(state.next[k], schedules[k]));
         if due[0] {
-            if let Some((frames, _)) = frames.as_mut().filter(|(f, _)| f.open()) {
+            if let Some(frames) = frames.as_mut().filter(|f| f.open()) {
                 let frame = render_deposit(model, dz, true, Some(frame_rows), &frame_options);
                 frames.add(&frame, || format!("t = {t}"))?;
             }
@@ -208,7 +200,7 @@ pub(super) fn run(
     };
     let model = &state.model;
     let frame_count = match frames {
-        Some((frames, _)) => Some(frames.finish()?),
+        Some(frames) => Some(frames.finish()?),
         None => None,
     };
     if let Some((mut out, path)) = profiles {
@@ -362,18 +354,13 @@ fn write_profile(out: &mut impl Write, model: &Continuum, t: Option<f64>) -> io:
 /// the animation and `profiles.csv` so far (both flushed to disk).
 fn snapshot(
     state: &ContinuumState,
-    frames: &mut Option<(Frames, FramesState)>,
+    frames: &mut Option<Frames>,
     profiles: &mut Option<(io::BufWriter<std::fs::File>, std::path::PathBuf)>,
 ) -> Result<Snapshot<ContinuumState>> {
-    let mut files = Vec::new();
-    let mut frames_state = None;
-    if let Some((frames, canvas)) = frames {
-        files = frames.files()?;
-        frames_state = Some(FramesState {
-            count: frames.count,
-            ..*canvas
-        });
-    }
+    let mut files = match frames {
+        Some(frames) => frames.files()?,
+        None => Vec::new(),
+    };
     if let Some((out, path)) = profiles {
         out.flush()
             .with_context(|| format!("cannot write {}", path.display()))?;
@@ -382,7 +369,7 @@ fn snapshot(
     }
     Ok(Snapshot {
         state: ContinuumState {
-            frames: frames_state,
+            frames: frames.as_ref().map(Frames::state),
             ..state.clone()
         },
         files,

@@ -69,15 +69,8 @@ pub(super) fn run(
                 Some(Every::Steps(_)) if output.pictures => {
                     let options = picture_options(output, output.frame_pixels);
                     let rows = frame_rows(params, stop);
-                    let (width, height) = render::canvas_size(params.columns, rows, &options);
-                    let frames = Frames::create(dir, output, (width, height), &mut files)?;
-                    let state = FramesState {
-                        count: 0,
-                        width,
-                        height,
-                        rows: u64::from(rows),
-                    };
-                    Some((frames, state))
+                    let size = render::canvas_size(params.columns, rows, &options);
+                    Some(Frames::create(dir, output, size, rows.into(), &mut files)?)
                 }
                 _ => None,
             };
@@ -96,9 +89,8 @@ pub(super) fn run(
             }
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {
-                (Some(frames_state), Some(gif)) => {
-                    let frames = Frames::resume(dir, output, frames_state, &gif, &mut files)?;
-                    Some((frames, frames_state))
+                (Some(frames), Some(gif)) => {
+                    Some(Frames::resume(dir, output, frames, &gif, &mut files)?)
                 }
                 _ => None,
             };
@@ -106,12 +98,11 @@ pub(super) fn run(
         }
     };
     let frames = match (frames, output.frames_every) {
-        (Some((frames, state)), Some(Every::Steps(every))) => Some(FrameRecorder {
+        (Some(frames), Some(Every::Steps(every))) => Some(FrameRecorder {
+            rows: frames.state().rows as u32,
             frames,
             every,
-            rows: state.rows as u32,
             options: picture_options(output, output.frame_pixels),
-            state,
         }),
         _ => None,
     };
@@ -295,10 +286,7 @@ impl RunObserver<'_> {
     fn snapshot(&mut self) -> Result<Snapshot<Option<FramesState>>> {
         Ok(match &mut self.frames {
             Some(recorder) => Snapshot {
-                state: Some(FramesState {
-                    count: recorder.frames.count,
-                    ..recorder.state
-                }),
+                state: Some(recorder.frames.state()),
                 files: recorder.frames.files()?,
             },
             None => Snapshot {
@@ -369,8 +357,6 @@ struct FrameRecorder {
     every: u64,
     rows: u32,
     options: PictureOptions,
-    /// The canvas, for checkpoints (its count is the frames').
-    state: FramesState,
 }
 
 impl FrameRecorder {

@@ -497,40 +497,33 @@ struct Frames {
     gif: GifWriter,
     pngs: Option<PathBuf>,
     max_frames: u32,
-    count: u32,
+    /// The frames so far and the canvas, as a checkpoint holds them.
+    state: FramesState,
 }
 
 impl Frames {
-    /// Opens `dynamics.gif` (and `frames/`) in `dir`, for frames of `width x height`; adds
-    /// their names to `files`.
+    /// Opens `dynamics.gif` (and `frames/`) in `dir`, for frames of `width x height` showing
+    /// `rows` rows of the pile; adds their names to `files`.
     fn create(
         dir: &OutputDir,
         output: &OutputOptions,
         (width, height): (u32, u32),
+        rows: u64,
         files: &mut Vec<String>,
     ) -> Result<Frames> {
         let state = FramesState {
             count: 0,
             width,
             height,
-            rows: 0,
+            rows,
         };
-        Self::start(dir, output, state, &[], files)
+        Self::resume(dir, output, state, &[], files)
     }
 
-    /// Reopens the animation of a resumed run at its checkpoint: `count` frames, `written`
-    /// its bytes then (the frame PNGs are back in the folder already).
+    /// Reopens the animation of a resumed run at its checkpoint: `state.count` frames,
+    /// `written` its bytes then (the frame PNGs are back in the folder already); with
+    /// nothing written, a new animation.
     fn resume(
-        dir: &OutputDir,
-        output: &OutputOptions,
-        state: FramesState,
-        written: &[u8],
-        files: &mut Vec<String>,
-    ) -> Result<Frames> {
-        Self::start(dir, output, state, written, files)
-    }
-
-    fn start(
         dir: &OutputDir,
         output: &OutputOptions,
         state: FramesState,
@@ -555,15 +548,20 @@ impl Frames {
             gif,
             pngs,
             max_frames: output.max_frames,
-            count: state.count,
+            state,
         })
+    }
+
+    /// The frames so far and the canvas, for a checkpoint.
+    fn state(&self) -> FramesState {
+        self.state
     }
 
     /// The animation's files and their lengths so far, for a checkpoint.
     fn files(&mut self) -> Result<Vec<(String, u64)>> {
         let mut files = vec![("dynamics.gif".to_string(), self.gif.written()?)];
         if let Some(folder) = &self.pngs {
-            for k in 1..=self.count {
+            for k in 1..=self.state.count {
                 let name = format!("{k:05}.png");
                 let path = folder.join(&name);
                 let length = std::fs::metadata(&path)
@@ -577,17 +575,17 @@ impl Frames {
 
     /// Whether another frame may be recorded.
     fn open(&self) -> bool {
-        self.count < self.max_frames
+        self.state.count < self.max_frames
     }
 
     /// Adds a frame; `when` says where the run is, for the warning at the last one.
     fn add(&mut self, frame: &Image, when: impl FnOnce() -> String) -> Result<()> {
         self.gif.add_frame(frame)?;
-        self.count += 1;
+        self.state.count += 1;
         if let Some(folder) = &self.pngs {
-            render::write_png(&folder.join(format!("{:05}.png", self.count)), frame)?;
+            render::write_png(&folder.join(format!("{:05}.png", self.state.count)), frame)?;
         }
-        if self.count == self.max_frames {
+        if self.state.count == self.max_frames {
             eprintln!(
                 "strata: warning: recorded the maximum of {} frames (output.max_frames) at {}; \
                  the rest of the run is not in the animation",
@@ -601,6 +599,6 @@ impl Frames {
     /// Closes the animation; returns the number of frames.
     fn finish(self) -> Result<u32> {
         self.gif.finish()?;
-        Ok(self.count)
+        Ok(self.state.count)
     }
 }
