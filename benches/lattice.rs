@@ -86,6 +86,64 @@ fn large_plain(bencher: Bencher) {
     });
 }
 
+/// Three species (examples/ternary.toml): 200 columns to height 1800, 8201 steps, fast
+/// and plain.
+fn ternary() -> (LatticeParams, LatticeStop, u64) {
+    let (params, stop) = load("examples/ternary.toml");
+    (params, stop, 8201)
+}
+
+#[divan::bench(sample_count = 30)]
+fn ternary_fast(bencher: Bencher) {
+    let (params, stop, steps) = ternary();
+    bencher.counter(updates(&params, steps)).bench(|| {
+        let mut lattice = Lattice::new(params.clone());
+        lattice.run(&stop, &mut ());
+        assert_eq!(lattice.steps(), steps);
+        lattice
+    });
+}
+
+#[divan::bench(sample_count = 5)]
+fn ternary_plain(bencher: Bencher) {
+    let (params, stop, steps) = ternary();
+    bencher.counter(updates(&params, steps)).bench(|| {
+        let mut lattice = PlainLattice::new(params.clone());
+        lattice.run(&stop);
+        assert_eq!(lattice.steps, steps);
+        lattice
+    });
+}
+
+/// A random stream of rough grains (examples/fig3a-random.toml): every grain that meets
+/// the surface takes a draw, so every column of the stream is visited. Fast and plain.
+fn noisy() -> (LatticeParams, LatticeStop, u64) {
+    let (params, stop) = load("examples/fig3a-random.toml");
+    let mut lattice = Lattice::new(params.clone());
+    lattice.run(&stop, &mut ());
+    (params, stop, lattice.steps())
+}
+
+#[divan::bench(sample_count = 30)]
+fn noisy_fast(bencher: Bencher) {
+    let (params, stop, steps) = noisy();
+    bencher.counter(updates(&params, steps)).bench(|| {
+        let mut lattice = Lattice::new(params.clone());
+        lattice.run(&stop, &mut ());
+        lattice
+    });
+}
+
+#[divan::bench(sample_count = 5)]
+fn noisy_plain(bencher: Bencher) {
+    let (params, stop, steps) = noisy();
+    bencher.counter(updates(&params, steps)).bench(|| {
+        let mut lattice = PlainLattice::new(params.clone());
+        lattice.run(&stop);
+        lattice
+    });
+}
+
 /// Writing `pile.npy` for the large pile (18 million cells).
 #[divan::bench(sample_count = 10)]
 fn large_export(bencher: Bencher) {

@@ -118,10 +118,11 @@ fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_j
     let config = run.summary.as_ref().map(|s| &s.config);
     let (model, findings) = match array.dtype {
         Dtype::U8 => {
-            let pile = Pile::from_raster(rows, columns, &array.data);
-            let flux = config
-                .and_then(|c| c.lattice.as_ref())
-                .map_or(0.0, |l| f64::from(l.n1) + f64::from(l.n2));
+            // The run's species, or without its summary those the raster's codes show.
+            let lattice = config.and_then(|c| c.lattice.as_ref());
+            let species = lattice.map_or_else(|| Pile::species_in(&array.data), |l| l.species);
+            let pile = Pile::from_raster(rows, columns, &array.data, species);
+            let flux = lattice.map_or(0.0, |l| l.flux() as f64);
             (
                 "lattice",
                 analysis::lattice_run(&pile, front.as_ref(), flux),

@@ -82,8 +82,14 @@ pub fn predictions(
             if theta0.is_some() {
                 bail!("--theta0: applies to continuum run files only ({file} is a lattice run)");
             }
-            let t =
-                theory::lattice_theory(params, v_up).with_context(|| format!("{file}: --v-up"))?;
+            // Its errors: `--v-up` out of range, or a run of more than two species.
+            let t = theory::lattice_theory(params, v_up).with_context(|| {
+                if params.species() == 2 {
+                    format!("{file}: --v-up")
+                } else {
+                    format!("{file}: lattice.species")
+                }
+            })?;
             let header = format!(
                 "{file}: lattice, {} flow, {}; lengths in cells, v = 1 column per step",
                 regime(params.regime),

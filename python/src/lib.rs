@@ -505,18 +505,15 @@ impl Lattice {
             .into_any())
     }
 
-    /// The rolling grains of every column, `numpy.uint32 [L, 2]` (small, large).
+    /// The rolling grains of every column, `numpy.uint32 [L, K]` (for two species: small,
+    /// large).
     #[getter]
     fn rolling<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let packets: Vec<u32> = self
-            .model
-            .rolling_packets()
-            .iter()
-            .flatten()
-            .copied()
-            .collect();
-        let l = self.model.params().columns;
-        Ok(PyArray1::from_vec(py, packets).reshape([l, 2])?.into_any())
+        let params = self.model.params();
+        let shape = [params.columns, params.species()];
+        Ok(PyArray1::from_slice(py, self.model.rolling())
+            .reshape(shape)?
+            .into_any())
     }
 
     fn __repr__(&self) -> String {

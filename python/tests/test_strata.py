@@ -160,6 +160,17 @@ def test_a_lattice_stepped_from_python_is_the_run():
         strata.Lattice(EXAMPLES / "fig6a.toml")
 
 
+def test_three_species_from_python():
+    sim = strata.Lattice(EXAMPLES / "ternary.toml", set={"lattice.columns": 40})
+    sim.step(300)
+    assert sim.rolling.shape == (40, 3)
+    codes = set(np.unique(sim.pile).tolist())
+    assert codes <= {0, 1, 2, 3, 4} and {1, 2, 3, 4} <= codes
+    run = strata.run(EXAMPLES / "ternary.toml", set={"lattice.columns": 40, "stop.steps": 300})
+    assert run.pile.tobytes() == sim.pile.tobytes()
+    assert set(run.summary["grains"]["poured"]) == {"1", "2", "3"}
+
+
 def test_a_continuum_stepped_from_python():
     sim = strata.Continuum(EXAMPLES / "fig6a.toml", set={"continuum.cells": 50, "stop.time": 5})
     while not sim.done:

@@ -6,23 +6,25 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use super::{path_error, with_path, Image, PURE_COLOURS};
+use super::{path_error, with_path, Image};
 
 /// Levels of each channel in the palette's colour cube.
 const CUBE_LEVELS: [u8; 5] = [0, 64, 128, 191, 255];
 const CUBE_SIDE: usize = CUBE_LEVELS.len();
-/// Palette index of the first cube entry and of the first grey-ramp entry.
-const CUBE_START: usize = PURE_COLOURS.len();
-const RAMP_START: usize = CUBE_START + CUBE_SIDE * CUBE_SIDE * CUBE_SIDE;
-/// Levels of the grey ramp: `k * 255 / (RAMP_LEN + 1)` for `k = 1..=RAMP_LEN`.
-const RAMP_LEN: usize = 256 - RAMP_START;
+/// Most pure colours a palette holds: those of a pile of nine species.
+const MAX_PURE: usize = 20;
 
-/// The fixed palette of every GIF and an O(1) map from RGB to its nearest entry.
+/// The palette of a GIF and an O(1) map from RGB to its nearest entry.
 ///
-/// Layout: the six pure colours, a 5x5x5 colour cube, and a ramp of 125 greys between
-/// black and white (grey-black-white mixes are the common mixed shades of a pile).
+/// Layout: the pure colours of the pictures (six for two species, up to [`MAX_PURE`]), a
+/// 5x5x5 colour cube, and a ramp of greys between black and white filling the rest
+/// (grey-black-white mixes are the common mixed shades of a pile).
 struct Palette {
     colours: [[u8; 3]; 256],
+    /// The pure colours, `colours[..pure.len()]`.
+    pure: Vec<[u8; 3]>,
+    /// Palette index of the first cube entry.
+    cube_start: usize,
     /// Nearest grey entry of the palette to each grey level (pure entries win ties).
     grey: [u8; 256],
     /// Nearest cube level to each channel value.
@@ -30,20 +32,26 @@ struct Palette {
 }
 
 impl Palette {
-    fn new() -> Self {
+    /// The palette whose first entries are `pure` (at most [`MAX_PURE`]).
+    fn new(pure: &[[u8; 3]]) -> Self {
+        let pure = &pure[..pure.len().min(MAX_PURE)];
+        let cube_start = pure.len();
+        let ramp_start = cube_start + CUBE_SIDE * CUBE_SIDE * CUBE_SIDE;
+        // Levels of the grey ramp: `k * 255 / (ramp + 1)` for `k = 1..=ramp`.
+        let ramp = 256 - ramp_start;
         let mut colours = [[0u8; 3]; 256];
-        colours[..CUBE_START].copy_from_slice(&PURE_COLOURS);
+        colours[..cube_start].copy_from_slice(pure);
         for r in 0..CUBE_SIDE {
             for g in 0..CUBE_SIDE {
                 for b in 0..CUBE_SIDE {
-                    colours[CUBE_START + (r * CUBE_SIDE + g) * CUBE_SIDE + b] =
+                    colours[cube_start + (r * CUBE_SIDE + g) * CUBE_SIDE + b] =
                         [CUBE_LEVELS[r], CUBE_LEVELS[g], CUBE_LEVELS[b]];
                 }
             }
         }
-        for k in 0..RAMP_LEN {
-            let v = ((k + 1) as f64 * 255.0 / (RAMP_LEN + 1) as f64).round();
-            colours[RAMP_START + k] = [v as u8; 3];
+        for k in 0..ramp {
+            let v = ((k + 1) as f64 * 255.0 / (ramp + 1) as f64).round();
+            colours[ramp_start + k] = [v as u8; 3];
         }
         let nearest = |v: u8, candidates: &mut dyn Iterator<Item = (usize, u8)>| {
             let mut best = (u8::MAX, 0);
@@ -70,6 +78,8 @@ impl Palette {
         }
         Palette {
             colours,
+            pure: pure.to_vec(),
+            cube_start,
             grey,
             cube,
         }
@@ -87,7 +97,7 @@ impl Palette {
         if c[0] == c[1] && c[1] == c[2] {
             return self.grey[usize::from(c[0])];
         }
-        if let Some(k) = PURE_COLOURS.iter().position(|&p| p == c) {
+        if let Some(k) = self.pure.iter().position(|&p| p == c) {
             return k as u8;
         }
         let distance = |e: u8| {
@@ -100,7 +110,7 @@ impl Palette {
                 .sum::<i32>()
         };
         let [r, g, b] = c.map(|v| usize::from(self.cube[usize::from(v)]));
-        let in_cube = (CUBE_START + (r * CUBE_SIDE + g) * CUBE_SIDE + b) as u8;
+        let in_cube = (self.cube_start + (r * CUBE_SIDE + g) * CUBE_SIDE + b) as u8;
         let mean = (u32::from(c[0]) + u32::from(c[1]) + u32::from(c[2]) + 1) / 3;
         let in_ramp = self.grey[mean as usize];
         if distance(in_ramp) < distance(in_cube) {
@@ -157,9 +167,16 @@ fn gif_error(path: &Path, e: ::gif::EncodingError) -> io::Error {
 
 impl GifWriter {
     /// Creates the file and writes the header: a `width x height` GIF whose frames show
-    /// for `delay_centis` hundredths of a second each and which loops forever.
-    pub fn create(path: &Path, width: u32, height: u32, delay_centis: u16) -> io::Result<Self> {
-        Self::resume(path, (width, height), delay_centis, &[])
+    /// for `delay_centis` hundredths of a second each and which loops forever, its palette
+    /// exact for the colours `pure` (those of [`super::lattice_colours`]).
+    pub fn create(
+        path: &Path,
+        width: u32,
+        height: u32,
+        delay_centis: u16,
+        pure: &[[u8; 3]],
+    ) -> io::Result<Self> {
+        Self::resume(path, (width, height), delay_centis, pure, &[])
     }
 
     /// Reopens an animation whose file held `written` (header and frames, no trailer) when
@@ -168,9 +185,10 @@ impl GifWriter {
         path: &Path,
         (width, height): (u32, u32),
         delay_centis: u16,
+        pure: &[[u8; 3]],
         written: &[u8],
     ) -> io::Result<Self> {
-        Self::open(path, width, height, delay_centis, written)
+        Self::open(path, (width, height), delay_centis, pure, written)
     }
 
     /// The bytes of the animation so far, all on disk (no trailer: frames may follow).
@@ -184,9 +202,9 @@ impl GifWriter {
 
     fn open(
         path: &Path,
-        width: u32,
-        height: u32,
+        (width, height): (u32, u32),
         delay_centis: u16,
+        pure: &[[u8; 3]],
         written: &[u8],
     ) -> io::Result<Self> {
         let side = |v: u32| u16::try_from(v).ok().filter(|&v| v > 0);
@@ -197,7 +215,7 @@ impl GifWriter {
                 format_args!("a GIF is 1 to 65535 pixels a side, not {width} x {height}"),
             ));
         };
-        let palette = Palette::new();
+        let palette = Palette::new(pure);
         // What a new encoder writes before the first frame; a resumed file holds it already.
         let header = if written.is_empty() {
             0
@@ -300,7 +318,7 @@ mod tests {
     use strata_core::lattice::{Cell, Pile};
 
     use super::super::tests::{temp_path, unscaled};
-    use super::super::{render_pile, SUBSTRATE_COLOUR};
+    use super::super::{lattice_colours, render_pile, SUBSTRATE_COLOUR};
     use super::*;
 
     #[test]
@@ -319,7 +337,7 @@ mod tests {
             height: 5,
             rgb: rows.iter().flatten().flatten().copied().collect(),
         };
-        let mut gif = GifWriter::create(&path, 4, 5, 1).unwrap();
+        let mut gif = GifWriter::create(&path, 4, 5, 1, &lattice_colours(2)).unwrap();
         gif.add_frame(&image).unwrap();
         let expect: Vec<u8> = rows
             .iter()
@@ -333,10 +351,17 @@ mod tests {
 
     #[test]
     fn palette_is_exact_for_pure_colours() {
-        let palette = Palette::new();
+        for species in 3..=9 {
+            let pure = lattice_colours(species);
+            let palette = Palette::new(&pure);
+            for c in pure {
+                assert_eq!(palette.colours[usize::from(palette.index(c))], c);
+            }
+        }
+        let palette = Palette::new(&lattice_colours(2));
         let bytes = palette.bytes();
         assert_eq!(bytes.len(), 768);
-        for c in PURE_COLOURS {
+        for c in lattice_colours(2) {
             let k = usize::from(palette.index(c));
             assert_eq!(palette.colours[k], c);
         }
@@ -353,12 +378,12 @@ mod tests {
     #[test]
     fn gif_with_three_frames() {
         let path = temp_path("three.gif");
-        let mut pile = Pile::new(20, 1);
+        let mut pile = Pile::new(20, 1, 2);
         let opts = unscaled();
-        let mut gif = GifWriter::create(&path, 20, 10, 5).unwrap();
+        let mut gif = GifWriter::create(&path, 20, 10, 5, &lattice_colours(2)).unwrap();
         for step in 0..3 {
-            pile.push(step, Cell::Large, 3);
-            let rolling = vec![[1, 1]; 20];
+            pile.push(step, Cell::LARGE, 3);
+            let rolling = vec![1; 40];
             let image = render_pile(&pile, Some(&rolling), Some(10), &opts);
             gif.add_frame(&image).unwrap();
         }
@@ -385,7 +410,7 @@ mod tests {
         assert_eq!(frames, 3);
         std::fs::remove_file(&path).unwrap();
 
-        let too_wide = GifWriter::create(&temp_path("wide.gif"), 70_000, 10, 5);
+        let too_wide = GifWriter::create(&temp_path("wide.gif"), 70_000, 10, 5, &[]);
         assert_eq!(too_wide.err().unwrap().kind(), io::ErrorKind::InvalidInput);
     }
 }

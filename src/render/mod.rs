@@ -37,26 +37,61 @@ pub const ROLLING_SMALL_COLOUR: [u8; 3] = [40, 110, 230];
 /// Colour of rolling large grains.
 pub const ROLLING_LARGE_COLOUR: [u8; 3] = [215, 30, 30];
 
-/// The colour a static cell is drawn in.
-pub const fn cell_colour(cell: Cell) -> [u8; 3] {
-    match cell {
-        Cell::Empty => EMPTY_COLOUR,
-        Cell::Small => SMALL_COLOUR,
-        Cell::Large => LARGE_COLOUR,
-        Cell::Substrate => SUBSTRATE_COLOUR,
-    }
+/// The colours of the species of a run of three or more, species 1 (the smallest) first:
+/// the viridis map from its light yellow end to its dark purple one, so that they are told
+/// apart in colour and, their lightness falling steadily, in grey.
+fn species_colours(species: usize) -> Vec<[u8; 3]> {
+    // Viridis at 0, 1/4, 1/2, 3/4 and 1.
+    const VIRIDIS: [[f64; 3]; 5] = [
+        [68.0, 1.0, 84.0],
+        [59.0, 82.0, 139.0],
+        [33.0, 145.0, 140.0],
+        [94.0, 201.0, 98.0],
+        [253.0, 231.0, 37.0],
+    ];
+    (0..species)
+        .map(|a| {
+            let t = 4.0 * (1.0 - a as f64 / (species - 1) as f64);
+            let k = (t as usize).min(3);
+            let f = t - k as f64;
+            [0, 1, 2].map(|c| (VIRIDIS[k][c] * (1.0 - f) + VIRIDIS[k + 1][c] * f).round() as u8)
+        })
+        .collect()
 }
 
-/// The colours of a lattice picture that are no mixture, in the order of their colour
-/// codes in `pile`: first in the GIF palette, so that they map exactly to themselves.
-const PURE_COLOURS: [[u8; 3]; 6] = [
-    EMPTY_COLOUR,
-    SMALL_COLOUR,
-    LARGE_COLOUR,
-    SUBSTRATE_COLOUR,
-    ROLLING_SMALL_COLOUR,
-    ROLLING_LARGE_COLOUR,
-];
+/// The colours of a lattice picture of `species` species, by colour code: empty, each
+/// species (the smallest first), substrate, then the rolling grains of each species. Two
+/// species are small grains grey and large ones black, rolling small grains blue and
+/// rolling large ones red; three or more take [`species_colours`], and their rolling grains
+/// go from blue to red. These are the pure colours of a picture, first in its GIF palette.
+pub fn lattice_colours(species: usize) -> Vec<[u8; 3]> {
+    let grains = if species == 2 {
+        vec![SMALL_COLOUR, LARGE_COLOUR]
+    } else {
+        species_colours(species)
+    };
+    let rolling = (0..species).map(|a| {
+        let f = a as f64 / (species - 1) as f64;
+        [0, 1, 2].map(|c| {
+            let (from, to) = (
+                f64::from(ROLLING_SMALL_COLOUR[c]),
+                f64::from(ROLLING_LARGE_COLOUR[c]),
+            );
+            (from * (1.0 - f) + to * f).round() as u8
+        })
+    });
+    [EMPTY_COLOUR]
+        .into_iter()
+        .chain(grains)
+        .chain([SUBSTRATE_COLOUR])
+        .chain(rolling)
+        .collect()
+}
+
+/// The colour a static cell of a pile of `species` species is drawn in.
+pub fn cell_colour(cell: Cell, species: usize) -> [u8; 3] {
+    lattice_colours(species)[usize::from(cell.code(species))]
+}
 
 /// Picture settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,6 +201,36 @@ pub(super) mod tests {
             max_pixels,
             min_pixels,
         }
+    }
+
+    /// Two-species packets `[small, large]` per column as the flat counts pictures take.
+    pub(super) fn flat(packets: &[[u32; 2]]) -> Vec<u32> {
+        packets.iter().flatten().copied().collect()
+    }
+
+    /// The species' colours tell three to nine species apart, and so do their greys:
+    /// lightness falls from species 1 to `K`, by a visible step.
+    #[test]
+    fn species_colours_differ_in_grey() {
+        for species in 3..=9 {
+            let colours = lattice_colours(species);
+            assert_eq!(colours.len(), 2 * species + 2);
+            let grey = |c: [u8; 3]| {
+                0.299 * f64::from(c[0]) + 0.587 * f64::from(c[1]) + 0.114 * f64::from(c[2])
+            };
+            let greys: Vec<f64> = colours[1..=species].iter().map(|&c| grey(c)).collect();
+            for pair in greys.windows(2) {
+                assert!(
+                    pair[0] - pair[1] >= 18.0 / (species as f64 - 1.0).max(1.0),
+                    "{species}: {greys:?}"
+                );
+            }
+            let mut distinct = colours.clone();
+            distinct.sort();
+            distinct.dedup();
+            assert_eq!(distinct.len(), colours.len(), "{species}: {colours:?}");
+        }
+        assert_eq!(lattice_colours(2)[1..3], [SMALL_COLOUR, LARGE_COLOUR]);
     }
 
     /// No scaling at all: one pixel per cell.

@@ -9,53 +9,40 @@
 //! pile of millions of cells therefore costs about one pass over its runs, plus a copy of
 //! the picture, plus a few operations per pixel that differs from the one below it.
 
-use strata_core::lattice::{Cell, Pile};
+use strata_core::lattice::Pile;
 
 use super::resample::{pack, Packed, Resampler, Vertical, FIELD_BITS, FRACTION_BITS};
-use super::{
-    canvas_size, cell_colour, picture_size, Image, PictureOptions, EMPTY_COLOUR,
-    ROLLING_LARGE_COLOUR, ROLLING_SMALL_COLOUR,
-};
+use super::{canvas_size, lattice_colours, picture_size, Image, PictureOptions, EMPTY_COLOUR};
 
-/// Colour codes of the vertical sweep: the [`Cell`] codes, then the two rolling species.
-const ROLLING_SMALL_CODE: u8 = 4;
-const ROLLING_LARGE_CODE: u8 = 5;
+/// Colour codes of the vertical sweep: the cell codes of a pile of `K` species
+/// ([`Cell::code`]), then the rolling grains of each species, `K + 2 + a`; under 32.
+const CODES: usize = 32;
 
-/// The colours by code (padded to 8 entries, so that `code & 7` indexes it).
-const CODE_COLOURS: [[u8; 3]; 8] = [
-    cell_colour(Cell::Empty),
-    cell_colour(Cell::Small),
-    cell_colour(Cell::Large),
-    cell_colour(Cell::Substrate),
-    ROLLING_SMALL_COLOUR,
-    ROLLING_LARGE_COLOUR,
-    EMPTY_COLOUR,
-    EMPTY_COLOUR,
-];
-
-/// The colours by code as [`Packed`] fields, each channel shifted left by `shift` bits.
-const fn packed_codes(shift: u32) -> [Packed; 8] {
-    let mut packed = [0; 8];
-    let mut k = 0;
-    while k < 8 {
-        let [r, g, b] = CODE_COLOURS[k];
-        packed[k] = pack([
-            (r as u64) << shift,
-            (g as u64) << shift,
-            (b as u64) << shift,
-        ]);
-        k += 1;
-    }
-    packed
+/// The colours of a picture by colour code ([`lattice_colours`], padded with white to
+/// [`CODES`] entries, so that `code & 31` indexes them), plain and as [`Packed`] fields.
+struct CodeColours {
+    colours: [[u8; 3]; CODES],
+    /// Packed in fixed point.
+    packed: [Packed; CODES],
+    /// Packed but not in fixed point: while `255 * pixel < 2^FIELD_BITS`, `overlap *
+    /// raw[code]` sums the three channels of the runs over an output row at once.
+    raw: [Packed; CODES],
 }
 
-/// The colours by code, packed (in fixed point).
-const CODE_PACKED: [Packed; 8] = packed_codes(FRACTION_BITS);
-
-/// The colours by code as [`Packed`] fields but not in fixed point: while
-/// `255 * pixel < 2^FIELD_BITS`, `overlap * CODE_RAW[code]` sums the three channels of
-/// the runs over an output row at once.
-const CODE_RAW: [Packed; 8] = packed_codes(0);
+impl CodeColours {
+    fn new(species: usize) -> Self {
+        let mut colours = [EMPTY_COLOUR; CODES];
+        for (c, colour) in colours.iter_mut().zip(lattice_colours(species)) {
+            *c = colour;
+        }
+        let packed = |shift: u32| colours.map(|c| pack(c.map(|v| u64::from(v) << shift)));
+        CodeColours {
+            colours,
+            packed: packed(FRACTION_BITS),
+            raw: packed(0),
+        }
+    }
+}
 
 /// A value no [`Packed`] colour takes (bit 63 lies above the three fields): "no colour
 /// given out yet".
@@ -79,7 +66,7 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
     fn new(runs: I) -> Self {
         ColumnSweep {
             runs,
-            code: Cell::Empty as u8,
+            code: 0,
             end: 0,
             last: NO_COLOUR,
         }
@@ -98,6 +85,7 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
         mut j: usize,
         (j0, j1): (usize, usize),
         v: &Vertical,
+        palette: &CodeColours,
         changes: &mut [Vec<(u32, Packed)>],
     ) -> usize {
         let (mut code, mut end, mut last) = (self.code, self.end, self.last);
@@ -105,7 +93,7 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
         // Moves on to the next run, which starts at `pos`.
         let mut next_run = |pos: u64| match runs.next() {
             Some((code, len)) => (code, pos + u64::from(len) * v.unit),
-            None => (Cell::Empty as u8, u64::MAX),
+            None => (0, u64::MAX),
         };
         while j < j1 {
             let bottom = j as u64 * v.pixel;
@@ -114,23 +102,23 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
                 // One run covers this output row and all those below the one its top is
                 // in.
                 let next = (end / v.pixel).min(v.height) as usize;
-                (CODE_PACKED[usize::from(code & 7)], next)
+                (palette.packed[usize::from(code & 31)], next)
             } else {
                 let mut pos = bottom;
                 let value = if PACKED {
                     let mut sum: Packed = 0;
                     while end < top {
-                        sum += (end - pos) * CODE_RAW[usize::from(code & 7)];
+                        sum += (end - pos) * palette.raw[usize::from(code & 31)];
                         pos = end;
                         (code, end) = next_run(pos);
                     }
-                    sum += (top - pos) * CODE_RAW[usize::from(code & 7)];
+                    sum += (top - pos) * palette.raw[usize::from(code & 31)];
                     const MASK: u64 = (1 << FIELD_BITS) - 1;
                     v.mean([0, 1, 2].map(|c| sum >> (c * FIELD_BITS) & MASK))
                 } else {
                     let mut sums = [0u64; 3];
                     let add = |sums: &mut [u64; 3], overlap: u64, code: u8| {
-                        let c = CODE_COLOURS[usize::from(code & 7)];
+                        let c = palette.colours[usize::from(code & 31)];
                         for (s, c) in sums.iter_mut().zip(c) {
                             *s += overlap * u64::from(c);
                         }
@@ -164,11 +152,12 @@ fn sweep_band<I: Iterator<Item = (u8, u32)>, const PACKED: bool>(
     resume: &mut [usize],
     band: (usize, usize),
     v: &Vertical,
+    palette: &CodeColours,
     changes: &mut [Vec<(u32, Packed)>],
 ) {
     for (i, (sweep, resume)) in sweeps.iter_mut().zip(resume).enumerate() {
         if *resume < band.1 {
-            *resume = sweep.sweep::<PACKED>(i as u32, *resume, band, v, changes);
+            *resume = sweep.sweep::<PACKED>(i as u32, *resume, band, v, palette, changes);
         }
     }
 }
@@ -177,11 +166,11 @@ fn sweep_band<I: Iterator<Item = (u8, u32)>, const PACKED: bool>(
 /// band's change lists stay in cache.
 const BAND_CHANGES: usize = 1 << 16;
 
-/// Draws a pile: large grains black, small grey, substrate brown, empty white. With
-/// `rolling`, each column's rolling small grains are drawn (in their own colour, e.g. a
-/// blue) stacked on top of the column's surface and its rolling large grains (another
-/// colour, e.g. red) on top of those, so the stream and the kink where it stops are
-/// visible. `canvas_rows`: if Some(n), the picture covers rows 0..n (taller content is
+/// Draws a pile in the colours of [`lattice_colours`]: for two species large grains black,
+/// small grey, substrate brown, empty white. With `rolling` (the rolling packets, `K`
+/// counts per column), each column's rolling grains are drawn stacked on top of the
+/// column's surface, the smallest species first (for two species small ones blue, large
+/// ones red), so the stream and the kink where it stops are visible. `canvas_rows`: if Some(n), the picture covers rows 0..n (taller content is
 /// clipped at the top, shorter leaves white space), so that all frames of an animation
 /// share one size; if None, it covers up to the tallest column (including rolling grains
 /// when drawn).
@@ -193,7 +182,7 @@ const BAND_CHANGES: usize = 1 << 16;
 /// Panics if `opts.stretch` is not a positive finite number.
 pub fn render_pile(
     pile: &Pile,
-    rolling: Option<&[[u32; 2]]>,
+    rolling: Option<&[u32]>,
     canvas_rows: Option<u32>,
     opts: &PictureOptions,
 ) -> Image {
@@ -212,7 +201,7 @@ struct Tuning {
 /// [`render_pile`], tuned.
 fn render_pile_tuned(
     pile: &Pile,
-    rolling: Option<&[[u32; 2]]>,
+    rolling: Option<&[u32]>,
     canvas_rows: Option<u32>,
     opts: &PictureOptions,
     tuning: Tuning,
@@ -222,14 +211,20 @@ fn render_pile_tuned(
         "picture stretch must be positive, not {}",
         opts.stretch
     );
-    let columns = pile.columns();
-    let packet = |i: usize| rolling.and_then(|r| r.get(i).copied()).unwrap_or([0, 0]);
+    let (columns, k) = (pile.columns(), pile.species());
+    let palette = CodeColours::new(k);
+    let empty = vec![0; k];
+    let packet = |i: usize| {
+        rolling
+            .and_then(|r| r.get(i * k..(i + 1) * k))
+            .unwrap_or(&empty)
+    };
     let rows = match canvas_rows {
         Some(n) => u64::from(n),
         None => (0..columns)
             .map(|i| {
-                let [small, large] = packet(i);
-                u64::from(pile.heights()[i]) + u64::from(small) + u64::from(large)
+                let rolling: u64 = packet(i).iter().map(|&n| u64::from(n)).sum();
+                u64::from(pile.heights()[i]) + rolling
             })
             .max()
             .unwrap_or(0),
@@ -254,11 +249,15 @@ fn render_pile_tuned(
     let vertical = Vertical::new(rows, h);
     let mut sweeps: Vec<_> = (0..columns)
         .map(|i| {
-            let [small, large] = packet(i);
             let runs = pile
                 .column_runs(i)
-                .map(|(cell, len)| (cell as u8, len))
-                .chain([(ROLLING_SMALL_CODE, small), (ROLLING_LARGE_CODE, large)]);
+                .map(move |(cell, len)| (cell.code(k), len))
+                .chain(
+                    packet(i)
+                        .iter()
+                        .enumerate()
+                        .map(move |(a, &n)| ((k + 2 + a) as u8, n)),
+                );
             ColumnSweep::new(runs)
         })
         .collect();
@@ -271,9 +270,25 @@ fn render_pile_tuned(
     for j0 in (0..h).step_by(band) {
         let j1 = (j0 + band).min(h);
         if vertical.packed_sums && !tuning.wide_sums {
-            sweep_band::<_, true>(&mut sweeps, &mut resume, (j0, j1), &vertical, &mut changes);
+            let band = (j0, j1);
+            sweep_band::<_, true>(
+                &mut sweeps,
+                &mut resume,
+                band,
+                &vertical,
+                &palette,
+                &mut changes,
+            );
         } else {
-            sweep_band::<_, false>(&mut sweeps, &mut resume, (j0, j1), &vertical, &mut changes);
+            let band = (j0, j1);
+            sweep_band::<_, false>(
+                &mut sweeps,
+                &mut resume,
+                band,
+                &vertical,
+                &palette,
+                &mut changes,
+            );
         }
         for (j, list) in (j0..j1).zip(&mut changes) {
             // Output row `j` from the bottom is picture row `y`; the first one changes in
@@ -291,17 +306,22 @@ fn render_pile_tuned(
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::{options, pixel, unscaled};
-    use super::super::{LARGE_COLOUR, PURE_COLOURS, SMALL_COLOUR, SUBSTRATE_COLOUR};
+    use strata_core::lattice::Cell;
+
+    use super::super::tests::{flat, options, pixel, unscaled};
+    use super::super::{
+        cell_colour, LARGE_COLOUR, ROLLING_LARGE_COLOUR, ROLLING_SMALL_COLOUR, SMALL_COLOUR,
+        SUBSTRATE_COLOUR,
+    };
     use super::*;
 
     #[test]
     fn tiny_pile_has_exact_colours() {
         // Column 0: substrate, 2 small, 1 large; column 1: substrate, 1 small; column 2: bare.
-        let mut pile = Pile::new(3, 1);
-        pile.push(0, Cell::Small, 2);
-        pile.push(0, Cell::Large, 1);
-        pile.push(1, Cell::Small, 1);
+        let mut pile = Pile::new(3, 1, 2);
+        pile.push(0, Cell::SMALL, 2);
+        pile.push(0, Cell::LARGE, 1);
+        pile.push(1, Cell::SMALL, 1);
         let image = render_pile(&pile, None, None, &unscaled());
         assert_eq!((image.width, image.height), (3, 4));
         assert_eq!(image.rgb.len(), 3 * 4 * 3);
@@ -333,9 +353,9 @@ mod tests {
 
     #[test]
     fn upscaled_cells_stay_crisp() {
-        let mut pile = Pile::new(4, 1);
-        pile.push(0, Cell::Large, 3);
-        pile.push(1, Cell::Small, 2);
+        let mut pile = Pile::new(4, 1, 2);
+        pile.push(0, Cell::LARGE, 3);
+        pile.push(1, Cell::SMALL, 2);
         // Logical 8 x 4 (stretch 2), scaled up to a long side of 40: 5 pixels per row.
         let opts = options(2.0, 1000, 40);
         let image = render_pile(&pile, None, None, &opts);
@@ -350,18 +370,18 @@ mod tests {
         // Every pixel is a pure colour: cell edges fall on pixel edges.
         for p in image.rgb.chunks_exact(3) {
             let c = [p[0], p[1], p[2]];
-            assert!(PURE_COLOURS.contains(&c), "mixed pixel {c:?}");
+            assert!(lattice_colours(2).contains(&c), "mixed pixel {c:?}");
         }
     }
 
     #[test]
     fn downsampling_mixes_layers() {
         // Alternating single layers of large and small grains, 64 rows, 8 columns.
-        let mut pile = Pile::new(8, 0);
+        let mut pile = Pile::new(8, 0, 2);
         for i in 0..8 {
             for _ in 0..32 {
-                pile.push(i, Cell::Large, 1);
-                pile.push(i, Cell::Small, 1);
+                pile.push(i, Cell::LARGE, 1);
+                pile.push(i, Cell::SMALL, 1);
             }
         }
         let opts = options(1.0, 16, 1);
@@ -373,9 +393,9 @@ mod tests {
         }
 
         // Alternating columns, 62 a pixel (the rounding of many weights must not add up).
-        let mut pile = Pile::new(16 * 62, 0);
+        let mut pile = Pile::new(16 * 62, 0, 2);
         for i in 0..16 * 62 {
-            pile.push(i, [Cell::Large, Cell::Small][i % 2], 10);
+            pile.push(i, [Cell::LARGE, Cell::SMALL][i % 2], 10);
         }
         let image = render_pile(&pile, None, None, &opts);
         assert_eq!((image.width, image.height), (16, 1));
@@ -386,10 +406,10 @@ mod tests {
 
     #[test]
     fn rolling_grains_sit_on_the_surface() {
-        let mut pile = Pile::new(3, 1);
-        pile.push(0, Cell::Small, 2);
+        let mut pile = Pile::new(3, 1, 2);
+        pile.push(0, Cell::SMALL, 2);
         let rolling = [[0, 0], [2, 1], [0, 0]];
-        let image = render_pile(&pile, Some(&rolling), None, &unscaled());
+        let image = render_pile(&pile, Some(&flat(&rolling)), None, &unscaled());
         // Column 0 is 3 tall, column 1 holds 1 + 2 + 1 = 4.
         assert_eq!((image.width, image.height), (3, 4));
         assert_eq!(pixel(&image, 1, 3), SUBSTRATE_COLOUR);
@@ -408,6 +428,31 @@ mod tests {
             .any(|p| p == ROLLING_SMALL_COLOUR || p == ROLLING_LARGE_COLOUR));
     }
 
+    #[test]
+    fn three_species_and_their_rolling_grains_take_their_colours() {
+        let mut pile = Pile::new(2, 1, 3);
+        pile.push(0, Cell::Grain(0), 1);
+        pile.push(0, Cell::Grain(1), 1);
+        pile.push(0, Cell::Grain(2), 1);
+        let rolling = [0, 0, 0, 1, 1, 1];
+        let image = render_pile(&pile, Some(&rolling), None, &unscaled());
+        assert_eq!((image.width, image.height), (2, 4));
+        let colours = lattice_colours(3);
+        let column = |x: u32| {
+            (0..4)
+                .rev()
+                .map(|y| pixel(&image, x, y))
+                .collect::<Vec<_>>()
+        };
+        // Bottom up: substrate, then species 1, 2, 3 (codes 4, 1, 2, 3).
+        assert_eq!(column(0), [colours[4], colours[1], colours[2], colours[3]]);
+        // Substrate, then a rolling grain of each species (codes 5, 6, 7).
+        assert_eq!(column(1), [colours[4], colours[5], colours[6], colours[7]]);
+        assert_eq!(cell_colour(Cell::Substrate, 3), SUBSTRATE_COLOUR);
+        assert_eq!(colours[5], ROLLING_SMALL_COLOUR);
+        assert_eq!(colours[7], ROLLING_LARGE_COLOUR);
+    }
+
     /// A pseudo-random number below `n`, from the linear congruential generator `seed`.
     fn below(seed: &mut u64, n: u32) -> u32 {
         *seed = seed
@@ -423,7 +468,7 @@ mod tests {
             let h = pile.heights()[i];
             let [small, large] = rolling[i];
             if z < h {
-                cell_colour(pile.cell(i, z))
+                cell_colour(pile.cell(i, z), 2)
             } else if z < h + small {
                 ROLLING_SMALL_COLOUR
             } else if z < h + small + large {
@@ -469,11 +514,11 @@ mod tests {
         let (mut narrow, mut tall) = (0, 0);
         for case in 0..40 {
             let columns = 1 + random(12) as usize;
-            let mut pile = Pile::new(columns, random(3));
+            let mut pile = Pile::new(columns, random(3), 2);
             let mut rolling = vec![[0; 2]; columns];
             for (i, packet) in rolling.iter_mut().enumerate() {
                 for _ in 0..random(6) {
-                    let cell = [Cell::Small, Cell::Large][random(2) as usize];
+                    let cell = [Cell::SMALL, Cell::LARGE][random(2) as usize];
                     pile.push(i, cell, 1 + random(4));
                 }
                 *packet = [random(3), random(3)];
@@ -484,7 +529,7 @@ mod tests {
                 1 + random(30),
             );
             let canvas = [None, Some(5 + random(20))][case / 4 % 2];
-            let image = render_pile(&pile, Some(&rolling), canvas, &opts);
+            let image = render_pile(&pile, Some(&flat(&rolling)), canvas, &opts);
             let rows = canvas.unwrap_or_else(|| {
                 (0..columns)
                     .map(|i| pile.heights()[i] + rolling[i][0] + rolling[i][1])
@@ -516,12 +561,12 @@ mod tests {
         layer: u32,
     ) -> (Pile, Vec<[u32; 2]>) {
         let mut random = |n: u32| below(seed, n);
-        let mut pile = Pile::new(columns, random(3));
+        let mut pile = Pile::new(columns, random(3), 2);
         let mut rolling = vec![[0; 2]; columns];
         for (i, packet) in rolling.iter_mut().enumerate() {
             let top = random(height + 1);
             while pile.heights()[i] < top {
-                let cell = [Cell::Small, Cell::Large][random(2) as usize];
+                let cell = [Cell::SMALL, Cell::LARGE][random(2) as usize];
                 pile.push(i, cell, 1 + random(layer));
             }
             *packet = [random(4), random(4)];
@@ -538,6 +583,7 @@ mod tests {
             let stretch = [0.5, 1.0, 3.0, 8.0][case / 4 % 4];
             let opts = options(stretch, [30, 90, 400][case % 3], [1, 200][case / 12]);
             let canvas = [None, Some(120), Some(700)][case % 3];
+            let rolling = flat(&rolling);
             let rolling = [None, Some(rolling.as_slice())][case / 3 % 2];
             let image = render_pile(&pile, rolling, canvas, &opts);
             for band in [1, 2, 3, 7] {
@@ -563,7 +609,7 @@ mod tests {
         let (pile, rolling) = random_pile(&mut seed, 3, 9001, 60);
         for stretch in [8.0, 300.0] {
             let opts = options(stretch, 40, 1);
-            let image = render_pile(&pile, Some(&rolling), Some(9001), &opts);
+            let image = render_pile(&pile, Some(&flat(&rolling)), Some(9001), &opts);
             assert_eq!(image.height, 40);
             let expect = reference(&pile, &rolling, 9001, image.width, image.height);
             for (k, (a, b)) in image.rgb.iter().zip(&expect.rgb).enumerate() {

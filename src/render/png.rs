@@ -33,8 +33,8 @@ mod tests {
     #[test]
     fn png_decodes_back() {
         let path = temp_path("pile.png");
-        let mut pile = Pile::new(30, 2);
-        pile.push(3, Cell::Small, 7);
+        let mut pile = Pile::new(30, 2, 2);
+        pile.push(3, Cell::SMALL, 7);
         let image = render_pile(&pile, None, None, &unscaled());
         write_png(&path, &image).unwrap();
         let decoder = ::png::Decoder::new(File::open(&path).unwrap());

@@ -82,7 +82,13 @@ pub(super) fn run(
                 Some(_) => {
                     let rows = canvas_rows(params, stop);
                     let size = deposit_size(params, dz, rows, &frame_options);
-                    Some(Frames::create(dir, output, size, rows as u64, &mut files)?)
+                    Some(Frames::create(
+                        dir,
+                        output,
+                        (size, rows as u64),
+                        2,
+                        &mut files,
+                    )?)
                 }
                 None => None,
             };
@@ -111,7 +117,7 @@ pub(super) fn run(
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {
                 (Some(frames), Some(gif)) if frame_every.is_some() => {
-                    Some(Frames::resume(dir, output, frames, &gif, &mut files)?)
+                    Some(Frames::resume(dir, output, frames, 2, &gif, &mut files)?)
                 }
                 _ => None,
             };
@@ -234,10 +240,10 @@ pub(super) fn run(
         steps: model.steps(),
         time: model.time(),
         grains: Grains::of(
-            volumes.poured,
-            volumes.static_,
-            volumes.rolling,
-            volumes.outflow,
+            volumes.poured.to_vec(),
+            volumes.static_.to_vec(),
+            volumes.rolling.to_vec(),
+            volumes.outflow.to_vec(),
         ),
         conservation: Conservation {
             relative_imbalance: volumes.imbalance(),

@@ -8,7 +8,7 @@ use std::io::Write;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use strata_core::analysis::FrontRecord;
-use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason, LARGE, SMALL};
+use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason};
 use strata_core::Observer;
 use strata_files::config::Every;
 use strata_files::npy;
@@ -70,7 +70,13 @@ pub(super) fn run(
                     let options = picture_options(output, output.frame_pixels);
                     let rows = frame_rows(params, stop);
                     let size = render::canvas_size(params.columns, rows, &options);
-                    Some(Frames::create(dir, output, size, rows.into(), &mut files)?)
+                    Some(Frames::create(
+                        dir,
+                        output,
+                        (size, rows.into()),
+                        params.species(),
+                        &mut files,
+                    )?)
                 }
                 _ => None,
             };
@@ -89,9 +95,14 @@ pub(super) fn run(
             }
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {
-                (Some(frames), Some(gif)) => {
-                    Some(Frames::resume(dir, output, frames, &gif, &mut files)?)
-                }
+                (Some(frames), Some(gif)) => Some(Frames::resume(
+                    dir,
+                    output,
+                    frames,
+                    params.species(),
+                    &gif,
+                    &mut files,
+                )?),
                 _ => None,
             };
             (state.lattice, state.fronts, frames)
@@ -154,10 +165,10 @@ pub(super) fn run(
         steps: lattice.steps(),
         stop_reason: reason,
         grains: Grains::of(
-            census.poured,
-            census.static_,
-            census.rolling,
-            census.outflow,
+            census.poured.clone(),
+            census.static_.clone(),
+            census.rolling.clone(),
+            census.outflow.clone(),
         ),
         substrate_grains: params.columns as u64 * u64::from(params.substrate),
         pile: PileRecord {
@@ -190,7 +201,7 @@ pub(super) fn run(
         times: (1..=observer.fronts.len()).map(|k| k as f64).collect(),
         fronts: observer.fronts.iter().map(|&f| f64::from(f)).collect(),
     };
-    let flux = f64::from(params.n1) + f64::from(params.n2);
+    let flux = params.flux() as f64;
     let findings = strata_core::analysis::lattice_run(pile, Some(&front), flux);
     if output.pictures {
         super::plot_findings(dir, &mut files, &findings, &front, 1.0, ("column", "step"))?;
@@ -211,7 +222,7 @@ pub(super) fn run(
         "{}, {} steps, {} static grains, stopped by {}",
         super::describe(&findings),
         lattice.steps(),
-        census.static_[SMALL] + census.static_[LARGE],
+        census.static_.iter().sum::<u64>(),
         match reason {
             StopReason::MaxHeight => "max_height",
             StopReason::Steps => "steps",
@@ -247,7 +258,7 @@ fn push_decimal(out: &mut Vec<u8>, mut n: u64) {
 
 /// Rows every animation frame shows: the tallest the pile can get, plus a packet.
 fn frame_rows(params: &LatticeParams, stop: &LatticeStop) -> u32 {
-    let pour = u64::from(params.n1) + u64::from(params.n2);
+    let pour = params.flux();
     let l = params.columns as u64;
     let by_height = stop.max_height().map(|h| u64::from(h) + 2);
     let by_steps = stop.steps().map(|s| {
@@ -330,13 +341,16 @@ impl Observer<Lattice> for RunObserver<'_> {
         if crate::interrupt::requested() {
             return ControlFlow::Break(());
         }
-        if self.checkpoint_every.is_some_and(|k| steps % k == 0) {
+        if self
+            .checkpoint_every
+            .is_some_and(|k| steps.is_multiple_of(k))
+        {
             if let Err(e) = self.checkpoint(lattice) {
                 self.error = Some(e);
                 return ControlFlow::Break(());
             }
         }
-        if steps % 4096 == 0 {
+        if steps.is_multiple_of(4096) {
             let h1 = lattice.pile().heights()[0];
             let by_height = self
                 .stop
@@ -361,12 +375,12 @@ struct FrameRecorder {
 
 impl FrameRecorder {
     fn after_step(&mut self, lattice: &Lattice) -> Result<()> {
-        if lattice.steps() % self.every != 0 || !self.frames.open() {
+        if !lattice.steps().is_multiple_of(self.every) || !self.frames.open() {
             return Ok(());
         }
         let frame = render::render_pile(
             lattice.pile(),
-            Some(lattice.rolling_packets()),
+            Some(lattice.rolling()),
             Some(self.rows),
             &self.options,
         );

@@ -503,12 +503,13 @@ struct Frames {
 
 impl Frames {
     /// Opens `dynamics.gif` (and `frames/`) in `dir`, for frames of `width x height` showing
-    /// `rows` rows of the pile; adds their names to `files`.
+    /// `rows` rows of a pile of `species` species (the continuum's: 2); adds their names
+    /// to `files`.
     fn create(
         dir: &OutputDir,
         output: &OutputOptions,
-        (width, height): (u32, u32),
-        rows: u64,
+        ((width, height), rows): ((u32, u32), u64),
+        species: usize,
         files: &mut Vec<String>,
     ) -> Result<Frames> {
         let state = FramesState {
@@ -517,7 +518,7 @@ impl Frames {
             height,
             rows,
         };
-        Self::resume(dir, output, state, &[], files)
+        Self::resume(dir, output, state, species, &[], files)
     }
 
     /// Reopens the animation of a resumed run at its checkpoint: `state.count` frames,
@@ -527,6 +528,7 @@ impl Frames {
         dir: &OutputDir,
         output: &OutputOptions,
         state: FramesState,
+        species: usize,
         written: &[u8],
         files: &mut Vec<String>,
     ) -> Result<Frames> {
@@ -539,10 +541,11 @@ impl Frames {
         };
         let delay = u16::try_from(output.frame_delay).unwrap_or(u16::MAX);
         let (path, size) = (dir.file("dynamics.gif"), (state.width, state.height));
+        let colours = render::lattice_colours(species);
         let gif = if written.is_empty() {
-            GifWriter::create(&path, size.0, size.1, delay)?
+            GifWriter::create(&path, size.0, size.1, delay, &colours)?
         } else {
-            GifWriter::resume(&path, size, delay, written)?
+            GifWriter::resume(&path, size, delay, &colours, written)?
         };
         Ok(Frames {
             gif,

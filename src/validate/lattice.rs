@@ -128,8 +128,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
         .par_iter()
         .map(|&n| {
             let params = LatticeParams::new(LatticeSpec {
-                n1: n,
-                n2: n,
+                pour: vec![n, n],
                 columns: 400,
                 ..fig3a.clone()
             })?;

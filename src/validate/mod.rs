@@ -6,6 +6,7 @@
 mod continuum;
 mod front;
 mod lattice;
+mod species;
 mod theory;
 
 use std::fmt::Write as _;
@@ -112,7 +113,7 @@ const REPORT: &str = "validation.md";
 
 /// The functions that make the cases, in the order of the report, each with the name
 /// `--only` selects it by.
-const CASES: [(&str, CaseFn); 10] = [
+const CASES: [(&str, CaseFn); 12] = [
     ("fig3", lattice::fig3_and_fig4),
     ("fig6", continuum::fig5_and_fig6),
     ("thin-transition", continuum::thin_flow_transition),
@@ -123,6 +124,8 @@ const CASES: [(&str, CaseFn); 10] = [
     ("kink", theory::kink),
     ("wavelength", theory::wavelength_against_flux),
     ("lattice-wavelength", lattice::wavelength_against_flux),
+    ("ternary", species::ternary),
+    ("noise", species::noise),
 ];
 
 /// The names of the cases `--only` accepts, in the order of the report.

@@ -53,10 +53,7 @@ fn fig3a_is_stratified_and_fig3b_segregated() {
 fn lattice_stratifies_exactly_when_large_grains_are_rougher() {
     for s22 in [2, 3, 4, 5, 6] {
         let params = LatticeParams::new(LatticeSpec {
-            s11: 4,
-            s12: 7,
-            s21: 1,
-            s22,
+            slopes: vec![vec![4, 7], vec![1, s22]],
             ..fig3a().to_spec()
         })
         .unwrap();
@@ -76,8 +73,7 @@ fn lattice_wavelength_is_linear_in_the_flux() {
         .step_by(1)
         .map(|n| {
             let params = LatticeParams::new(LatticeSpec {
-                n1: n,
-                n2: n,
+                pour: vec![n, n],
                 columns: 400,
                 ..fig3a().to_spec()
             })
@@ -160,20 +156,21 @@ fn a_layer_broken_by_thin_dips_is_one_layer() {
     // Small-rich layers of thickness 1 laid as films of 0.09 with dips of 0.01 between
     // them, between large-rich layers of thickness 1: two complete pairs of thickness 2.
     let broken = || {
-        let mut films: Vec<(bool, f64)> = Vec::new();
+        // Species 0: small-rich; 1: large-rich.
+        let mut films: Vec<(u8, f64)> = Vec::new();
         for _ in 0..10 {
-            films.extend([(true, 0.09), (false, 0.01)]);
+            films.extend([(0, 0.09), (1, 0.01)]);
         }
         films
     };
-    let mut vertical = vec![(false, 2.0)];
+    let mut vertical = vec![(1, 2.0)];
     for _ in 0..3 {
         vertical.extend(broken());
-        vertical.push((false, 1.0));
+        vertical.push((1, 1.0));
     }
-    vertical.push((false, 1.0));
-    let streak = analysis::streak_of(std::slice::from_ref(&vertical), 1.0);
-    let layering = analysis::layering(&[vertical], streak);
+    vertical.push((1, 1.0));
+    let streak = analysis::streak_of(std::slice::from_ref(&vertical), 1.0, 2);
+    let layering = analysis::layering(&[vertical], streak, 2);
     assert_eq!(layering.layer_pairs, 2.0, "{layering:?}");
     assert!((layering.wavelength - 2.0).abs() < 1e-9, "{layering:?}");
 }
@@ -182,8 +179,7 @@ fn a_layer_broken_by_thin_dips_is_one_layer() {
 fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
     for n in [4, 10] {
         let params = LatticeParams::new(LatticeSpec {
-            n1: n,
-            n2: n,
+            pour: vec![n, n],
             columns: 400,
             ..fig3a().to_spec()
         })
@@ -211,4 +207,39 @@ fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
             kink.predicted_wavelength
         );
     }
+}
+
+/// Three species: examples/ternary.toml lays triplets small, medium, large from the bottom
+/// (the validation report checks the same run against eq. conser); a short run of it, with
+/// no triplet yet, has no order, and its findings (NaN thicknesses among them) read back
+/// from JSON as they were written.
+#[test]
+fn ternary_lays_triplets_and_its_findings_read_back() {
+    let (params, stop) = super::common::lattice_example("ternary");
+    let (_, a, kink) = analysis::run_lattice(params.clone(), &stop);
+    assert_eq!(a.verdict, Verdict::Stratified, "{a:?}");
+    assert_eq!(a.layering.order.as_deref(), Some(&[1u8, 2, 3][..]));
+    assert!(a.layering.order_share.unwrap() >= 0.9);
+    let thickness = a.layering.species_thickness.clone().unwrap();
+    assert_eq!(thickness.len(), 3);
+    assert!(thickness.iter().all(|&t| t > 20.0), "{thickness:?}");
+    assert!(
+        (a.layering.wavelength - kink.predicted_wavelength).abs() < 0.1 * a.layering.wavelength
+    );
+
+    let (_, short, _) = analysis::run_lattice(params, &LatticeStop::after_steps(300));
+    assert_eq!(short.layering.order.as_deref(), Some(&[][..]));
+    let json = serde_json::to_string(&short).unwrap();
+    let back: analysis::Analysis = serde_json::from_str(&json).unwrap();
+    assert_eq!(serde_json::to_string(&back).unwrap(), json);
+    assert!(back
+        .layering
+        .species_thickness
+        .unwrap()
+        .iter()
+        .all(|t| t.is_nan()));
+
+    // Two species write none of the three.
+    let fig3a = lattice(fig3a(), 900);
+    assert!(fig3a.layering.order.is_none() && fig3a.layering.species_thickness.is_none());
 }

@@ -70,12 +70,10 @@ fn every_example_runs_and_leaves_its_outputs() {
             "{name}: config has no [{model}]"
         );
         let grains: Vec<[f64; 4]> = match &s.run {
-            ModelRecord::Lattice(r) => [r.grains.map(|n| n.small), r.grains.map(|n| n.large)]
-                .map(|g| g.map(|n| n as f64))
-                .to_vec(),
-            ModelRecord::Continuum(r) => {
-                vec![r.grains.map(|n| n.small), r.grains.map(|n| n.large)]
-            }
+            ModelRecord::Lattice(r) => (0..r.grains.species())
+                .map(|a| r.grains.of_species(a).map(|n| n as f64))
+                .collect(),
+            ModelRecord::Continuum(r) => (0..2).map(|a| r.grains.of_species(a)).collect(),
         };
         for [poured, static_, rolling, outflow] in grains {
             let held = static_ + rolling + outflow;

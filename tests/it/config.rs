@@ -64,7 +64,7 @@ fn overrides_change_keys_and_are_validated() {
     let Model::Lattice { params, .. } = config.model() else {
         panic!("fig3a is a lattice run")
     };
-    assert_eq!(params.n1, 5);
+    assert_eq!(params.pour[0], 5);
     assert_eq!(params.regime, Regime::Thin);
 
     let error = RunConfig::load(&fig3a(), &["lattice.N1=-3".into()]).unwrap_err();
@@ -76,6 +76,11 @@ fn overrides_change_keys_and_are_validated() {
     );
 
     let error = RunConfig::load(&fig3a(), &["lattice.N9=1".into()]).unwrap_err();
+    assert!(
+        error.to_string().contains("names a species above 2"),
+        "{error}"
+    );
+    let error = RunConfig::load(&fig3a(), &["lattice.N10=1".into()]).unwrap_err();
     assert!(error.to_string().contains("unknown key"), "{error}");
 
     let error = RunConfig::load(&fig3a(), &["lattice.N1".into()]).unwrap_err();
@@ -194,16 +199,22 @@ fn the_reference_of_keys_is_written_from_the_table_the_validation_reads() {
     }
     // The resolved files state exactly the keys of the table (but for the optional ones
     // left out), so the table is all a run file can hold.
-    for name in ["fig3a", "fig6a"] {
+    for name in ["fig3a", "fig6a", "ternary"] {
         let resolved: toml::Table = super::common::example(name)
             .to_toml_string()
             .parse()
             .unwrap();
         for (table, values) in &resolved {
+            // `N1 .. NK` and `s11 .. sKK` stand for the keys of every species.
+            let patterns = keys::lattice::POUR
+                .iter()
+                .chain(keys::lattice::SLOPES.iter().flatten())
+                .copied();
             let known: Vec<&str> = SECTIONS
                 .iter()
                 .filter(|s| s.table == table)
                 .flat_map(|s| s.keys.iter().map(|k| k.name()))
+                .chain(patterns)
                 .collect();
             for key in values.as_table().unwrap().keys() {
                 assert!(

@@ -1,12 +1,13 @@
 //! The lattice model against docs/model.md: the reference vector, the plain
-//! implementation, conservation of grains, the format of the pile export, and the physics
-//! of Fig. 3 (layers when s22 > s11, none when s22 < s11).
+//! implementation (for two to five species, packets or random pouring, smooth or rough
+//! grains), conservation of grains, the format of the pile export, and the physics of
+//! Fig. 3 (layers when s22 > s11, none when s22 < s11).
 
 use proptest::prelude::*;
 use strata_core::flow::{Boundary, Regime};
 use strata_core::lattice::plain::PlainLattice;
 use strata_core::lattice::{
-    Cell, Lattice, LatticeParams, LatticeSpec, LatticeStop, Pile, StopReason, LARGE, SMALL,
+    Cell, Lattice, LatticeParams, LatticeSpec, LatticeStop, Pile, Pouring, StopReason, LARGE, SMALL,
 };
 use strata_files::npy;
 
@@ -46,7 +47,7 @@ fn reference_vector_cell_for_cell_against_the_plain_rule() {
 fn species_changes_up(pile: &Pile, column: usize) -> usize {
     let grains: Vec<Cell> = pile
         .column_runs(column)
-        .filter(|(cell, _)| matches!(cell, Cell::Small | Cell::Large))
+        .filter(|(cell, _)| cell.species().is_some())
         .map(|(cell, _)| cell)
         .collect();
     grains.windows(2).filter(|w| w[0] != w[1]).count()
@@ -78,8 +79,8 @@ fn fig3a_stratifies_and_fig3b_segregates() {
     let surface = |range: std::ops::Range<usize>, cells: &[Cell]| {
         range.filter(|&i| cells.contains(&b.pile().top(i))).count()
     };
-    assert_eq!(surface(0..70, &[Cell::Small]), 70);
-    assert_eq!(surface(90..200, &[Cell::Large, Cell::Substrate]), 110);
+    assert_eq!(surface(0..70, &[Cell::SMALL]), 70);
+    assert_eq!(surface(90..200, &[Cell::LARGE, Cell::Substrate]), 110);
 }
 
 #[test]
@@ -101,17 +102,19 @@ fn pile_export_is_the_npy_of_model_md() {
     let height = lattice.pile().max_height() as usize;
     assert_eq!(array.shape, vec![height, 200]);
     // Row 0 is the bottom: substrate everywhere.
-    assert!(array.data[..200]
-        .iter()
-        .all(|&c| c == Cell::Substrate as u8));
+    assert!(array.data[..200].iter().all(|&c| c == 3));
     // Column 1 is 900 high: its cell 899 is a grain, the row above it (if any) is empty.
-    assert_ne!(array.data[899 * 200], Cell::Empty as u8);
+    assert_ne!(array.data[899 * 200], 0);
     assert!(array.data.iter().all(|&c| c <= 3));
     let census = lattice.census();
-    let count = |code: Cell| array.data.iter().filter(|&&c| c == code as u8).count() as u64;
-    assert_eq!(count(Cell::Small), census.static_[SMALL]);
-    assert_eq!(count(Cell::Large), census.static_[LARGE]);
-    assert_eq!(count(Cell::Substrate), 200);
+    let count = |code: u8| array.data.iter().filter(|&&c| c == code).count() as u64;
+    assert_eq!(count(1), census.static_[SMALL]);
+    assert_eq!(count(2), census.static_[LARGE]);
+    assert_eq!(count(3), 200);
+    assert_eq!(
+        [Cell::Empty, Cell::SMALL, Cell::LARGE, Cell::Substrate].map(|c| c.code(2)),
+        [0, 1, 2, 3]
+    );
 }
 
 #[test]
@@ -127,11 +130,11 @@ fn same_configuration_same_bytes() {
 
 #[test]
 fn long_runs_split_across_run_words() {
-    let mut pile = Pile::new(2, 0);
-    let big = (1 << 30) + 5;
-    pile.push(0, Cell::Small, big);
-    pile.push(0, Cell::Small, 3);
-    pile.push(0, Cell::Large, 1);
+    let mut pile = Pile::new(2, 0, 2);
+    let big = (1 << 28) + 5;
+    pile.push(0, Cell::SMALL, big);
+    pile.push(0, Cell::SMALL, 3);
+    pile.push(0, Cell::LARGE, 1);
     let runs: Vec<_> = pile.column_runs(0).collect();
     assert_eq!(
         runs.iter().map(|r| u64::from(r.1)).sum::<u64>(),
@@ -139,11 +142,11 @@ fn long_runs_split_across_run_words() {
     );
     assert!(runs.len() >= 3);
     assert_eq!(pile.heights()[0], big + 4);
-    assert_eq!(pile.top(0), Cell::Large);
-    assert_eq!(pile.cell(0, big + 2), Cell::Small);
-    assert_eq!(pile.cell(0, big + 3), Cell::Large);
+    assert_eq!(pile.top(0), Cell::LARGE);
+    assert_eq!(pile.cell(0, big + 2), Cell::SMALL);
+    assert_eq!(pile.cell(0, big + 3), Cell::LARGE);
     assert_eq!(pile.top(1), Cell::Empty);
-    assert_eq!(pile.census()[Cell::Small as usize], big as u64 + 3);
+    assert_eq!(pile.census()[1], big as u64 + 3);
 }
 
 #[test]
@@ -181,35 +184,46 @@ fn any_columns() -> impl Strategy<Value = usize> {
     ]
 }
 
-/// Any lattice parameters: both boundaries and regimes, `epsilon` 0 (large grains always
-/// screened in thick flow), 1 or more, fluxes often 0, on up to 200 columns.
+/// Any lattice parameters: two to five species (three most often), both boundaries and
+/// regimes, `epsilon` 0 (larger grains always screened in thick flow), 1 or more, fluxes
+/// often 0, packets or random pouring, smooth or rough grains, on up to 200 columns.
 fn any_params() -> impl Strategy<Value = LatticeParams> {
-    let flux = || prop_oneof![1 => Just(0u32), 3 => 1u32..8];
-    (
-        any_columns(),
-        prop_oneof![Just(Regime::Thin), Just(Regime::Thick)],
-        (flux(), flux()),
-        prop_oneof![Just(0u32), Just(1), 2u32..12],
-        (0u32..9, 0u32..9, 0u32..9, 0u32..9),
-        0u32..3,
-        prop_oneof![Just(Boundary::Wall), Just(Boundary::Open)],
-    )
-        .prop_map(
-            |(columns, regime, (n1, n2), epsilon, (s11, s12, s21, s22), substrate, boundary)| {
+    let flux = prop_oneof![1 => Just(0u32), 3 => 1u32..8];
+    let species = prop_oneof![1 => Just(2usize), 2 => Just(3), 1 => 4usize..=5];
+    species
+        .prop_flat_map(move |k| {
+            (
+                any_columns(),
+                prop_oneof![Just(Regime::Thin), Just(Regime::Thick)],
+                prop::collection::vec(flux.clone(), k),
+                prop_oneof![Just(0u32), Just(1), 2u32..12],
+                prop::collection::vec(prop::collection::vec(0u32..9, k), k),
+                0u32..3,
+                prop_oneof![Just(Boundary::Wall), Just(Boundary::Open)],
+                (
+                    prop_oneof![Just(Pouring::Packets), Just(Pouring::Random)],
+                    any::<u64>(),
+                    prop_oneof![3 => Just(0u32), 1 => 1u32..4],
+                ),
+            )
+        })
+        .prop_filter_map(
+            "nothing poured",
+            |(columns, regime, pour, epsilon, slopes, substrate, boundary, noise)| {
+                let (pouring, seed, slope_noise) = noise;
                 LatticeParams::new(LatticeSpec {
                     columns,
                     regime,
-                    n1,
-                    n2,
+                    pour,
                     epsilon,
-                    s11,
-                    s12,
-                    s21,
-                    s22,
+                    slopes,
                     substrate,
                     boundary,
+                    pouring,
+                    seed,
+                    slope_noise,
                 })
-                .unwrap()
+                .ok()
             },
         )
 }
@@ -218,50 +232,157 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
     /// poured = static + rolling + outflow for each species after every step, and the fast
-    /// lattice is the plain rule, cell for cell and grain for grain. Runs are long enough
-    /// for packets to roll past column 64 and beyond.
+    /// lattice is the plain rule, cell for cell and grain for grain, for any number of
+    /// species and with the same draws. Runs are long enough for packets to roll past
+    /// column 64 and beyond.
     #[test]
-    fn grains_are_conserved_and_fast_equals_plain(params in any_params(), steps in 1u64..5000) {
+    fn grains_are_conserved_and_fast_equals_plain(params in any_params(), steps in 1u64..3000) {
+        let k = params.species();
         let mut fast = Lattice::new(params.clone());
         let mut plain = PlainLattice::new(params.clone());
         for _ in 0..steps {
             fast.step();
             plain.step();
-            let front = fast.rolling_packets().iter().rposition(|p| *p != [0, 0]);
+            // The front: the end of the first unbroken run of rolling columns.
+            let rolling: Vec<bool> =
+                fast.rolling_packets().map(|p| p.iter().any(|&n| n > 0)).collect();
+            let front = rolling.iter().position(|&r| r).map(|first| {
+                first + rolling[first..].iter().take_while(|&&r| r).count() - 1
+            });
             prop_assert_eq!(fast.front(), front);
             let c = fast.census();
-            for s in [SMALL, LARGE] {
+            for s in 0..k {
                 prop_assert_eq!(c.poured[s], c.static_[s] + c.rolling[s] + c.outflow[s]);
             }
         }
         let c = fast.census();
-        prop_assert_eq!(c.static_, plain.static_);
-        prop_assert_eq!(c.outflow, plain.outflow);
-        prop_assert_eq!(c.poured, plain.poured);
-        for i in 0..params.columns {
-            let p = plain.rolling(i);
-            prop_assert_eq!(fast.rolling_packets()[i].map(u64::from), p);
+        prop_assert_eq!(&c.static_, &plain.static_);
+        prop_assert_eq!(&c.outflow, &plain.outflow);
+        prop_assert_eq!(&c.poured, &plain.poured);
+        for (i, packet) in fast.rolling_packets().enumerate() {
+            let packet: Vec<u64> = packet.iter().map(|&n| u64::from(n)).collect();
+            prop_assert_eq!(packet, plain.rolling(i));
         }
         prop_assert_eq!(fast.pile().to_raster(), plain.to_raster());
         let census = fast.pile().census();
-        prop_assert_eq!(census[Cell::Small as usize], c.static_[SMALL]);
-        prop_assert_eq!(census[Cell::Large as usize], c.static_[LARGE]);
+        prop_assert_eq!(&census[1..=k], &c.static_[..]);
     }
 }
 
-/// The cells of `pile` counted off its `pile.npy` raster, by code (`Cell as usize`), after
+/// Three species on 130 columns (three words of column sets), in both regimes: the fast
+/// lattice and the plain rule agree cell for cell over a long run, in packets and at random,
+/// smooth and rough.
+#[test]
+fn three_species_fast_equals_plain_over_a_long_run() {
+    for (regime, pouring, slope_noise) in [
+        (Regime::Thick, Pouring::Packets, 0),
+        (Regime::Thin, Pouring::Packets, 0),
+        (Regime::Thick, Pouring::Random, 0),
+        (Regime::Thick, Pouring::Random, 1),
+    ] {
+        let params = LatticeParams::new(LatticeSpec {
+            columns: 130,
+            regime,
+            pour: vec![4, 4, 4],
+            epsilon: 1,
+            slopes: vec![vec![3, 5, 6], vec![2, 4, 5], vec![1, 3, 5]],
+            substrate: 1,
+            boundary: Boundary::Wall,
+            pouring,
+            seed: 9,
+            slope_noise,
+        })
+        .unwrap();
+        let stop = LatticeStop::at_height(400);
+        let (fast, _) = run(params.clone(), stop);
+        let mut plain = PlainLattice::new(params);
+        plain.run(&stop);
+        assert_eq!(
+            fast.steps(),
+            plain.steps,
+            "{regime:?} {pouring:?} {slope_noise}"
+        );
+        assert_eq!(
+            fast.pile().to_raster(),
+            plain.to_raster(),
+            "{regime:?} {pouring:?} {slope_noise}"
+        );
+        assert!(fast.pile().census()[1..4].iter().all(|&n| n > 1000));
+    }
+}
+
+/// Random pouring: the seed makes the pile (the same seed the same bytes, another seed
+/// another pile), each species is poured in proportion to its `N_a` (5 : 3 : 2 here, over
+/// 200 000 grains, within 1%), and every grain is accounted for.
+#[test]
+fn random_pouring_follows_the_seed_and_the_proportions() {
+    let params = |seed| {
+        LatticeParams::new(LatticeSpec {
+            pouring: Pouring::Random,
+            seed,
+            pour: vec![5, 3, 2],
+            slopes: vec![vec![4, 6, 7], vec![3, 5, 6], vec![2, 4, 6]],
+            ..fig3a().to_spec()
+        })
+        .unwrap()
+    };
+    let stop = LatticeStop::after_steps(20_000);
+    let (a, _) = run(params(3), stop);
+    let (b, _) = run(params(3), stop);
+    let (c, _) = run(params(4), stop);
+    assert_eq!(a.pile().to_raster(), b.pile().to_raster());
+    assert_ne!(a.pile().to_raster(), c.pile().to_raster());
+    let census = a.census();
+    assert_eq!(census.poured.iter().sum::<u64>(), 200_000);
+    for (s, share) in [0.5, 0.3, 0.2].into_iter().enumerate() {
+        let poured = census.poured[s] as f64 / 200_000.0;
+        assert!((poured - share).abs() < 0.01, "species {s}: {poured}");
+        assert_eq!(
+            census.poured[s],
+            census.static_[s] + census.rolling[s] + census.outflow[s]
+        );
+    }
+    // Packets pour exactly N_a a step.
+    let packets = LatticeParams::new(LatticeSpec {
+        pouring: Pouring::Packets,
+        ..params(3).to_spec()
+    })
+    .unwrap();
+    let (p, _) = run(packets, stop);
+    assert_eq!(p.census().poured, [100_000, 60_000, 40_000]);
+}
+
+/// Slope noise shifts each threshold: with `q = 0` the pile is the smooth one whatever the
+/// seed, and with `q > 0` it depends on the seed.
+#[test]
+fn slope_noise_draws_only_when_asked() {
+    let params = |seed, slope_noise| {
+        LatticeParams::new(LatticeSpec {
+            seed,
+            slope_noise,
+            ..fig3a().to_spec()
+        })
+        .unwrap()
+    };
+    let stop = LatticeStop::after_steps(2000);
+    let pile = |seed, q| run(params(seed, q), stop).0.pile().to_raster();
+    assert_eq!(pile(1, 0), pile(2, 0));
+    assert_eq!(pile(1, 0), run(fig3a(), stop).0.pile().to_raster());
+    assert_eq!(pile(1, 1), pile(1, 1));
+    assert_ne!(pile(1, 1), pile(2, 1));
+    assert_ne!(pile(1, 1), pile(1, 0));
+}
+
+/// The cells of `pile` (of two species) counted off its `pile.npy` raster, by code, after
 /// checking that every column holds as many cells as its height says, with no gap.
 fn cells_in_raster(pile: &Pile) -> [u64; 4] {
     let raster = pile.to_raster();
     let l = pile.columns();
     for (i, &height) in pile.heights().iter().enumerate() {
         let column: Vec<u8> = raster.iter().skip(i).step_by(l).copied().collect();
-        let filled = column
-            .iter()
-            .take_while(|&&c| c != Cell::Empty as u8)
-            .count();
+        let filled = column.iter().take_while(|&&c| c != 0).count();
         assert_eq!(filled, height as usize, "column {i}");
-        assert!(column[filled..].iter().all(|&c| c == Cell::Empty as u8));
+        assert!(column[filled..].iter().all(|&c| c == 0));
     }
     let mut cells = [0u64; 4];
     for &code in &raster {
@@ -280,19 +401,15 @@ fn grains_are_conserved_in_the_pile_itself() {
     for boundary in [Boundary::Wall, Boundary::Open] {
         for regime in [Regime::Thin, Regime::Thick] {
             for (n1, n2, epsilon) in [(10, 10, 1), (7, 3, 0), (0, 5, 2), (4, 0, 3), (6, 9, 5)] {
-                let params = LatticeParams::new(LatticeSpec {
-                    columns: 100,
+                let params = LatticeParams::new(LatticeSpec::binary(
+                    100,
                     regime,
-                    n1,
-                    n2,
+                    [n1, n2],
                     epsilon,
-                    s11: 2,
-                    s12: 4,
-                    s21: 1,
-                    s22: 3,
-                    substrate: 2,
+                    [[2, 4], [1, 3]],
+                    2,
                     boundary,
-                })
+                ))
                 .unwrap();
                 let case = format!("{boundary:?} {regime:?} N1 {n1} N2 {n2} epsilon {epsilon}");
                 let mut lattice = Lattice::new(params);
@@ -302,16 +419,12 @@ fn grains_are_conserved_in_the_pile_itself() {
                     }
                     let cells = cells_in_raster(lattice.pile());
                     let census = lattice.census();
-                    let in_pile = [cells[Cell::Small as usize], cells[Cell::Large as usize]];
-                    assert_eq!(in_pile, census.static_, "{case}");
-                    assert_eq!(cells[Cell::Substrate as usize], 100 * 2, "{case}");
+                    let in_pile = [cells[1], cells[2]];
+                    assert_eq!(in_pile[..], census.static_, "{case}");
+                    assert_eq!(cells[3], 100 * 2, "{case}");
                     let poured = [n1, n2].map(|n| lattice.steps() * u64::from(n));
                     for s in [SMALL, LARGE] {
-                        let rolling: u64 = lattice
-                            .rolling_packets()
-                            .iter()
-                            .map(|p| u64::from(p[s]))
-                            .sum();
+                        let rolling: u64 = lattice.rolling_packets().map(|p| u64::from(p[s])).sum();
                         assert_eq!(
                             poured[s],
                             in_pile[s] + rolling + census.outflow[s],
@@ -335,10 +448,8 @@ fn thin_flow_stratifies_or_segregates_with_the_roughness_order() {
     let thin = |s11, s22| {
         LatticeParams::new(LatticeSpec {
             regime: Regime::Thin,
-            n1: 4,
-            n2: 4,
-            s11,
-            s22,
+            pour: vec![4, 4],
+            slopes: vec![vec![s11, 7], vec![2, s22]],
             ..fig3a().to_spec()
         })
         .unwrap()

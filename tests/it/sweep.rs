@@ -130,7 +130,7 @@ step = 1
     let Model::Lattice { params, .. } = sweep.points[4].config.model() else {
         panic!("a lattice sweep")
     };
-    assert_eq!((params.s11, params.s22, params.columns), (4, 5, 60));
+    assert_eq!((params.s(0, 0), params.s(1, 1), params.columns), (4, 5, 60));
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! What the paper measures on a pile, computed the same way for both models: the layers
 //! crossed by vertical lines through the middle of the pile (their number and the layer-pair
 //! thickness, the paper's `lambda`, measured vertically), the segregation profile along
-//! the slope, and a verdict. Definitions: docs/analysis.md.
+//! the slope, and a verdict. A lattice pile of `K > 2` species is measured the same way,
+//! its layer pairs becoming repeats of the sequence of `K` layers (triplets for three
+//! species). Definitions: docs/analysis.md.
 
 use serde::{Deserialize, Serialize};
 
@@ -36,44 +38,71 @@ pub const SEGREGATED_INDEX: f64 = 0.5;
 /// that never changes its majority species is modulated, not layered.
 pub const MAJORITY_BAND: f64 = 0.1;
 
-/// A vertical line through the static pile, bottom first: `(small-rich, thickness)` runs.
-pub type Vertical = Vec<(bool, f64)>;
+/// A vertical line through the static pile, bottom first: `(species, thickness)` runs,
+/// species from 0 (the smallest). For two species, 0 is a small-rich run and 1 a
+/// large-rich one.
+pub type Vertical = Vec<(u8, f64)>;
 
 /// The layers of one pile.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Layering {
     /// Mean number of complete layer pairs (a small-rich layer and the large-rich layer on
-    /// it, neither the first nor the last run of the vertical) per vertical.
+    /// it, neither the first nor the last run of the vertical) per vertical. With `K`
+    /// species, complete repeats: `K` consecutive layers, the first of species 1, holding
+    /// every species once (triplets for three species).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub layer_pairs: f64,
-    /// Mean thickness of a layer pair, measured vertically (NaN without pairs).
+    /// Mean thickness of a layer pair (of a repeat), measured vertically (NaN without).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub wavelength: f64,
     /// Standard deviation of the pair thicknesses.
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub wavelength_spread: f64,
-    /// Mean thickness of the small-rich and of the large-rich layers of the pairs.
+    /// Mean thickness of the small-rich and of the large-rich layers of the pairs (of the
+    /// smallest and of the largest species' layers of the repeats).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub small_thickness: f64,
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub large_thickness: f64,
+    /// Three or more species only: the order of the layers of the most common repeat,
+    /// bottom first, as species numbers from 1 (`[1, 2, 3]`: small, medium, large); empty
+    /// without repeats.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order: Option<Vec<u8>>,
+    /// Three or more species only: the fraction of the repeats whose layers are in that
+    /// order.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "nan_as_null::some::deserialize"
+    )]
+    pub order_share: Option<f64>,
+    /// Three or more species only: the mean thickness of each species' layer in the
+    /// repeats, species 1 first.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "nan_as_null::some_list::deserialize"
+    )]
+    pub species_thickness: Option<Vec<f64>>,
 }
 
-/// How the two species are spread along the slope.
+/// How the species are spread along the slope.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Segregation {
     /// Fraction of small grains in each column of the static pile (NaN where empty).
     #[serde(skip)]
     pub phi1: Vec<f64>,
-    /// Centres of mass of the small and of the large static grains, in columns or units of
-    /// length from the pouring point.
+    /// Centres of mass of the small and of the large static grains (of the smallest and
+    /// the largest species), in columns or units of length from the pouring point.
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub small_centre: f64,
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub large_centre: f64,
     /// 0 when every column holds the pile's mean composition, 1 when every column holds one
     /// species only: `sum_x w(x) |phi1(x) - mean| / (2 mean (1 - mean))`, `w` the column's
-    /// share of the pile.
+    /// share of the pile; with `K` species, `sum_x w(x) (1/2) sum_a |phi_a(x) - mean_a| /
+    /// (1 - sum_a mean_a^2)`, which is the same for two.
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub index: f64,
     /// The width of the mixed region of the surface: the length along the slope of the
@@ -212,63 +241,108 @@ pub fn repose(h: &[f64], surface: &[f64], dx: f64) -> Repose {
 /// for the lattice; the inflow thickness `R^0` for the continuum model, below which eq.
 /// conser, `lambda = R^0 (v + v_up)/v_up`, allows no layer pair): [`STREAK`] times the
 /// larger of `scale` and the mean pair thickness before streaks are removed.
-pub fn streak_of(verticals: &[Vertical], scale: f64) -> f64 {
-    let first = pairs_of(verticals, 0.0);
-    let pair = mean(first.iter().map(|p| p.0 + p.1));
+pub fn streak_of(verticals: &[Vertical], scale: f64, species: usize) -> f64 {
+    let first = repeats_of(verticals, 0.0, species);
+    let pair = mean(first.iter().map(|r| r.iter().map(|l| l.1).sum()));
     STREAK * pair.max(scale).max(0.0)
 }
 
-/// Layer statistics of some verticals, runs thinner than `streak` removed.
-pub fn layering(verticals: &[Vertical], streak: f64) -> Layering {
-    let pairs = pairs_of(verticals, streak);
-    let thickness: Vec<f64> = pairs.iter().map(|p| p.0 + p.1).collect();
+/// Layer statistics of some verticals through a pile of `species` species, runs thinner
+/// than `streak` removed.
+pub fn layering(verticals: &[Vertical], streak: f64, species: usize) -> Layering {
+    let repeats = repeats_of(verticals, streak, species);
+    let thickness: Vec<f64> = repeats
+        .iter()
+        .map(|r| r.iter().map(|l| l.1).sum())
+        .collect();
     let wavelength = mean(thickness.iter().copied());
     let spread = mean(thickness.iter().map(|t| (t - wavelength).powi(2))).sqrt();
+    let of_species = |a: usize| {
+        mean(
+            repeats
+                .iter()
+                .flat_map(|r| r.iter().filter(|l| usize::from(l.0) == a).map(|l| l.1)),
+        )
+    };
+    let (mut order, mut order_share, mut species_thickness) = (None, None, None);
+    if species > 2 {
+        // The most common order (the first seen of equals).
+        let mut orders: Vec<(Vec<u8>, usize)> = Vec::new();
+        for r in &repeats {
+            let labels: Vec<u8> = r.iter().map(|l| l.0 + 1).collect();
+            match orders.iter_mut().find(|(o, _)| *o == labels) {
+                Some((_, n)) => *n += 1,
+                None => orders.push((labels, 1)),
+            }
+        }
+        let best = orders
+            .iter()
+            .fold(None, |best: Option<&(Vec<u8>, usize)>, o| {
+                if best.is_none_or(|b| o.1 > b.1) {
+                    Some(o)
+                } else {
+                    best
+                }
+            });
+        order = Some(best.map(|b| b.0.clone()).unwrap_or_default());
+        order_share = Some(best.map_or(f64::NAN, |b| b.1 as f64 / repeats.len() as f64));
+        species_thickness = Some((0..species).map(of_species).collect());
+    }
     Layering {
-        layer_pairs: pairs.len() as f64 / verticals.len().max(1) as f64,
+        layer_pairs: repeats.len() as f64 / verticals.len().max(1) as f64,
         wavelength,
         wavelength_spread: spread,
-        small_thickness: mean(pairs.iter().map(|p| p.0)),
-        large_thickness: mean(pairs.iter().map(|p| p.1)),
+        small_thickness: of_species(0),
+        large_thickness: of_species(species - 1),
+        order,
+        order_share,
+        species_thickness,
     }
 }
 
-/// The complete layer pairs `(small-rich thickness, large-rich thickness)` of verticals,
-/// after removing the streaks thinner than `streak`.
-fn pairs_of(verticals: &[Vertical], streak: f64) -> Vec<(f64, f64)> {
+/// The complete repeats of verticals through a pile of `species` species, after removing
+/// the streaks thinner than `streak`.
+fn repeats_of(verticals: &[Vertical], streak: f64, species: usize) -> Vec<Vertical> {
     verticals
         .iter()
-        .flat_map(|v| complete_pairs(&without_streaks(v, streak)))
+        .flat_map(|v| complete_repeats(&without_streaks(v, streak), species))
         .collect()
 }
 
-/// The complete layer pairs of one vertical's runs: a small-rich run and the large-rich run
-/// on it, neither the first nor the last run (cut by the floor and the surface).
-fn complete_pairs(runs: &[(bool, f64)]) -> Vec<(f64, f64)> {
-    if runs.len() < 4 {
+/// The complete repeats of one vertical's runs through a pile of `species` species: runs
+/// of every species once, consecutive, the first of species 0, none of them the first or
+/// the last run (cut by the floor and the surface). For two species, a small-rich run and
+/// the large-rich run on it: a layer pair.
+fn complete_repeats(runs: &[(u8, f64)], species: usize) -> Vec<Vertical> {
+    if runs.len() < species + 2 {
         return Vec::new();
     }
     runs[1..runs.len() - 1]
-        .windows(2)
-        .filter(|w| w[0].0 && !w[1].0)
-        .map(|w| (w[0].1, w[1].1))
+        .windows(species)
+        .filter(|w| {
+            w[0].0 == 0
+                && (0..species).all(|a| w.iter().filter(|l| usize::from(l.0) == a).count() == 1)
+        })
+        .map(<[(u8, f64)]>::to_vec)
         .collect()
 }
 
-/// The runs of one kind of a vertical, with the streaks removed: the thinnest run under
-/// `streak` thickness joins the runs on both sides of it (which are of the other kind), and
-/// so on until no run is that thin. A layer broken by thin dips stays one layer.
+/// The runs of a vertical, with the streaks removed: the thinnest run under `streak`
+/// thickness goes, and so on until no run is that thin. A run between two runs of one
+/// species joins them into one (with two species, always); between runs of two different
+/// species it joins the thicker of them (the lower of equals); the first and the last run
+/// join their only neighbour. A layer broken by thin dips stays one layer.
 ///
 /// The runs are a linked list and the candidates a heap (thinnest first, the lowest of
 /// equals first), so a mixed column of many thin runs costs `k log k`, not `k^2`.
-fn without_streaks(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
+fn without_streaks(vertical: &[(u8, f64)], streak: f64) -> Vertical {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
-    let mut runs: Vec<(bool, f64)> = Vec::new();
-    for &(small, thickness) in vertical {
+    let mut runs: Vertical = Vec::new();
+    for &(species, thickness) in vertical {
         match runs.last_mut() {
-            Some(last) if last.0 == small => last.1 += thickness,
-            _ => runs.push((small, thickness)),
+            Some(last) if last.0 == species => last.1 += thickness,
+            _ => runs.push((species, thickness)),
         }
     }
     let n = runs.len();
@@ -306,8 +380,8 @@ fn without_streaks(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
             runs[p].1 += thickness;
             next[p] = q;
             p
-        } else {
-            // A run inside: the runs on both sides join with it into the one below.
+        } else if runs[p].0 == runs[q].0 {
+            // A run between two of one species: the three join into the one below.
             runs[p].1 += thickness + runs[q].1;
             alive[q] = false;
             left -= 1;
@@ -316,6 +390,17 @@ fn without_streaks(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
             if after < n {
                 prev[after] = p;
             }
+            p
+        } else if runs[q].1 > runs[p].1 {
+            // Between two species: it joins the thicker neighbour.
+            runs[q].1 += thickness;
+            prev[q] = p;
+            next[p] = q;
+            q
+        } else {
+            runs[p].1 += thickness;
+            next[p] = q;
+            prev[q] = p;
             p
         };
         if runs[grown].1 < streak {
@@ -337,11 +422,16 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// The segregation profile from the amounts of small and large static grains per column
-/// and the composition of each column's surface.
-pub fn segregation(small: &[f64], large: &[f64], surface: &[f64], dx: f64) -> Segregation {
-    let total: f64 = small.iter().chain(large).sum();
-    let small_total: f64 = small.iter().sum();
+/// The segregation profile from the amounts of static grains of each species per column
+/// (`amounts[a][i]`, the smallest species first) and the composition of each column's
+/// surface (its fraction of the smallest species).
+pub fn segregation(amounts: &[Vec<f64>], surface: &[f64], dx: f64) -> Segregation {
+    let (small, large) = (&amounts[0], &amounts[amounts.len() - 1]);
+    let columns = small.len();
+    let column_total: Vec<f64> = (0..columns)
+        .map(|i| amounts.iter().map(|a| a[i]).sum())
+        .collect();
+    let total: f64 = column_total.iter().sum();
     let centre = |amounts: &[f64]| {
         let sum: f64 = amounts.iter().sum();
         let moment: f64 = amounts
@@ -351,24 +441,36 @@ pub fn segregation(small: &[f64], large: &[f64], surface: &[f64], dx: f64) -> Se
             .sum();
         moment / sum
     };
-    let phi1: Vec<f64> = small
+    let fraction = |a: &[f64], i: usize| {
+        if column_total[i] > 0.0 {
+            a[i] / column_total[i]
+        } else {
+            f64::NAN
+        }
+    };
+    let phi1: Vec<f64> = (0..columns).map(|i| fraction(small, i)).collect();
+    let means: Vec<f64> = amounts
         .iter()
-        .zip(large)
-        .map(|(s, l)| if s + l > 0.0 { s / (s + l) } else { f64::NAN })
+        .map(|a| a.iter().sum::<f64>() / total)
         .collect();
-    let mean = small_total / total;
-    let spread: f64 = phi1
-        .iter()
-        .zip(small.iter().zip(large))
-        .filter(|(p, _)| !p.is_nan())
-        .map(|(p, (s, l))| (s + l) / total * (p - mean).abs())
+    let spread: f64 = (0..columns)
+        .filter(|&i| column_total[i] > 0.0)
+        .map(|i| {
+            let off: f64 = amounts
+                .iter()
+                .zip(&means)
+                .map(|(a, m)| (fraction(a, i) - m).abs())
+                .sum();
+            column_total[i] / total * 0.5 * off
+        })
         .sum();
-    let index = if mean > 0.0 && mean < 1.0 {
-        spread / (2.0 * mean * (1.0 - mean))
+    let diversity = 1.0 - means.iter().map(|m| m * m).sum::<f64>();
+    let index = if diversity > 1e-12 {
+        spread / diversity
     } else {
         0.0
     };
-    let extent = extent(small.iter().zip(large).map(|(s, l)| s + l));
+    let extent = extent(column_total.iter().copied());
     let surface = &surface[..extent.min(surface.len())];
     let first_large = surface.iter().position(|&p| p < 0.5);
     let last_small = surface.iter().rposition(|&p| p >= 0.5);
@@ -439,17 +541,24 @@ fn small_rich(phi1: f64, below: Option<bool>) -> bool {
     }
 }
 
-/// The runs of a vertical from the compositions of its slices, bottom first, each
-/// `thickness` thick.
+/// The runs of a vertical of two species from the compositions `phi1` of its slices,
+/// bottom first, each `thickness` thick: small-rich (0) and large-rich (1) runs.
 fn vertical(slices: impl Iterator<Item = (f64, f64)>) -> Vertical {
-    let mut runs: Vertical = Vec::new();
     let mut below = None;
-    for (phi1, thickness) in slices {
+    runs(slices.map(|(phi1, thickness)| {
         let small = small_rich(phi1, below);
         below = Some(small);
+        (u8::from(!small), thickness)
+    }))
+}
+
+/// Slices `(species, thickness)`, bottom first, joined into runs of one species.
+fn runs(slices: impl Iterator<Item = (u8, f64)>) -> Vertical {
+    let mut runs: Vertical = Vec::new();
+    for (species, thickness) in slices {
         match runs.last_mut() {
-            Some(last) if last.0 == small => last.1 += thickness,
-            _ => runs.push((small, thickness)),
+            Some(last) if last.0 == species => last.1 += thickness,
+            _ => runs.push((species, thickness)),
         }
     }
     runs
@@ -484,13 +593,15 @@ fn tenth(i: usize, columns: usize) -> usize {
 }
 
 /// What the analysis reads of a pile, column by column: the slices of each column
-/// (`(phi1, thickness)`, bottom first), the amounts of small and large grains, the height
-/// and the surface's composition; the width `dx` of a column and the streak rule's length
-/// scale `scale` (see [`streak_of`]).
+/// (`(phi1, thickness)`, bottom first) and its vertical (its runs of one species, or of
+/// one majority), the amounts of each species, the height and the surface's composition;
+/// the width `dx` of a column and the streak rule's length scale `scale` (see
+/// [`streak_of`]).
 struct ColumnData {
     slices: Vec<Vec<(f64, f64)>>,
-    small: Vec<f64>,
-    large: Vec<f64>,
+    verticals: Vec<Vertical>,
+    /// `amounts[a][i]`: species `a` in column `i`.
+    amounts: Vec<Vec<f64>>,
     h: Vec<f64>,
     /// The composition of each column's surface.
     surface: Vec<f64>,
@@ -503,13 +614,11 @@ struct ColumnData {
 /// `perpendicular` lines, the profile by tenths, the segregation and the slopes.
 fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
     let n = columns.h.len();
+    let k = columns.amounts.len();
     let reach = extent(columns.h.iter().copied()).max(1).min(n);
-    let verticals: Vec<Vertical> = columns.slices[..reach]
-        .iter()
-        .map(|s| vertical(s.iter().copied()))
-        .collect();
+    let verticals = &columns.verticals[..reach];
     // The streak rule's pair thickness, from all the verticals.
-    let streak = streak_of(&verticals, columns.scale);
+    let streak = streak_of(verticals, columns.scale, k);
     let mut pairs_by_tenth = [f64::NAN; 10];
     let mut modulation_by_tenth = [f64::NAN; 10];
     let mut phi1_by_tenth = [f64::NAN; 10];
@@ -518,7 +627,7 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
         if !here.is_empty() {
             let count: usize = here
                 .iter()
-                .map(|&i| complete_pairs(&without_streaks(&verticals[i], streak)).len())
+                .map(|&i| complete_repeats(&without_streaks(&verticals[i], streak), k).len())
                 .sum();
             pairs_by_tenth[t] = count as f64 / here.len() as f64;
             modulation_by_tenth[t] = mean(
@@ -528,10 +637,10 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
             );
         }
         let all: Vec<usize> = (0..n).filter(|&i| tenth(i, n) == t).collect();
-        let small: f64 = all.iter().map(|&i| columns.small[i]).sum();
+        let small: f64 = all.iter().map(|&i| columns.amounts[0][i]).sum();
         let total: f64 = all
             .iter()
-            .map(|&i| columns.small[i] + columns.large[i])
+            .flat_map(|&i| columns.amounts.iter().map(move |a| a[i]))
             .sum();
         if total > 0.0 {
             phi1_by_tenth[t] = small / total;
@@ -570,9 +679,9 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
                 })
                 .map(|i| verticals[i].clone())
                 .collect();
-            self::layering(&inside, streak)
+            self::layering(&inside, streak, k)
         }
-        None => self::layering(&verticals, streak),
+        None => self::layering(verticals, streak, k),
     };
     if layered_band.is_none() {
         // No layers: whatever pairs a few verticals cross are no wavelength of the pile.
@@ -585,13 +694,17 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
         modulation_by_tenth,
         layered_band,
     };
-    let segregation = segregation(&columns.small, &columns.large, &columns.surface, columns.dx);
+    let segregation = segregation(&columns.amounts, &columns.surface, columns.dx);
     let repose = repose(&columns.h, &columns.surface, columns.dx);
     let extent = reach as f64 / n as f64;
     Analysis {
         verdict: verdict(&profile, extent, &segregation, None),
         layering,
-        perpendicular: self::layering(&perpendicular, streak_of(&perpendicular, columns.scale)),
+        perpendicular: self::layering(
+            &perpendicular,
+            streak_of(&perpendicular, columns.scale, k),
+            k,
+        ),
         profile,
         segregation,
         repose,
@@ -599,43 +712,51 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
     }
 }
 
-/// The analysis of a lattice pile: runs of small and large grains (substrate left out).
+/// The analysis of a lattice pile: its runs of each species (substrate left out).
 pub fn lattice(pile: &Pile) -> Analysis {
-    let n = pile.columns();
+    let (n, k) = (pile.columns(), pile.species());
+    let grains = |i: usize| {
+        pile.column_runs(i)
+            .filter_map(|(cell, len)| cell.species().map(|a| (a as u8, f64::from(len))))
+    };
     let slices: Vec<Vec<(f64, f64)>> = (0..n)
         .map(|i| {
-            pile.column_runs(i)
-                .filter(|(cell, _)| matches!(cell, Cell::Small | Cell::Large))
-                .map(|(cell, k)| (f64::from(u8::from(cell == Cell::Small)), f64::from(k)))
+            grains(i)
+                .map(|(a, len)| (f64::from(u8::from(a == 0)), len))
                 .collect()
         })
         .collect();
-    let count = |i: usize, which: Cell| {
-        pile.column_runs(i)
-            .filter(|(cell, _)| *cell == which)
-            .map(|(_, k)| f64::from(k))
-            .sum::<f64>()
-    };
+    let amounts: Vec<Vec<f64>> = (0..k)
+        .map(|species| {
+            (0..n)
+                .map(|i| {
+                    grains(i)
+                        .filter(|&(a, _)| usize::from(a) == species)
+                        .map(|(_, len)| len)
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
     let h: Vec<f64> = pile.heights().iter().map(|&h| f64::from(h)).collect();
     let surface: Vec<f64> = (0..n)
-        .map(|i| f64::from(u8::from(pile.top(i) == Cell::Small)))
+        .map(|i| f64::from(u8::from(pile.top(i) == Cell::SMALL)))
         .collect();
     let repose = repose(&h, &surface, 1.0);
     let across = perpendiculars(&h, 1.0, &repose, 0.5, |x, z| {
         if x < 0.0 || z < 0.0 || x >= n as f64 {
             return None;
         }
-        match pile.cell(x as usize, z as u32) {
-            Cell::Small => Some(1.0),
-            Cell::Large => Some(0.0),
-            Cell::Empty | Cell::Substrate => None,
-        }
-    });
+        pile.cell(x as usize, z as u32).species().map(|a| a as u8)
+    })
+    .into_iter()
+    .map(|line| runs(line.into_iter()))
+    .collect();
     analyse(
         ColumnData {
+            verticals: (0..n).map(|i| runs(grains(i))).collect(),
             slices,
-            small: (0..n).map(|i| count(i, Cell::Small)).collect(),
-            large: (0..n).map(|i| count(i, Cell::Large)).collect(),
+            amounts,
             h,
             surface,
             dx: 1.0,
@@ -683,12 +804,18 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysi
             base += layer.thickness;
         }
         None
-    });
+    })
+    .into_iter()
+    .map(|line| vertical(line.into_iter()))
+    .collect();
     analyse(
         ColumnData {
+            verticals: slices.iter().map(|s| vertical(s.iter().copied())).collect(),
             slices,
-            small: (0..cells).map(|i| amount(i, true)).collect(),
-            large: (0..cells).map(|i| amount(i, false)).collect(),
+            amounts: vec![
+                (0..cells).map(|i| amount(i, true)).collect(),
+                (0..cells).map(|i| amount(i, false)).collect(),
+            ],
             h,
             surface,
             dx,
@@ -699,15 +826,16 @@ pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysi
 }
 
 /// Lines from the surface into the pile, perpendicular to its mean slope `repose.mean`,
-/// starting above the columns of [`VERTICALS`]; `sample(x, z)` gives the composition
-/// `phi1` of the pile at `(x, z)` (`None` outside the pile). Steps of `step` along the line.
-fn perpendiculars(
+/// starting above the columns of [`VERTICALS`]; `sample(x, z)` gives what the pile holds
+/// at `(x, z)` (its composition `phi1`, or a species; `None` outside the pile). Steps of
+/// `step` along the line; each line is the slices `(sample, step)` it crosses.
+fn perpendiculars<T>(
     h: &[f64],
     dx: f64,
     repose: &Repose,
     step: f64,
-    sample: impl Fn(f64, f64) -> Option<f64>,
-) -> Vec<Vertical> {
+    sample: impl Fn(f64, f64) -> Option<T>,
+) -> Vec<Vec<(T, f64)>> {
     let m = if repose.mean.is_finite() {
         repose.mean
     } else {
@@ -719,11 +847,12 @@ fn perpendiculars(
         .into_iter()
         .map(|i| {
             let (x0, z0) = ((i as f64 + 0.5) * dx, h[i]);
-            let line = (1..).map_while(|k| {
-                let t = k as f64 * step;
-                sample(x0 + t * ux, z0 + t * uz).map(|phi1| (phi1, step))
-            });
-            vertical(line)
+            (1..)
+                .map_while(|k| {
+                    let t = k as f64 * step;
+                    sample(x0 + t * ux, z0 + t * uz).map(|value| (value, step))
+                })
+                .collect()
         })
         .collect()
 }
@@ -786,17 +915,28 @@ pub struct Kink {
 
 /// A climb must take the front up at least this fraction of the pile's extent.
 pub const CLIMB: f64 = 0.2;
+/// Samples on each side of the running mean the front is smoothed with: the continuum's
+/// (its front is smooth), and the least a lattice's is (see [`lattice_run`]).
+pub const SMOOTHING: usize = 5;
 
 /// The kink from the front positions `front[k]` at times `times[k]`, on a pile of extent
 /// `extent`, under an inflow `flux` (`N1 + N2`, or `R1^0 + R2^0`) rolling at speed `v`.
 ///
-/// The front, smoothed over 11 samples, falls while the kink climbs and rises at about `v`
-/// in the avalanche that follows. Each falling stretch that covers at least [`CLIMB`] of
-/// the extent is a climb; its speed is the least-squares slope of the front over its middle
+/// The front, smoothed over `2 smoothing + 1` samples, falls while the kink climbs and rises
+/// at about `v` in the avalanche that follows: it is falling where it is lower
+/// `2 smoothing` samples later. Each falling stretch that covers at least [`CLIMB`] of the
+/// extent is a climb; its speed is the least-squares slope of the front over its middle
 /// 60% (its ends mix with the avalanches).
-pub fn kink(times: &[f64], front: &[f64], extent: f64, flux: f64, v: f64) -> Kink {
+pub fn kink(
+    times: &[f64],
+    front: &[f64],
+    extent: f64,
+    (flux, v): (f64, f64),
+    smoothing: usize,
+) -> Kink {
     let n = front.len().min(times.len());
-    // Running means over the samples i - 5 ..= i + 5 (fewer at the ends), from prefix sums.
+    // Running means over the samples i - smoothing ..= i + smoothing (fewer at the ends),
+    // from prefix sums.
     let mut prefix = Vec::with_capacity(n + 1);
     prefix.push(0.0);
     for f in &front[..n] {
@@ -804,11 +944,11 @@ pub fn kink(times: &[f64], front: &[f64], extent: f64, flux: f64, v: f64) -> Kin
     }
     let smooth: Vec<f64> = (0..n)
         .map(|i| {
-            let (a, b) = (i.saturating_sub(5), (i + 6).min(n));
+            let (a, b) = (i.saturating_sub(smoothing), (i + smoothing + 1).min(n));
             (prefix[b] - prefix[a]) / (b - a) as f64
         })
         .collect();
-    let lag = 10;
+    let lag = 2 * smoothing;
     let mut stretches = Vec::new();
     let mut start = None;
     for k in 0..n.saturating_sub(lag) {
@@ -908,7 +1048,7 @@ pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
 /// The downstream end of the rolling stream with the time it was taken: the record [`kink`]
 /// reads. The lattice's is taken after every step (its time is the step count); the
 /// continuum's at the spacing in time of [`Continuum::sample_due`], whatever the step. The
-/// lattice's front is the column, counted from 1, of its last rolling grain (0 when none
+/// lattice's front is the column, counted from 1, of the end of its rolling stream ([`Lattice::front`]; 0 when none
 /// rolls); the continuum's is [`Continuum::front_position`].
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrontRecord {
@@ -951,10 +1091,10 @@ impl Findings {
         mut pile: Analysis,
         front: Option<&FrontRecord>,
         extent: f64,
-        flux: f64,
-        v: f64,
+        inflow: (f64, f64),
+        smoothing: usize,
     ) -> Self {
-        let kink = front.map(|f| kink(&f.times, &f.fronts, extent, flux, v));
+        let kink = front.map(|f| kink(&f.times, &f.fronts, extent, inflow, smoothing));
         if let Some(kink) = &kink {
             pile.confirm_with(kink);
         }
@@ -963,11 +1103,15 @@ impl Findings {
 }
 
 /// The analysis of a lattice run: its pile, and the kink of the front `front` if it was
-/// recorded, under `flux` (`N1 + N2`) grains poured a step. Every lattice run is analysed
+/// recorded, under `flux` (`N1 + ... + NK`) grains poured a step. Every lattice run is analysed
 /// through here (`strata run`, `strata analyze`, the validation, the tests).
 pub fn lattice_run(pile: &Pile, front: Option<&FrontRecord>, flux: f64) -> Findings {
     let extent = extent(pile.heights().iter().map(|&h| f64::from(h))) as f64;
-    Findings::new(lattice(pile), front, extent, flux, 1.0)
+    // The end of a lattice stream jumps by up to tens of columns from one step to the
+    // next as its last packets are captured (a random or rough stream the most): its
+    // climbs are read off it smoothed over a fiftieth of a climb and more.
+    let smoothing = (pile.columns() / 8).clamp(SMOOTHING, 5 * SMOOTHING);
+    Findings::new(lattice(pile), front, extent, (flux, 1.0), smoothing)
 }
 
 /// The analysis of a continuum run: its deposit on cells of width `dx` whose heights are
@@ -987,8 +1131,8 @@ pub fn continuum_run(
         continuum(deposit, h.len(), dx, flux),
         front,
         extent,
-        flux,
-        v,
+        (flux, v),
+        SMOOTHING,
     )
 }
 
@@ -1007,7 +1151,7 @@ impl Kink {
 /// Runs a lattice to `stop` and analyses it as `strata run` does: the model at the end,
 /// the analysis of its pile and its kink.
 pub fn run_lattice(params: LatticeParams, stop: &LatticeStop) -> (Lattice, Analysis, Kink) {
-    let flux = f64::from(params.n1) + f64::from(params.n2);
+    let flux = params.flux() as f64;
     let mut model = Lattice::new(params);
     let mut record = FrontRecord::default();
     model.run(stop, &mut record);
@@ -1038,8 +1182,8 @@ pub fn run_continuum(params: ContinuumParams, stop: &ContinuumStop) -> (Continuu
 mod tests {
     /// The rule of [`super::without_streaks`] as written: the thinnest run under `streak`
     /// (the lowest of equals) joins its neighbours, again and again.
-    fn plain(vertical: &[(bool, f64)], streak: f64) -> Vec<(bool, f64)> {
-        let mut runs: Vec<(bool, f64)> = Vec::new();
+    fn plain(vertical: &[(u8, f64)], streak: f64) -> Vec<(u8, f64)> {
+        let mut runs: Vec<(u8, f64)> = Vec::new();
         for &(small, thickness) in vertical {
             match runs.last_mut() {
                 Some(last) if last.0 == small => last.1 += thickness,
@@ -1060,9 +1204,13 @@ mod tests {
                 runs[0].1 += thickness;
             } else if i == runs.len() {
                 runs[i - 1].1 += thickness;
-            } else {
+            } else if runs[i - 1].0 == runs[i].0 {
                 let next = runs.remove(i);
                 runs[i - 1].1 += thickness + next.1;
+            } else if runs[i].1 > runs[i - 1].1 {
+                runs[i].1 += thickness;
+            } else {
+                runs[i - 1].1 += thickness;
             }
         }
         runs
@@ -1070,8 +1218,8 @@ mod tests {
 
     #[test]
     fn streaks_are_removed_as_the_plain_rule_removes_them() {
-        // A small linear congruential sequence: verticals of 0 to 60 slices, thicknesses
-        // of 1 to 4 (many ties) or fractions.
+        // A small linear congruential sequence: verticals of 0 to 60 slices of two to four
+        // species, thicknesses of 1 to 4 (many ties) or fractions.
         let mut seed = 12345u64;
         let mut next = || {
             seed = seed
@@ -1081,14 +1229,15 @@ mod tests {
         };
         for case in 0..3000 {
             let len = (next() % 61) as usize;
-            let vertical: Vec<(bool, f64)> = (0..len)
+            let species = 2 + case % 3;
+            let vertical: Vec<(u8, f64)> = (0..len)
                 .map(|_| {
                     let thickness = if case % 2 == 0 {
                         (1 + next() % 4) as f64
                     } else {
                         (1 + next() % 1000) as f64 / 250.0
                     };
-                    (next() % 2 == 0, thickness)
+                    ((next() % species) as u8, thickness)
                 })
                 .collect();
             let streak = (next() % 5) as f64 + 0.5;
@@ -1096,7 +1245,7 @@ mod tests {
                 super::without_streaks(&vertical, streak),
                 plain(&vertical, streak),
             );
-            let bits = |runs: &[(bool, f64)]| -> Vec<(bool, u64)> {
+            let bits = |runs: &[(u8, f64)]| -> Vec<(u8, u64)> {
                 runs.iter().map(|&(s, t)| (s, t.to_bits())).collect()
             };
             assert_eq!(bits(&fast), bits(&plain), "{vertical:?}, streak {streak}");

@@ -45,6 +45,26 @@ pub mod nan_as_null {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
 
+    /// Numbers that may be NaN, if any (the thickness of each species' layers).
+    pub mod some_list {
+        use serde::{Deserialize, Deserializer};
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+            let values = Option::<Vec<Option<f64>>>::deserialize(d)?;
+            Ok(values.map(|v| v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect()))
+        }
+    }
+
+    /// A number that may be NaN, if any.
+    pub mod some {
+        use serde::{Deserialize, Deserializer};
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            // A NaN was written as null: present but without a value.
+            Ok(Some(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN)))
+        }
+    }
+
     /// Ten numbers, one per tenth of the slope, any of which may be NaN.
     pub mod tenths {
         use serde::{Deserialize, Deserializer, Serialize, Serializer};

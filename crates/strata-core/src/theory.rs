@@ -860,7 +860,15 @@ pub struct LatticeTheory {
 
 /// Section V for a lattice run, with the kink speed `v_up` (columns per step) if known.
 pub fn lattice_theory(p: &LatticeParams, v_up: Option<f64>) -> Result<LatticeTheory, TheoryError> {
-    let r0 = f64::from(p.n1) + f64::from(p.n2);
+    let k = p.species();
+    require(
+        "species",
+        k as f64,
+        k == 2,
+        "section V is written for two species; a run of more has no analytical results",
+    )?;
+    let r0 = p.flux() as f64;
+    let (n1, n2) = (p.pour[0], p.pour[1]);
     let slope = |s: u32| f64::from(s);
     let wavelength = match v_up {
         Some(v_up) => {
@@ -881,17 +889,16 @@ pub fn lattice_theory(p: &LatticeParams, v_up: Option<f64>) -> Result<LatticeThe
          C_up need the continuum model"
             .to_string(),
     ];
-    if p.n1 != p.n2 {
+    if n1 != n2 {
         caveats.push(format!(
-            "N1 = {} but N2 = {}; the paper assumes equal volumes, R^0 = N1 + N2 = {r0} is used",
-            p.n1, p.n2
+            "N1 = {n1} but N2 = {n2}; the paper assumes equal volumes, R^0 = N1 + N2 = {r0} is used"
         ));
     }
     Ok(LatticeTheory {
         r0,
         v: 1.0,
-        stratifies: Inequality::less(slope(p.s11), slope(p.s22)),
-        kink_exists: stationary_kink_exists(slope(p.s11), slope(p.s21), slope(p.s22)),
+        stratifies: Inequality::less(slope(p.s(0, 0)), slope(p.s(1, 1))),
+        kink_exists: stationary_kink_exists(slope(p.s(0, 0)), slope(p.s(1, 0)), slope(p.s(1, 1))),
         wavelength,
         caveats,
     })

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use strata_core::continuum::{ContinuumParams, ContinuumSpec, ContinuumStop};
 use strata_core::flow::{Boundary, InvalidParams, Regime};
-use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop};
+use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop, Pouring};
 use thiserror::Error;
 
 use crate::keys::{self, continuum as ck, lattice as lk, output as ok, Fallback};
@@ -90,11 +90,65 @@ pub struct OutputOptions {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Resolved {
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lattice: Option<LatticeSpec>,
+    pub lattice: Option<ResolvedLattice>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub continuum: Option<ContinuumSpec>,
     pub stop: ResolvedStop,
     pub output: OutputOptions,
+}
+
+/// The `[lattice]` table, resolved: its keys as a run file writes them, `N1 .. NK` and
+/// `s11 .. sKK` among them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ResolvedLattice {
+    pub columns: usize,
+    pub regime: Regime,
+    pub species: usize,
+    pub epsilon: u32,
+    pub substrate: u32,
+    pub boundary: Boundary,
+    pub pouring: Pouring,
+    pub seed: u64,
+    pub slope_noise: u32,
+    /// `N1 .. NK` and `s11 .. sKK`, by name.
+    #[serde(flatten)]
+    pub counts: std::collections::BTreeMap<String, u32>,
+}
+
+impl ResolvedLattice {
+    fn of(spec: &LatticeSpec) -> Self {
+        let k = spec.pour.len();
+        let mut counts = std::collections::BTreeMap::new();
+        for (a, &n) in spec.pour.iter().enumerate() {
+            counts.insert(lk::POUR[a].to_string(), n);
+        }
+        for (a, row) in spec.slopes.iter().enumerate() {
+            for (b, &s) in row.iter().enumerate() {
+                counts.insert(lk::SLOPES[a][b].to_string(), s);
+            }
+        }
+        ResolvedLattice {
+            columns: spec.columns,
+            regime: spec.regime,
+            species: k,
+            epsilon: spec.epsilon,
+            substrate: spec.substrate,
+            boundary: spec.boundary,
+            pouring: spec.pouring,
+            seed: spec.seed,
+            slope_noise: spec.slope_noise,
+            counts,
+        }
+    }
+
+    /// Grains poured per step, `N1 + ... + NK` (0 where a count is missing).
+    pub fn flux(&self) -> u64 {
+        lk::POUR[..self.species.min(lk::POUR.len())]
+            .iter()
+            .filter_map(|name| self.counts.get(*name))
+            .map(|&n| u64::from(n))
+            .sum()
+    }
 }
 
 /// The `[stop]` table, resolved: the lattice's limits or the continuum's time.
@@ -172,7 +226,7 @@ impl RunConfig {
     pub fn resolved(&self) -> Resolved {
         let (lattice, continuum, stop) = match &self.model {
             Model::Lattice { params, stop } => (
-                Some(params.to_spec()),
+                Some(ResolvedLattice::of(params)),
                 None,
                 ResolvedStop {
                     max_height: stop.max_height(),
@@ -423,6 +477,36 @@ impl<'a> Section<'a> {
         self.int_value(key).map(count)
     }
 
+    /// A count named `name`, one of the keys a pattern entry (`N1 .. NK`) stands for.
+    fn count_named(&mut self, key: &keys::Int, name: &'static str) -> Result<u32, ConfigError> {
+        self.int_value(&keys::Int { name, ..*key }).map(count)
+    }
+
+    /// Fails on a key of a species above `species` (`N3` or `s13` in a run of two), which
+    /// would otherwise be an unknown key.
+    fn beyond_species(&self, species: usize) -> Result<(), ConfigError> {
+        let above = |name: &str| {
+            let names = keys::lattice::POUR
+                .iter()
+                .chain(keys::lattice::SLOPES.iter().flatten());
+            names.clone().position(|n| *n == name).is_some_and(|_| {
+                name.bytes()
+                    .filter(u8::is_ascii_digit)
+                    .any(|d| usize::from(d - b'0') > species)
+            })
+        };
+        match self.keys.table_keys().find(|k| above(k)) {
+            Some(key) => Err(self.error(
+                key,
+                format!(
+                    "names a species above {species}, but species = {species}; set `species` \
+                     to the number of species of the run, or remove the key"
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// A number key, if given (integers are accepted as numbers).
     fn num(&mut self, key: &keys::Num) -> Result<Option<f64>, ConfigError> {
         let value = match self.keys.get(key.name) {
@@ -582,56 +666,93 @@ fn validate_lattice(
     let mut t = Section::new(source, "lattice", table);
     let columns = t.int_value(&lk::COLUMNS)? as usize;
     let regime = t.regime()?;
-    let n1 = t.count(&lk::N1)?;
-    let n2 = t.count(&lk::N2)?;
+    let species = t.int_value(&lk::SPECIES)? as usize;
+    t.beyond_species(species)?;
+    let pour = lk::POUR[..species]
+        .iter()
+        .map(|name| t.count_named(&lk::N_A, name))
+        .collect::<Result<Vec<u32>, _>>()?;
     let epsilon_given = t.int(&lk::EPSILON)?;
     let epsilon = count(
         t.or_default("epsilon", epsilon_given, lk::EPSILON.default, || {
             lk::EPSILON.accepted()
         })?,
     );
-    let s11 = t.count(&lk::S11)?;
-    let s12 = t.count(&lk::S12)?;
-    let s21 = t.count(&lk::S21)?;
-    let s22 = t.count(&lk::S22)?;
+    let slopes = lk::SLOPES[..species]
+        .iter()
+        .map(|row| {
+            row[..species]
+                .iter()
+                .map(|name| t.count_named(&lk::S_AB, name))
+                .collect::<Result<Vec<u32>, _>>()
+        })
+        .collect::<Result<Vec<Vec<u32>>, _>>()?;
     let substrate = t.count(&lk::SUBSTRATE)?;
     let boundary = t.boundary()?;
+    let pouring = match t.choice(&lk::POURING)? {
+        "random" => Pouring::Random,
+        _ => Pouring::Packets,
+    };
+    let seed = t.int_value(&lk::SEED)? as u64;
+    let slope_noise = t.count(&lk::SLOPE_NOISE)?;
     t.finish()?;
-    if n1 == 0 && n2 == 0 {
+    if pour.iter().all(|&n| n == 0) {
+        let last = lk::POUR[species - 1];
         return Err(source.key_error(
-            "lattice.N2",
-            "N1 and N2 are both 0: nothing would be poured; set at least one to 1 or more".into(),
+            &format!("lattice.{last}"),
+            format!(
+                "{} are all 0: nothing would be poured; set at least one to 1 or more",
+                lk::POUR[..species].join(", ")
+            ),
         ));
     }
     let params = LatticeParams::new(LatticeSpec {
         columns,
         regime,
-        n1,
-        n2,
+        pour,
         epsilon,
-        s11,
-        s12,
-        s21,
-        s22,
+        slopes,
         substrate,
         boundary,
+        pouring,
+        seed,
+        slope_noise,
     })
     .map_err(|e| source.invalid("lattice", e))?;
+    let s = |a: usize, b: usize| params.s(a, b);
+    let big = species - 1;
+    let inequalities = if species == 2 {
+        [
+            (
+                s(1, 0) < s(0, 0),
+                "s21 < s11: large grains roll more easily than small ones on small grains",
+            ),
+            (
+                s(1, 1) < s(0, 1),
+                "s22 < s12: large grains roll more easily than small ones on large grains",
+            ),
+        ]
+    } else {
+        // Section II's assumptions, for every pair of neighbouring species.
+        [
+            (
+                (1..species).all(|a| (0..species).all(|b| s(a, b) < s(a - 1, b))),
+                "that larger grains roll more easily than smaller ones on every surface \
+                 (s_ab < s_(a-1)b)",
+            ),
+            (s(0, 0) < s(big, big), "s11 < sKK"),
+        ]
+    };
     warn_unmet_assumptions(
         warnings,
         "lattice",
         regime == Regime::Thin && epsilon_given.is_some(),
-        [
-            (
-                s21 < s11,
-                "s21 < s11: large grains roll more easily than small ones on small grains",
-            ),
-            (
-                s22 < s12,
-                "s22 < s12: large grains roll more easily than small ones on large grains",
-            ),
-        ],
-        "eqs. t2, t3",
+        inequalities,
+        if species == 2 {
+            "eqs. t2, t3"
+        } else {
+            "section II, for each pair of species"
+        },
     );
 
     let mut t = Section::new(source, "stop", stop_table);
@@ -672,7 +793,7 @@ fn validate_lattice(
 
 /// An upper estimate of the grains a run can leave in the pile.
 fn grain_bound(params: &LatticeParams, stop: &LatticeStop) -> u64 {
-    let per_step = u64::from(params.n1) + u64::from(params.n2);
+    let per_step = params.flux();
     let by_steps = stop.steps().map(|s| s.saturating_mul(per_step));
     // Stopped by height, columns stay below about max_height plus one pour.
     let by_height = stop

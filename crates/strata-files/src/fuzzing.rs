@@ -58,7 +58,8 @@ pub fn analyze_npy(data: &[u8]) {
     };
     match array.dtype {
         Dtype::U8 => {
-            let pile = Pile::from_raster(rows, columns, &array.data);
+            let species = Pile::species_in(&array.data);
+            let pile = Pile::from_raster(rows, columns, &array.data, species);
             let _ = analysis::lattice_run(&pile, None, 20.0);
         }
         Dtype::F32 => {
@@ -83,7 +84,7 @@ impl Numbers<'_> {
         // Mostly small numbers, sometimes any.
         let tag = self.byte();
         let raw = i64::from_le_bytes(std::array::from_fn(|_| self.byte()));
-        if tag % 4 == 0 {
+        if tag.is_multiple_of(4) {
             raw
         } else {
             raw.rem_euclid(i64::from(tag) + 2)
@@ -113,21 +114,37 @@ pub fn models(data: &[u8]) -> bool {
     let wall = if n.byte() % 2 == 0 { "wall" } else { "open" };
     let text =
         if n.byte() % 2 == 0 {
-            format!(
-                "[lattice]\ncolumns = {}\nregime = \"{thick}\"\nN1 = {}\nN2 = {}\nepsilon = {}\n\
-             s11 = {}\ns12 = {}\ns21 = {}\ns22 = {}\nsubstrate = {}\nboundary = \"{wall}\"\n\
-             [stop]\nsteps = {}\n[output]\npictures = false\n",
-                n.int(),
-                n.int(),
-                n.int(),
-                n.int(),
-                n.int(),
+            // Mostly two species (a run of more needs many more valid numbers).
+            let species = match n.byte() {
+                b @ 192.. => 3 + usize::from(b % 7),
+                _ => 2,
+            };
+            let pouring = if n.byte() % 2 == 0 {
+                "packets"
+            } else {
+                "random"
+            };
+            let mut text = format!(
+                "[lattice]\ncolumns = {}\nregime = \"{thick}\"\nspecies = {species}\n\
+                 epsilon = {}\nsubstrate = {}\nboundary = \"{wall}\"\npouring = \"{pouring}\"\n\
+                 seed = {}\nslope_noise = {}\n",
                 n.int(),
                 n.int(),
                 n.int(),
                 n.int(),
                 n.int()
-            )
+            );
+            for a in 1..=species {
+                text.push_str(&format!("N{a} = {}\n", n.int()));
+                for b in 1..=species {
+                    text.push_str(&format!("s{a}{b} = {}\n", n.int()));
+                }
+            }
+            text.push_str(&format!(
+                "[stop]\nsteps = {}\n[output]\npictures = false\n",
+                n.int()
+            ));
+            text
         } else {
             format!(
             "[continuum]\nlength = {}\ncells = {}\nregime = \"{thick}\"\nR1_0 = {}\nR2_0 = {}\n\
@@ -147,7 +164,7 @@ pub fn models(data: &[u8]) -> bool {
     }
     match config.model() {
         Model::Lattice { params, .. } => {
-            if params.columns > 4096 || u64::from(params.n1) + u64::from(params.n2) > 1 << 16 {
+            if params.columns > 4096 || params.flux() > 1 << 16 {
                 return false;
             }
             let mut lattice = Lattice::new(params.clone());
@@ -157,11 +174,11 @@ pub fn models(data: &[u8]) -> bool {
                 let _ = strata_core::Observer::after_step(&mut front, &lattice);
             }
             let c = lattice.census();
-            for s in 0..2 {
+            for s in 0..params.species() {
                 assert_eq!(c.poured[s], c.static_[s] + c.rolling[s] + c.outflow[s]);
             }
             lattice.check().expect("the state fits its parameters");
-            let flux = f64::from(params.n1) + f64::from(params.n2);
+            let flux = params.flux() as f64;
             let _ = analysis::lattice_run(lattice.pile(), Some(&front), flux);
         }
         Model::Continuum { params, stop } => {

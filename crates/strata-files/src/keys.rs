@@ -237,55 +237,88 @@ pub mod lattice {
         Required,
         "`L`, columns of the silo"
     );
-    pub const N1: Int = int!(
-        "N1",
+    pub const SPECIES: Int = int!(
+        "species",
+        2,
+        9,
+        Value(2),
+        "`K`, the number of species, numbered 1 (the smallest grain) to `K` (the largest)"
+    );
+    /// `N1 .. NK`, read as the names of [`POUR`].
+    pub const N_A: Int = int!(
+        "N1 .. NK",
         0,
         MAX_COUNT,
         Required,
-        "small grains poured at column 1 each step (`N1` and `N2` not both 0)"
+        "`Na`: grains of species `a` poured at column 1 each step (for two species `N1` small, `N2` large; not all 0)"
     );
-    pub const N2: Int = int!(
-        "N2",
+    /// The names of the `N_a` keys, species 1 first.
+    pub const POUR: [&str; 9] = ["N1", "N2", "N3", "N4", "N5", "N6", "N7", "N8", "N9"];
+    pub const EPSILON: Int = int!("epsilon", 0, MAX_COUNT, Value(1), "thick flow: a grain of species `a > 1` meets the surface only if fewer than `epsilon` grains of the smaller species (for two species: small grains) were in its packet at the start of the step (ignored in thin flow)");
+    /// `s11 .. sKK`, read as the names of [`SLOPES`].
+    pub const S_AB: Int = int!(
+        "s11 .. sKK",
         0,
         MAX_COUNT,
         Required,
-        "large grains poured at column 1 each step"
+        "`sab`: repose slope `s_ab` of a rolling grain of species `a` on a surface of species `b`, in cells per column, for every `a` and `b` up to `K` (for two species `s12` is a rolling small grain on large grains)"
     );
-    pub const EPSILON: Int = int!("epsilon", 0, MAX_COUNT, Value(1), "thick flow: a large grain meets the surface only if fewer than `epsilon` small grains were in its packet at the start of the step (ignored in thin flow)");
-    pub const S11: Int = int!(
-        "s11",
-        0,
-        MAX_COUNT,
-        Required,
-        "repose slope `s_11` of a rolling small grain on small grains, in cells per column"
-    );
-    pub const S12: Int = int!(
-        "s12",
-        0,
-        MAX_COUNT,
-        Required,
-        "`s_12`: a rolling small grain on large grains"
-    );
-    pub const S21: Int = int!(
-        "s21",
-        0,
-        MAX_COUNT,
-        Required,
-        "`s_21`: a rolling large grain on small grains"
-    );
-    pub const S22: Int = int!(
-        "s22",
-        0,
-        MAX_COUNT,
-        Required,
-        "`s_22`: a rolling large grain on large grains"
-    );
+    /// The names of the `s_ab` keys: `SLOPES[a][b]`, species from 0.
+    pub const SLOPES: [[&str; 9]; 9] = [
+        [
+            "s11", "s12", "s13", "s14", "s15", "s16", "s17", "s18", "s19",
+        ],
+        [
+            "s21", "s22", "s23", "s24", "s25", "s26", "s27", "s28", "s29",
+        ],
+        [
+            "s31", "s32", "s33", "s34", "s35", "s36", "s37", "s38", "s39",
+        ],
+        [
+            "s41", "s42", "s43", "s44", "s45", "s46", "s47", "s48", "s49",
+        ],
+        [
+            "s51", "s52", "s53", "s54", "s55", "s56", "s57", "s58", "s59",
+        ],
+        [
+            "s61", "s62", "s63", "s64", "s65", "s66", "s67", "s68", "s69",
+        ],
+        [
+            "s71", "s72", "s73", "s74", "s75", "s76", "s77", "s78", "s79",
+        ],
+        [
+            "s81", "s82", "s83", "s84", "s85", "s86", "s87", "s88", "s89",
+        ],
+        [
+            "s91", "s92", "s93", "s94", "s95", "s96", "s97", "s98", "s99",
+        ],
+    ];
     pub const SUBSTRATE: Int = int!(
         "substrate",
         0,
         MAX_COUNT,
         Value(1),
         "layers of substrate (behaving as large grains) under every column"
+    );
+    pub const POURING: Choice = Choice {
+        name: "pouring",
+        choices: &["packets", "random"],
+        default: "packets",
+        meaning: "`\"packets\"`: `N_a` grains of each species every step; `\"random\"`: `N1 + ... + NK` grains every step, each of species `a` with probability `N_a / (N1 + ... + NK)`, drawn from the generator seeded by `seed`",
+    };
+    pub const SEED: Int = int!(
+        "seed",
+        0,
+        i64::MAX,
+        Value(1),
+        "seed of the generator (PCG32) of random pouring and slope noise: a seed gives the same pile on every machine"
+    );
+    pub const SLOPE_NOISE: Int = int!(
+        "slope_noise",
+        0,
+        MAX_COUNT,
+        Value(0),
+        "`q`: each grain that meets the surface has its repose slope `s_ab` shifted by an integer drawn uniformly from `-q` to `q` (rough, irregular grains)"
     );
 
     pub const SECTION: Section = Section {
@@ -294,15 +327,15 @@ pub mod lattice {
         keys: &[
             Key::Int(&COLUMNS),
             Key::Choice(&REGIME),
-            Key::Int(&N1),
-            Key::Int(&N2),
+            Key::Int(&SPECIES),
+            Key::Int(&N_A),
             Key::Int(&EPSILON),
-            Key::Int(&S11),
-            Key::Int(&S12),
-            Key::Int(&S21),
-            Key::Int(&S22),
+            Key::Int(&S_AB),
             Key::Int(&SUBSTRATE),
             Key::Choice(&BOUNDARY),
+            Key::Choice(&POURING),
+            Key::Int(&SEED),
+            Key::Int(&SLOPE_NOISE),
         ],
     };
 

@@ -61,6 +61,11 @@ impl<'a> Keys<'a> {
             .ok_or_else(|| format!("must be {}, got {}", quoted(choices), describe(value)))
     }
 
+    /// Every key of the table, read or not.
+    pub fn table_keys(&self) -> impl Iterator<Item = &'a str> {
+        self.table.keys().map(String::as_str)
+    }
+
     /// The keys read so far, in the order they were asked for.
     pub fn known(&self) -> &[&'static str] {
         &self.known

@@ -74,26 +74,65 @@ pub enum ModelRecord {
     Continuum(ContinuumRecord),
 }
 
-/// Amounts of the two species.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Species<T> {
-    pub small: T,
-    pub large: T,
-}
+/// Amounts of each species, the smallest first. In `summary.json`, an object keyed by
+/// species: `{"small": .., "large": ..}` for two species, `{"1": .., "2": .., ...}` for
+/// three or more.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Species<T>(pub Vec<T>);
 
 impl<T: Copy> Species<T> {
-    /// From `[small, large]`, the models' order.
-    pub fn of(values: [T; 2]) -> Self {
-        Species {
-            small: values[0],
-            large: values[1],
+    /// Species 1, the small grains.
+    pub fn small(&self) -> T {
+        self.0[0]
+    }
+
+    /// The largest species.
+    pub fn large(&self) -> T {
+        self.0[self.0.len() - 1]
+    }
+}
+
+/// The names of the species of a run of `k` in `summary.json`.
+fn species_names(k: usize) -> Vec<String> {
+    if k == 2 {
+        vec!["small".into(), "large".into()]
+    } else {
+        (1..=k).map(|a| a.to_string()).collect()
+    }
+}
+
+impl<T: Serialize> Serialize for Species<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (name, value) in species_names(self.0.len()).iter().zip(&self.0) {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Species<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let mut map = std::collections::BTreeMap::<String, T>::deserialize(d)?;
+        let names = species_names(if map.contains_key("small") {
+            2
+        } else {
+            map.len()
+        });
+        let values: Option<Vec<T>> = names.iter().map(|n| map.remove(n)).collect();
+        match values {
+            Some(values) if map.is_empty() && values.len() >= 2 => Ok(Species(values)),
+            _ => Err(serde::de::Error::custom(
+                "expected the species small and large, or 1 to K",
+            )),
         }
     }
 }
 
 /// Where the grains are: `poured = static + rolling + outflow` for each species (counts of
 /// grains in the lattice, exactly; volumes in the continuum model, to rounding).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grains<T> {
     pub poured: Species<T>,
     #[serde(rename = "static")]
@@ -103,19 +142,24 @@ pub struct Grains<T> {
 }
 
 impl<T: Copy> Grains<T> {
-    /// From the models' `[small, large]` arrays of each.
-    pub fn of(poured: [T; 2], static_: [T; 2], rolling: [T; 2], outflow: [T; 2]) -> Self {
+    /// From the models' per-species counts of each (the smallest species first).
+    pub fn of(poured: Vec<T>, static_: Vec<T>, rolling: Vec<T>, outflow: Vec<T>) -> Self {
         Grains {
-            poured: Species::of(poured),
-            static_: Species::of(static_),
-            rolling: Species::of(rolling),
-            outflow: Species::of(outflow),
+            poured: Species(poured),
+            static_: Species(static_),
+            rolling: Species(rolling),
+            outflow: Species(outflow),
         }
     }
 
-    /// One species' `[poured, static, rolling, outflow]`, picked by `species`.
-    pub fn map<U>(&self, species: impl Fn(Species<T>) -> U) -> [U; 4] {
-        [self.poured, self.static_, self.rolling, self.outflow].map(species)
+    /// Species `a`'s `[poured, static, rolling, outflow]`.
+    pub fn of_species(&self, a: usize) -> [T; 4] {
+        [&self.poured, &self.static_, &self.rolling, &self.outflow].map(|s| s.0[a])
+    }
+
+    /// The number of species.
+    pub fn species(&self) -> usize {
+        self.poured.0.len()
     }
 }
 

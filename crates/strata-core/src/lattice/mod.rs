@@ -1,14 +1,16 @@
-//! The cellular automaton of paper section II, exactly as docs/model.md pins it down.
+//! The cellular automaton of paper section II, exactly as docs/model.md pins it down, for
+//! two species (the paper's) or up to nine, poured in packets or at random.
 //!
 //! Grains are poured at column 1 (index 0 here); each step every packet of rolling grains
 //! meets the surface of its column once, then moves one column downhill. A rolling grain of
 //! species `a` stops on a surface of species `b` when the local slope `h_i - h_{i+1}` is at
-//! most the generalized repose slope `s_ab`.
+//! most the generalized repose slope `s_ab` (shifted by a random integer for rough grains).
 //!
 //! [`Lattice`] is the fast implementation used everywhere; [`plain::PlainLattice`] is the
 //! rule written as directly as possible, kept as the oracle the fast one is tested against
 //! and as the baseline of the benchmarks.
 
+pub mod draw;
 pub mod pile;
 pub mod plain;
 
@@ -17,63 +19,140 @@ use serde::{Deserialize, Serialize};
 use crate::flow::{require, Boundary, InvalidParams, InvalidState, Regime};
 pub use crate::flow::{LARGE, SMALL};
 use crate::Observer;
+use draw::Draws;
 pub use pile::Pile;
 
-/// What a cell of the pile holds; the discriminants are the codes of `pile.npy`.
+/// Fewest species of a lattice run (the paper's two).
+pub const MIN_SPECIES: usize = 2;
+/// Most species of a lattice run: their cell codes, with the substrate's, fit a digit.
+pub const MAX_SPECIES: usize = 9;
+/// Room for the cell codes (0 empty, `1..=K` the species, `K + 1` substrate): all 16 values
+/// of a run word's 4 code bits, so that a code read off a run indexes a table unchecked.
+const CODES: usize = 16;
+
+/// What a cell of the pile holds. Its code in `pile.npy` depends on the number of species
+/// `K` of the run ([`Cell::code`]): 0 empty, `a + 1` a grain of species `a` (from 0, the
+/// smallest), `K + 1` substrate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u8)]
 pub enum Cell {
-    Empty = 0,
-    Small = 1,
-    Large = 2,
-    Substrate = 3,
+    Empty,
+    /// A grain of a species, numbered from 0 (the smallest) to `K - 1` (the largest).
+    Grain(u8),
+    /// Substrate: it behaves as the largest species, and is kept apart for pictures and
+    /// counts.
+    Substrate,
 }
 
 impl Cell {
-    /// The cell of a `pile.npy` code (codes above 3 do not occur and read as substrate).
-    pub fn from_code(code: u8) -> Cell {
+    /// A small grain (species 1 of the paper).
+    pub const SMALL: Cell = Cell::Grain(SMALL as u8);
+    /// A large grain of a two-species run (species 2 of the paper).
+    pub const LARGE: Cell = Cell::Grain(LARGE as u8);
+
+    /// The `pile.npy` code of this cell in a run of `species` species.
+    #[inline]
+    pub fn code(self, species: usize) -> u8 {
+        match self {
+            Cell::Empty => 0,
+            Cell::Grain(a) => a + 1,
+            Cell::Substrate => species as u8 + 1,
+        }
+    }
+
+    /// The cell of a `pile.npy` code in a run of `species` species (codes above `K + 1` do
+    /// not occur and read as substrate).
+    #[inline]
+    pub fn from_code(code: u8, species: usize) -> Cell {
         match code {
             0 => Cell::Empty,
-            1 => Cell::Small,
-            2 => Cell::Large,
+            c if usize::from(c) <= species => Cell::Grain(c - 1),
             _ => Cell::Substrate,
+        }
+    }
+
+    /// The species of a grain (`None` for empty and substrate cells).
+    pub fn species(self) -> Option<usize> {
+        match self {
+            Cell::Grain(a) => Some(usize::from(a)),
+            _ => None,
         }
     }
 }
 
+/// How grains are poured at column 1 (the `pouring` key).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pouring {
+    /// `N_a` grains of each species `a`, every step (the paper's).
+    #[default]
+    Packets,
+    /// `N = N_1 + ... + N_K` grains every step, each of species `a` with probability
+    /// `N_a / N`, drawn from the run's generator.
+    Random,
+}
+
 /// The parameters of a lattice run as given (the `[lattice]` table of a run file), not yet
-/// checked: [`LatticeParams::new`] turns them into a run description.
+/// checked: [`LatticeParams::new`] turns them into a run description. Species are numbered
+/// from 0 (the smallest; species 1 of the paper and of the run file's keys).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LatticeSpec {
     /// `L`, the number of columns.
     pub columns: usize,
     pub regime: Regime,
-    /// `N1`, small grains poured per step.
-    #[serde(rename = "N1")]
-    pub n1: u32,
-    /// `N2`, large grains poured per step.
-    #[serde(rename = "N2")]
-    pub n2: u32,
-    /// Thick flow: a large grain meets the surface only if fewer than `epsilon` small
-    /// grains were in its packet at the start of the step.
+    /// `N1 .. NK`: grains of each species poured per step; its length is the number of
+    /// species `K`.
+    pub pour: Vec<u32>,
+    /// Thick flow: a grain of species `a > 1` meets the surface only if fewer than
+    /// `epsilon` grains of the smaller species were in its packet at the start of the step.
     pub epsilon: u32,
-    /// Generalized repose slopes `s_ab` of a rolling `a` on a surface of `b`.
-    pub s11: u32,
-    pub s12: u32,
-    pub s21: u32,
-    pub s22: u32,
+    /// `slopes[a][b]`, the generalized repose slope `s_ab` of a rolling `a` on a surface of
+    /// `b` (`K x K`).
+    pub slopes: Vec<Vec<u32>>,
     /// Layers of substrate under every column at the start.
     pub substrate: u32,
     pub boundary: Boundary,
+    pub pouring: Pouring,
+    /// Seed of the generator of random pouring and slope noise.
+    pub seed: u64,
+    /// `q`: every interacting grain's threshold `s_ab` is shifted by an integer drawn
+    /// uniformly from `-q..=q` (0: smooth grains, no draws).
+    pub slope_noise: u32,
+}
+
+impl LatticeSpec {
+    /// A two-species run poured in packets, with the paper's keys: `pour = [N1, N2]`,
+    /// `slopes = [[s11, s12], [s21, s22]]`.
+    pub fn binary(
+        columns: usize,
+        regime: Regime,
+        pour: [u32; 2],
+        epsilon: u32,
+        slopes: [[u32; 2]; 2],
+        substrate: u32,
+        boundary: Boundary,
+    ) -> Self {
+        LatticeSpec {
+            columns,
+            regime,
+            pour: pour.to_vec(),
+            epsilon,
+            slopes: slopes.iter().map(|row| row.to_vec()).collect(),
+            substrate,
+            boundary,
+            pouring: Pouring::Packets,
+            seed: 1,
+            slope_noise: 0,
+        }
+    }
 }
 
 /// Fewest columns of a lattice: the pouring column and the one it empties into.
 pub const MIN_COLUMNS: usize = 2;
 
 /// A checked description of a lattice run: its values are those of a [`LatticeSpec`]
-/// (read through `Deref`, as `params.n1`), and [`LatticeParams::new`] is the only way to
-/// make one, so a silo of fewer than two columns (whose last column would be its first)
-/// cannot be built.
+/// (read through `Deref`, as `params.columns`), and [`LatticeParams::new`] is the only way
+/// to make one, so a silo of fewer than two columns (whose last column would be its first)
+/// or a slope matrix of the wrong size cannot be built.
 ///
 /// Read back (from a checkpoint) through [`LatticeParams::new`], so the check holds there too.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -95,12 +174,38 @@ impl From<LatticeParams> for LatticeSpec {
 }
 
 impl LatticeParams {
-    /// Checks `spec`: at least [`MIN_COLUMNS`] columns.
+    /// Checks `spec`: at least [`MIN_COLUMNS`] columns, [`MIN_SPECIES`] to [`MAX_SPECIES`]
+    /// species, a `K x K` slope matrix, something poured.
     pub fn new(spec: LatticeSpec) -> Result<Self, InvalidParams> {
+        let k = spec.pour.len();
         if spec.columns < MIN_COLUMNS {
             return Err(InvalidParams::new(
                 "columns",
                 format!("is {}; a silo needs at least {MIN_COLUMNS}", spec.columns),
+            ));
+        }
+        if !(MIN_SPECIES..=MAX_SPECIES).contains(&k) {
+            return Err(InvalidParams::new(
+                "species",
+                format!("is {k}; from {MIN_SPECIES} to {MAX_SPECIES} species are modelled"),
+            ));
+        }
+        if spec.slopes.len() != k || spec.slopes.iter().any(|row| row.len() != k) {
+            return Err(InvalidParams::new(
+                "slopes",
+                format!("must be {k} x {k}, one s_ab for every pair of species"),
+            ));
+        }
+        if spec.pour.iter().map(|&n| u64::from(n)).sum::<u64>() == 0 {
+            return Err(InvalidParams::new(
+                "N1",
+                "and every other N_a are 0: nothing would be poured",
+            ));
+        }
+        if spec.pour.iter().map(|&n| u64::from(n)).sum::<u64>() > u64::from(u32::MAX) {
+            return Err(InvalidParams::new(
+                "N1",
+                "and the other N_a pour more than 2^32 grains a step",
             ));
         }
         Ok(LatticeParams(spec))
@@ -111,20 +216,40 @@ impl LatticeParams {
         self.0.clone()
     }
 
-    /// Repose slope of a rolling grain of `species` on a surface cell, by cell code.
-    /// Substrate and the bare floor count as large.
-    fn slopes_by_code(&self, species: usize) -> [u32; 4] {
-        let (on_small, on_large) = if species == SMALL {
-            (self.s11, self.s12)
-        } else {
-            (self.s21, self.s22)
-        };
-        [on_large, on_small, on_large, on_large]
+    /// `K`, the number of species.
+    #[inline]
+    pub fn species(&self) -> usize {
+        self.pour.len()
     }
 
-    /// The largest of the four repose slopes.
+    /// `s_ab` (species from 0).
+    #[inline]
+    pub fn s(&self, a: usize, b: usize) -> u32 {
+        self.slopes[a][b]
+    }
+
+    /// Grains poured per step, `N_1 + ... + N_K`.
+    pub fn flux(&self) -> u64 {
+        self.pour.iter().map(|&n| u64::from(n)).sum()
+    }
+
+    /// Repose slope of a rolling grain of species `a` on a surface cell, by cell code:
+    /// substrate and the bare floor count as the largest species.
+    fn slopes_by_code(&self, a: usize) -> [u32; CODES] {
+        let k = self.species();
+        let largest = self.slopes[a][k - 1];
+        std::array::from_fn(|code| {
+            if (1..=k).contains(&code) {
+                self.slopes[a][code - 1]
+            } else {
+                largest
+            }
+        })
+    }
+
+    /// The largest repose slope.
     pub fn max_slope(&self) -> u32 {
-        self.s11.max(self.s12).max(self.s21).max(self.s22)
+        self.slopes.iter().flatten().copied().max().unwrap_or(0)
     }
 }
 
@@ -194,144 +319,194 @@ pub enum StopReason {
     Interrupted,
 }
 
-/// Grain counts per species (`[small, large]`), the invariant `poured = static + rolling +
-/// outflow` holding exactly for each.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Grain counts per species (one entry per species, the smallest first), the invariant
+/// `poured = static + rolling + outflow` holding exactly for each.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Census {
-    pub poured: [u64; 2],
-    pub static_: [u64; 2],
-    pub rolling: [u64; 2],
-    pub outflow: [u64; 2],
+    pub poured: Vec<u64>,
+    pub static_: Vec<u64>,
+    pub rolling: Vec<u64>,
+    pub outflow: Vec<u64>,
+}
+
+/// `body` for each species `a` in `0..K`, written out species by species, so that the
+/// step's per-species words (`[u64; K]` arrays) stay in registers with `a` a constant in
+/// each copy (a `for` loop over them kept them in memory and cost a third of the speed).
+macro_rules! each_species {
+    ($k:expr, |$a:ident| $body:expr) => {
+        each_species!(@ $k, $a, $body, 0 1 2 3 4 5 6 7 8)
+    };
+    (@ $k:expr, $a:ident, $body:expr, $($n:literal)*) => {
+        $(
+            if $n < $k {
+                let $a: usize = $n;
+                $body;
+            }
+        )*
+    };
 }
 
 /// How one packet meets the surface of its column (docs/model.md, the step's capture): the one
 /// place the capture and screening rules are written, for every column but a wall.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 struct CaptureRule {
-    /// `slopes[species][code]`: repose slope of a rolling grain of `species` on a surface
-    /// cell of that code.
-    slopes: [[u32; 4]; 2],
+    /// `slopes[a][code]`: repose slope of a rolling grain of species `a` on a surface cell
+    /// of that code.
+    slopes: [[u32; CODES]; MAX_SPECIES],
     thick: bool,
     epsilon: u32,
+    /// `q` of the slope noise (0: none).
+    noise: u32,
 }
 
 impl CaptureRule {
     fn new(params: &LatticeParams) -> Self {
+        let mut slopes = [[0; CODES]; MAX_SPECIES];
+        for (a, row) in slopes.iter_mut().enumerate().take(params.species()) {
+            *row = params.slopes_by_code(a);
+        }
         CaptureRule {
-            slopes: [params.slopes_by_code(SMALL), params.slopes_by_code(LARGE)],
+            slopes,
             thick: params.regime == Regime::Thick,
             epsilon: params.epsilon,
+            noise: params.slope_noise,
         }
     }
 
-    /// Percolation: whether a packet that held `r1` small grains at the start of the step
-    /// screens its large grains from the surface (thick flow, `r1 >= epsilon`).
+    /// Percolation: whether a packet that held `smaller` grains of the species smaller than
+    /// `a` at the start of the step screens its grains of `a` from the surface (thick flow,
+    /// `a > 1`, `smaller >= epsilon`).
     #[inline(always)]
-    fn screens(&self, r1: u32) -> bool {
-        self.thick && r1 >= self.epsilon
+    fn screens(&self, a: usize, smaller: u64) -> bool {
+        self.thick && a > 0 && smaller >= u64::from(self.epsilon)
     }
 
     /// Whether a column of height `h` and top cell code `top`, whose downhill neighbour had
-    /// height `below` at the start of the step, stops a rolling grain of `species`:
-    /// `h - below <= s_{species, top}`.
+    /// height `below` at the start of the step, stops a rolling grain of species `a`:
+    /// `h - below <= s_{a, top}`.
     #[inline(always)]
-    fn traps(&self, species: usize, h: u32, below: u32, top: u8) -> bool {
-        h <= below + self.slopes[species][usize::from(top)]
+    fn traps(&self, a: usize, h: u32, below: u32, top: u8) -> bool {
+        h <= below + self.slopes[a][usize::from(top)]
+    }
+
+    /// As [`CaptureRule::traps`], the threshold shifted by `shift`: `h - below <= s + shift`.
+    #[inline(always)]
+    fn traps_shifted(&self, a: usize, h: u32, below: u32, top: u8, shift: i64) -> bool {
+        i64::from(h) <= i64::from(below) + i64::from(self.slopes[a][usize::from(top)]) + shift
     }
 }
 
-/// The cell a grain of `species` makes in the pile.
-const GRAIN: [Cell; 2] = [Cell::Small, Cell::Large];
-
-/// Height of the floor downhill of column `i`, `h_{i+1}`, from heights that run to the
-/// edge ([`Pile::heights_to_edge`]): 0 past the last column (an open edge; a wall column
-/// never asks).
-#[inline(always)]
-fn below(heights_to_edge: &[u32], i: usize) -> u32 {
-    heights_to_edge[i + 1]
-}
-
-/// Rolling packets in a frame that moves with the flow: column `i` lives at
-/// `buf[base + i]`, so advection is `base -= 1` and no packet is copied.
+/// Rolling packets in a frame that moves with the flow: column `i` lives at slot
+/// `base + i`, so advection is `base -= 1` and no packet is copied. A slot is `K` counts,
+/// one per species.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct Packets {
-    /// `(r1, r2)` per slot; every slot outside the window `base..base + L` is empty.
-    buf: Vec<[u32; 2]>,
+    /// `K` counts per slot; every slot outside the window `base..base + L` is empty.
+    buf: Vec<u32>,
     base: usize,
     columns: usize,
+    species: usize,
 }
 
 impl Packets {
-    fn new(columns: usize) -> Self {
+    fn new(columns: usize, species: usize) -> Self {
         // Room for `columns` steps of advection before the window is moved back.
         Packets {
-            buf: vec![[0; 2]; 2 * columns],
+            buf: vec![0; 2 * columns * species],
             base: columns,
             columns,
+            species,
         }
     }
 
+    /// The counts of the window, `K` per column.
     #[inline]
-    fn window(&self) -> &[[u32; 2]] {
-        &self.buf[self.base..self.base + self.columns]
+    fn window(&self) -> &[u32] {
+        let k = self.species;
+        &self.buf[self.base * k..(self.base + self.columns) * k]
     }
 
+    /// The packet at column `i`.
     #[inline]
-    fn window_mut(&mut self) -> &mut [[u32; 2]] {
-        &mut self.buf[self.base..self.base + self.columns]
+    fn at(&mut self, i: usize) -> &mut [u32] {
+        let (k, j) = (self.species, self.base + i);
+        &mut self.buf[j * k..(j + 1) * k]
     }
 
     /// Moves every packet one column downhill; the last column must already be empty.
     #[inline]
     fn advect(&mut self) {
         if self.base == 0 {
-            let (low, high) = self.buf.split_at_mut(self.columns);
+            let (low, high) = self.buf.split_at_mut(self.columns * self.species);
             high.copy_from_slice(low);
-            low.fill([0; 2]);
+            low.fill(0);
             self.base = self.columns;
         }
         self.base -= 1;
     }
 }
 
-/// A set of columns, one bit each, for skipping columns where nothing can happen.
+/// A set of columns for each species, one bit a column, for skipping columns where nothing
+/// can happen. Word `w` of every species lies together: `words[w * K + a]` holds columns
+/// `64 w .. 64 w + 63` of species `a`, so that a step loads a word of all species at once.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-struct ColumnSet {
+struct ColumnSets {
     words: Vec<u64>,
+    species: usize,
 }
 
-impl ColumnSet {
-    fn new(len: usize) -> Self {
-        ColumnSet {
-            words: vec![0; len.div_ceil(64)],
+impl ColumnSets {
+    fn new(len: usize, species: usize) -> Self {
+        ColumnSets {
+            words: vec![0; len.div_ceil(64) * species],
+            species,
         }
+    }
+
+    /// Whether these are the sets of `species` species over `words` words.
+    fn fits(&self, words: usize, species: usize) -> bool {
+        self.species == species && self.words.len() == words * species
     }
 
     #[inline(always)]
-    fn set(&mut self, i: usize, on: bool) {
-        let (w, b) = (i / 64, i % 64);
+    fn set(&mut self, i: usize, a: usize, on: bool) {
+        let (w, b) = (i / 64 * self.species + a, i % 64);
         self.words[w] = set_bit(self.words[w], 1 << b, on);
     }
 
-    /// Moves every member one column up (`i` to `i + 1`), in the first `words` words.
+    /// Word `w` of the union of the species' sets.
     #[inline]
-    fn shift_up(&mut self, words: usize) {
-        let mut carry = 0;
-        for w in &mut self.words[..words] {
-            let next = *w >> 63;
-            *w = *w << 1 | carry;
-            carry = next;
+    fn union(&self, w: usize) -> u64 {
+        let k = self.species;
+        self.words[w * k..(w + 1) * k].iter().fold(0, |u, &x| u | x)
+    }
+
+    /// Moves every member one column up (`i` to `i + 1`), in the first `words` words of
+    /// each of the `K` species from `first` on (the sets of the species before it are
+    /// empty).
+    #[inline(always)]
+    fn shift_up<const K: usize>(&mut self, words: usize, first: usize) {
+        let (chunks, _) = self.words.as_chunks_mut::<K>();
+        let mut carry = [0u64; K];
+        for chunk in chunks.iter_mut().take(words) {
+            each_species!(K, |a| if a >= first {
+                let next = chunk[a] >> 63;
+                chunk[a] = chunk[a] << 1 | carry[a];
+                carry[a] = next;
+            });
         }
     }
 }
 
-/// The state of a lattice run: the static pile and the rolling packets.
+/// The state of a lattice run: the static pile, the rolling packets and the generator.
 ///
-/// Besides the state the model defines, it keeps bit sets of the columns whose packet holds
-/// small or large grains, whose packet screens its large grains (thick flow), and whose
-/// surface would stop a small or a large grain right now ("traps"). A step then visits only
-/// the columns where a grain stops, found a word at a time: a rolling packet on a column
-/// that is no trap for it just moves on, and that is decided without looking at it.
+/// Besides the state the model defines, it keeps bit sets, one per species, of the columns
+/// whose packet holds grains of that species, whose packet screens them (thick flow), and
+/// whose surface would stop one right now ("traps"). A step then visits only the columns
+/// where a grain stops, found a word at a time: a rolling packet on a column that is no
+/// trap for it just moves on, and that is decided without looking at it. With slope noise
+/// every grain that meets the surface takes a draw, so every column where one does is
+/// visited.
 ///
 /// The whole state serializes (a checkpoint, issue 12); [`Lattice::check`] tells whether a
 /// state read back fits its parameters.
@@ -341,39 +516,42 @@ pub struct Lattice {
     pile: Pile,
     packets: Packets,
     rule: CaptureRule,
-    /// `rolling[species]`: columns whose packet holds grains of `species`.
-    rolling: [ColumnSet; 2],
-    /// Columns whose packet screens its large grains ([`CaptureRule::screens`]).
-    screened: ColumnSet,
-    /// `traps[species]`: columns whose surface would stop a grain of `species` now
+    draws: Draws,
+    /// Species `a`: columns whose packet holds grains of `a`.
+    rolling: ColumnSets,
+    /// Species `a`: columns whose packet screens its grains of `a`
+    /// ([`CaptureRule::screens`]; never those of species 0).
+    screened: ColumnSets,
+    /// Species `a`: columns whose surface would stop a grain of `a` now
     /// ([`CaptureRule::traps`]). A wall column is never one: it captures everything, and is
     /// handled on its own.
-    traps: [ColumnSet; 2],
+    traps: ColumnSets,
     /// Words of the column sets that may hold a rolling packet.
     active_words: usize,
     steps: u64,
-    poured: [u64; 2],
-    static_: [u64; 2],
-    outflow: [u64; 2],
+    poured: Vec<u64>,
+    static_: Vec<u64>,
+    outflow: Vec<u64>,
 }
 
 impl Lattice {
     /// The initial state: substrate only, nothing rolling.
     pub fn new(params: LatticeParams) -> Self {
-        let l = params.columns;
-        let set = || ColumnSet::new(l);
+        let (l, k) = (params.columns, params.species());
+        let sets = || ColumnSets::new(l, k);
         let mut lattice = Lattice {
-            pile: Pile::new(l, params.substrate),
-            packets: Packets::new(l),
+            pile: Pile::new(l, params.substrate, k),
+            packets: Packets::new(l, k),
             rule: CaptureRule::new(&params),
-            rolling: [set(), set()],
-            screened: set(),
-            traps: [set(), set()],
+            draws: Draws::new(params.seed),
+            rolling: sets(),
+            screened: sets(),
+            traps: sets(),
             active_words: 0,
             steps: 0,
-            poured: [0; 2],
-            static_: [0; 2],
-            outflow: [0; 2],
+            poured: vec![0; k],
+            static_: vec![0; k],
+            outflow: vec![0; k],
             params,
         };
         for i in 0..l {
@@ -383,27 +561,31 @@ impl Lattice {
     }
 
     /// Whether a state read back (from a checkpoint) fits its parameters: every array of
-    /// the length its columns ask for, the pile's heights those of its runs, the capture
-    /// rule that of the parameters. A state that passes cannot index out of bounds.
+    /// the length its columns and species ask for, the pile's heights those of its runs,
+    /// the capture rule that of the parameters. A state that passes cannot index out of
+    /// bounds.
     pub fn check(&self) -> Result<(), InvalidState> {
-        let l = self.params.columns;
+        let (l, k) = (self.params.columns, self.params.species());
         let words = l.div_ceil(64);
-        let sets = [&self.rolling[0], &self.rolling[1], &self.screened]
-            .into_iter()
-            .chain(&self.traps);
-        require(self.pile.fits(l), "the pile")?;
+        require(self.pile.fits(l, k), "the pile")?;
+        let p = &self.packets;
         require(
-            self.packets.columns == l && self.packets.buf.len() == 2 * l && self.packets.base <= l,
+            p.columns == l && p.species == k && p.buf.len() == 2 * l * k && p.base <= l,
             "the rolling packets",
         )?;
+        let sets = [&self.rolling, &self.screened, &self.traps];
         require(
-            sets.into_iter().all(|s| s.words.len() == words) && self.active_words <= words,
+            sets.iter().all(|s| s.fits(words, k)) && self.active_words <= words,
             "the column sets",
         )?;
-        let rule = CaptureRule::new(&self.params);
         require(
-            (rule.slopes, rule.thick, rule.epsilon)
-                == (self.rule.slopes, self.rule.thick, self.rule.epsilon),
+            [&self.poured, &self.static_, &self.outflow]
+                .iter()
+                .all(|c| c.len() == k),
+            "the grain counts",
+        )?;
+        require(
+            CaptureRule::new(&self.params) == self.rule,
             "the capture rule",
         )
     }
@@ -421,33 +603,55 @@ impl Lattice {
         self.steps
     }
 
-    /// All rolling packets `[r1, r2]`, column by column (index 0 is the pouring column).
-    pub fn rolling_packets(&self) -> &[[u32; 2]] {
+    /// All rolling packets, column by column (index 0 is the pouring column), each the
+    /// counts of the `K` species.
+    pub fn rolling_packets(&self) -> std::slice::ChunksExact<'_, u32> {
+        self.rolling().chunks_exact(self.params.species())
+    }
+
+    /// The rolling packets as one slice: `K` counts per column, column 1 first.
+    pub fn rolling(&self) -> &[u32] {
         self.packets.window()
     }
 
-    /// The last column (index from 0) holding rolling grains: the downstream end of the
-    /// rolling stream, where the kink is. Read off the packet sets, a word at a time.
+    /// The downstream end of the rolling stream, where the kink is: the last column (index
+    /// from 0) of the first unbroken run of columns holding rolling grains, counted from
+    /// the pouring column. Grains that roll on past an empty column (stragglers of a random
+    /// or rough stream that the kink let through) are ahead of the stream, not its end.
+    /// Read off the packet sets, a word at a time.
     pub fn front(&self) -> Option<usize> {
-        let [small, large] = &self.rolling;
-        (0..self.active_words).rev().find_map(|w| {
-            let bits = small.words[w] | large.words[w];
-            (bits != 0).then(|| w * 64 + 63 - bits.leading_zeros() as usize)
-        })
+        let bits = |w: usize| self.rolling.union(w);
+        let words = self.active_words;
+        let w = (0..words).find(|&w| bits(w) != 0)?;
+        // Ones from the first rolling column on; the stream ends before the first zero.
+        let first = bits(w).trailing_zeros();
+        let ones = (bits(w) >> first).trailing_ones();
+        if ones < 64 - first {
+            return Some(w * 64 + (first + ones) as usize - 1);
+        }
+        // The stream runs to the end of this word and on.
+        for v in w + 1..words {
+            let ones = bits(v).trailing_ones();
+            if ones < 64 {
+                return Some(v * 64 + ones as usize - 1);
+            }
+        }
+        Some(words * 64 - 1)
     }
 
     /// Exact grain counts per species.
     pub fn census(&self) -> Census {
-        let mut rolling = [0u64; 2];
-        for p in self.packets.window() {
-            rolling[SMALL] += u64::from(p[SMALL]);
-            rolling[LARGE] += u64::from(p[LARGE]);
+        let mut rolling = vec![0u64; self.params.species()];
+        for packet in self.rolling_packets() {
+            for (total, &n) in rolling.iter_mut().zip(packet) {
+                *total += u64::from(n);
+            }
         }
         Census {
-            poured: self.poured,
-            static_: self.static_,
+            poured: self.poured.clone(),
+            static_: self.static_.clone(),
             rolling,
-            outflow: self.outflow,
+            outflow: self.outflow.clone(),
         }
     }
 
@@ -475,123 +679,176 @@ impl Lattice {
         }
     }
 
-    /// Recomputes whether column `i` is a trap for small and for large grains (never, for a
-    /// wall column).
+    /// Recomputes whether column `i` is a trap for each species (never, for a wall column).
     #[inline(always)]
     fn refresh_traps(&mut self, i: usize) {
         let wall = self.params.boundary == Boundary::Wall && i + 1 == self.params.columns;
         let heights = self.pile.heights_to_edge();
-        let (h, below) = (heights[i], below(heights, i));
-        let top = self.pile.top(i) as u8;
-        for species in [SMALL, LARGE] {
-            let trap = !wall && self.rule.traps(species, h, below, top);
-            self.traps[species].set(i, trap);
+        let (h, below) = (heights[i], heights[i + 1]);
+        let top = pile::run_code(self.pile.top_run(i));
+        for a in 0..self.params.species() {
+            self.traps
+                .set(i, a, !wall && self.rule.traps(a, h, below, top));
         }
     }
 
-    /// Records the packet now at column `i` in the column sets.
+    /// Records the packet now at column `i` in the column sets, for `K` species.
+    // The last species' count of smaller grains is left unread (`each_species!`).
+    #[allow(unused_assignments)]
     #[inline(always)]
-    fn mark_packet(&mut self, i: usize, packet: [u32; 2]) {
-        for species in [SMALL, LARGE] {
-            self.rolling[species].set(i, packet[species] > 0);
-        }
-        self.screened.set(i, self.rule.screens(packet[SMALL]));
+    fn mark_packet<const K: usize>(&mut self, i: usize) {
+        let mut smaller = 0u64;
+        let base = self.packets.base;
+        let packet = &self.packets.buf[(base + i) * K..(base + i + 1) * K];
+        let (w, bit) = (i / 64 * K, 1u64 << (i % 64));
+        let (rolling, screened) = (&mut self.rolling.words, &mut self.screened.words);
+        each_species!(K, |a| {
+            rolling[w + a] = set_bit(rolling[w + a], bit, packet[a] > 0);
+            screened[w + a] = set_bit(screened[w + a], bit, self.rule.screens(a, smaller));
+            smaller += u64::from(packet[a]);
+        });
     }
 
     /// One time step: pour, capture, advect (docs/model.md).
     pub fn step(&mut self) {
-        let last = self.params.columns - 1;
+        if self.rule.noise > 0 {
+            self.step_species::<true>();
+        } else {
+            self.step_species::<false>();
+        }
+    }
 
+    /// A step for the run's number of species, with or without slope noise: compiled for
+    /// each, so that the loops over the species unroll.
+    #[inline(always)]
+    fn step_species<const NOISY: bool>(&mut self) {
+        match self.params.species() {
+            2 => self.step_for::<2, NOISY>(),
+            3 => self.step_for::<3, NOISY>(),
+            4 => self.step_for::<4, NOISY>(),
+            5 => self.step_for::<5, NOISY>(),
+            6 => self.step_for::<6, NOISY>(),
+            7 => self.step_for::<7, NOISY>(),
+            8 => self.step_for::<8, NOISY>(),
+            _ => self.step_for::<9, NOISY>(),
+        }
+    }
+
+    /// One time step of `K` species.
+    // The last species' count of smaller grains is left unread: `each_species!` writes
+    // the loop out.
+    #[allow(unused_assignments)]
+    #[inline(never)]
+    fn step_for<const K: usize, const NOISY: bool>(&mut self) {
         // 1. Pour.
-        let (n1, n2) = (self.params.n1, self.params.n2);
-        let packet = &mut self.packets.window_mut()[0];
-        packet[SMALL] += n1;
-        packet[LARGE] += n2;
-        let packet = *packet;
-        self.mark_packet(0, packet);
-        self.poured[SMALL] += u64::from(n1);
-        self.poured[LARGE] += u64::from(n2);
+        let packet = self.packets.at(0);
+        match self.params.pouring {
+            Pouring::Packets => {
+                let pour = &self.params.pour[..K];
+                each_species!(K, |a| {
+                    packet[a] += pour[a];
+                    self.poured[a] += u64::from(pour[a]);
+                });
+            }
+            Pouring::Random => {
+                let total = self.params.flux() as u32;
+                for _ in 0..total {
+                    let a = self.draws.species(&self.params.pour, total);
+                    packet[a] += 1;
+                    self.poured[a] += 1;
+                }
+            }
+        }
+        self.mark_packet::<K>(0);
         self.active_words = self.active_words.max(1);
 
         // 2. Capture, uphill to downhill, at the columns where a grain stops.
-        let captured = self.capture();
-        for species in [SMALL, LARGE] {
-            self.static_[species] += captured[species];
-        }
+        self.capture::<K, NOISY>();
 
-        // The last column: a wall captures what is left of its packet (small first), an
-        // open edge lets it go.
-        let packet = self.packets.window()[last];
-        if packet != [0, 0] {
-            match self.params.boundary {
-                Boundary::Wall => {
-                    for species in [SMALL, LARGE] {
-                        self.pile.push(last, GRAIN[species], packet[species]);
-                        self.static_[species] += u64::from(packet[species]);
+        // The last column: a wall captures what is left of its packet (species 1 first),
+        // an open edge lets it go.
+        let last = self.params.columns - 1;
+        if self.packets.at(last).iter().any(|&n| n > 0) {
+            for a in 0..K {
+                let n = std::mem::take(&mut self.packets.at(last)[a]);
+                match self.params.boundary {
+                    Boundary::Wall => {
+                        self.pile.push(last, Cell::Grain(a as u8), n);
+                        self.static_[a] += u64::from(n);
                     }
-                    if last > 0 {
-                        self.refresh_traps(last - 1);
-                    }
-                }
-                Boundary::Open => {
-                    for species in [SMALL, LARGE] {
-                        self.outflow[species] += u64::from(packet[species]);
-                    }
+                    Boundary::Open => self.outflow[a] += u64::from(n),
                 }
             }
-            self.packets.window_mut()[last] = [0; 2];
-            self.mark_packet(last, [0, 0]);
+            if self.params.boundary == Boundary::Wall && last > 0 {
+                self.refresh_traps(last - 1);
+            }
+            self.mark_packet::<K>(last);
         }
 
         // 3. Advect: the packets' frame moves, and so do the packet sets.
         self.packets.advect();
         let words = self.active_words;
-        for set in self.rolling.iter_mut().chain([&mut self.screened]) {
-            set.shift_up(words);
-        }
+        self.rolling.shift_up::<K>(words, 0);
+        // Species 0 is never screened.
+        self.screened.shift_up::<K>(words, 1);
         self.steps += 1;
     }
 
-    /// Step 2 on every column but a wall: visits only the columns whose packet holds a
-    /// species the surface traps (large grains only when not screened), a word of 64
-    /// columns at a time. Returns the grains captured, and leaves `active_words` covering
-    /// the packets after advection. An open last column is one of them, its floor downhill
-    /// at height 0; what its packet keeps is the outflow.
+    /// Step 2 on every column but a wall, for `K` species: visits only the columns whose
+    /// packet holds a species the surface traps (and that its packet does not screen), a
+    /// word of 64 columns at a time, or with slope noise every column where a grain meets
+    /// the surface. Adds the grains captured to the counts, and leaves `active_words`
+    /// covering the packets after advection. An open last column is one of them, its floor
+    /// downhill at height 0; what its packet keeps is the outflow.
     ///
     /// Going uphill to downhill, column `i + 1` is still as it was at the start of the step
     /// when column `i` reads its height; capturing on column `i` changes the traps of
     /// columns `i` and `i - 1` only, which the sweep has passed. A wall column never traps,
-    /// so it is never visited.
+    /// so it is never visited (it never draws, either).
+    // The last species' count of smaller grains is left unread: `each_species!` writes
+    // the loop out.
+    #[allow(unused_assignments)]
     #[inline(always)]
-    fn capture(&mut self) -> [u64; 2] {
+    fn capture<const K: usize, const NOISY: bool>(&mut self) {
         let l = self.params.columns;
         let rule = self.rule;
+        // Without noise a grain is visited only on a trap; with it, wherever it interacts
+        // (but on a wall, which captures without a draw).
+        let everywhere = if NOISY { u64::MAX } else { 0 };
+        let wall = (self.params.boundary == Boundary::Wall).then_some(l - 1);
         let base = self.packets.base;
-        let packets = &mut self.packets.buf[base..base + l];
+        let packets = &mut self.packets.buf[base * K..(base + l) * K];
         let surface = self.pile.surface();
         let (heights, top_runs) = (&mut surface.heights[..=l], &mut surface.top_runs[..l]);
         let runs = surface.runs;
-        let words = self.screened.words.len();
-        let [rolling_small, rolling_large] = &mut self.rolling;
-        let rolling = [
-            &mut rolling_small.words[..words],
-            &mut rolling_large.words[..words],
-        ];
-        let screened = &mut self.screened.words[..words];
-        let [traps_small, traps_large] = &mut self.traps;
-        let traps = [
-            &mut traps_small.words[..words],
-            &mut traps_large.words[..words],
-        ];
-        let mut captured = [0u64; 2];
+        let draws = &mut self.draws;
+        let words = l.div_ceil(64);
+        // Each set's words as a plain slice, one per species, for one bounds check a word.
+        // The sets a word of all species at a time.
+        let rolling = self.rolling.words.as_chunks_mut::<K>().0;
+        let screened = self.screened.words.as_chunks_mut::<K>().0;
+        let traps = self.traps.words.as_chunks_mut::<K>().0;
+        let words = words
+            .min(rolling.len())
+            .min(screened.len())
+            .min(traps.len());
+        let mut captured = [0u64; K];
         let mut highest = 0; // last word holding a rolling packet
         for w in 0..self.active_words.min(words) {
-            let mut has = [rolling[SMALL][w], rolling[LARGE][w]];
+            let mut has = rolling[w];
             let mut sc = screened[w];
-            let mut trap = [traps[SMALL][w], traps[LARGE][w]];
-            // Where a grain stops: a small one on a small trap, a large one on a large trap
-            // unless its packet screens it.
-            let mut stops = (has[SMALL] & trap[SMALL]) | (has[LARGE] & !sc & trap[LARGE]);
+            // Species 0 is never screened (known here, it costs no register).
+            sc[0] = 0;
+            let mut trap = traps[w];
+            // Where a grain meets the surface (and, without noise, stops).
+            let reach = match wall {
+                Some(c) if c / 64 == w => everywhere & !(1 << (c % 64)),
+                _ => everywhere,
+            };
+            let mut stops = 0;
+            each_species!(K, |a| {
+                stops |= has[a] & !sc[a] & (trap[a] | reach);
+            });
             while stops != 0 {
                 let b = stops.trailing_zeros();
                 stops &= stops - 1;
@@ -600,60 +857,67 @@ impl Lattice {
                 if i >= l {
                     break; // cannot happen: no set holds a column past the last
                 }
-                let [mut r1, mut r2] = packets[i];
-                let below = below(heights, i);
-                let (mut h, mut top) = (heights[i], top_runs[i]);
-                // One small grain, then one large grain on the surface the small one left.
-                if has[SMALL] & bit != 0 && rule.traps(SMALL, h, below, pile::run_code(top)) {
-                    top = pile::stack_one(runs, i, top, Cell::Small);
-                    h += 1;
-                    r1 -= 1;
-                    captured[SMALL] += 1;
-                }
-                if has[LARGE] & !sc & bit != 0 && rule.traps(LARGE, h, below, pile::run_code(top)) {
-                    top = pile::stack_one(runs, i, top, Cell::Large);
-                    h += 1;
-                    r2 -= 1;
-                    captured[LARGE] += 1;
-                }
+                let packet = &mut packets[i * K..(i + 1) * K];
+                let below = heights[i + 1];
+                let (start, mut top) = (heights[i], top_runs[i]);
+                let mut h = start;
+                // One grain of each species in turn, each on the surface the one before
+                // it left.
+                each_species!(K, |a| if (has[a] & !sc[a]) & bit != 0 {
+                    let code = pile::run_code(top);
+                    let stops = if NOISY {
+                        rule.traps_shifted(a, h, below, code, draws.shift(rule.noise))
+                    } else {
+                        rule.traps(a, h, below, code)
+                    };
+                    if stops {
+                        top = pile::stack_one(runs, i, top, a as u8 + 1);
+                        h += 1;
+                        packet[a] -= 1;
+                        captured[a] += 1;
+                    }
+                });
                 heights[i] = h;
                 top_runs[i] = top;
-                packets[i] = [r1, r2];
-                // A packet only loses grains: its bits can only go off.
+                // A packet only loses grains: its bits can only go off. What it holds now
+                // is what it holds at the start of the next step.
                 let code = pile::run_code(top);
-                let left = [r1, r2];
-                for species in [SMALL, LARGE] {
-                    has[species] = set_bit(has[species], bit, left[species] > 0);
-                    trap[species] =
-                        set_bit(trap[species], bit, rule.traps(species, h, below, code));
-                }
-                // What the packet holds now is what it holds at the start of the next step.
-                sc = set_bit(sc, bit, rule.screens(r1));
-                if i > 0 {
+                let mut smaller = 0u64;
+                each_species!(K, |a| {
+                    has[a] = set_bit(has[a], bit, packet[a] > 0);
+                    trap[a] = set_bit(trap[a], bit, rule.traps(a, h, below, code));
+                    sc[a] = set_bit(sc[a], bit, rule.screens(a, smaller));
+                    smaller += u64::from(packet[a]);
+                });
+                if i > 0 && h != start {
                     // Column i - 1 now has a higher neighbour: its traps can only open.
                     let (hp, code) = (heights[i - 1], pile::run_code(top_runs[i - 1]));
-                    for species in [SMALL, LARGE] {
-                        let opens = u64::from(rule.traps(species, hp, h, code));
+                    each_species!(K, |a| {
+                        let opens = u64::from(rule.traps(a, hp, h, code));
                         if b > 0 {
-                            trap[species] |= opens << (b - 1);
+                            trap[a] |= opens << (b - 1);
                         } else {
-                            traps[species][w - 1] |= opens << 63;
+                            traps[w - 1][a] |= opens << 63;
                         }
-                    }
+                    });
                 }
             }
-            for species in [SMALL, LARGE] {
-                rolling[species][w] = has[species];
-                traps[species][w] = trap[species];
-            }
-            screened[w] = sc;
-            if has[SMALL] | has[LARGE] != 0 {
+            let mut any = 0;
+            each_species!(K, |a| {
+                rolling[w][a] = has[a];
+                screened[w][a] = sc[a];
+                traps[w][a] = trap[a];
+                any |= has[a];
+            });
+            if any != 0 {
                 highest = w;
             }
         }
         // After advection the packets reach at most one word further.
         self.active_words = (highest + 2).min(words);
-        captured
+        for (total, n) in self.static_.iter_mut().zip(captured) {
+            *total += n;
+        }
     }
 }
 

@@ -6,8 +6,9 @@
 
 use super::Cell;
 
-/// Bits of a run word that hold its length; the two bits above hold the cell code.
-const LEN_BITS: u32 = 30;
+/// Bits of a run word that hold its length; the four bits above hold the cell code (up to
+/// 10 with nine species and the substrate).
+const LEN_BITS: u32 = 28;
 const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
 
 /// The static grains of every column, bottom to top, run-length encoded.
@@ -16,6 +17,8 @@ const LEN_MASK: u32 = (1 << LEN_BITS) - 1;
 /// surface of its own species (by far the most common case) touches no list.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Pile {
+    /// `K`, the number of species: the cell codes are `1..=K`, and `K + 1` for substrate.
+    species: usize,
     /// `runs[i]`: the runs of column `i` below its top run, bottom first.
     runs: Vec<Vec<u32>>,
     /// Height of every column, then a 0 that is never written: the floor beyond the last
@@ -25,7 +28,7 @@ pub struct Pile {
     top_runs: Vec<u32>,
 }
 
-/// A run word: `code << 30 | length`.
+/// A run word: `code << 28 | length`.
 #[inline(always)]
 pub(super) fn run_code(word: u32) -> u8 {
     (word >> LEN_BITS) as u8
@@ -33,9 +36,10 @@ pub(super) fn run_code(word: u32) -> u8 {
 
 impl Pile {
     /// Whether the pile is one of `columns` columns whose heights are those of their runs.
-    pub(super) fn fits(&self, columns: usize) -> bool {
+    pub(super) fn fits(&self, columns: usize, species: usize) -> bool {
         let length = |w: u32| u64::from(w & LEN_MASK);
-        self.runs.len() == columns
+        self.species == species
+            && self.runs.len() == columns
             && self.top_runs.len() == columns
             && self.heights.len() == columns + 1
             && self.heights[columns] == 0
@@ -45,9 +49,11 @@ impl Pile {
             })
     }
 
-    /// `columns` columns, each holding `substrate` grains of substrate.
-    pub fn new(columns: usize, substrate: u32) -> Self {
+    /// `columns` columns of a run of `species` species, each holding `substrate` grains of
+    /// substrate.
+    pub fn new(columns: usize, substrate: u32, species: usize) -> Self {
         let mut pile = Pile {
+            species,
             runs: vec![Vec::new(); columns],
             heights: vec![0; columns + 1],
             top_runs: vec![0; columns],
@@ -59,12 +65,13 @@ impl Pile {
     }
 
     /// The pile of a raster laid out as `pile.npy` is (row-major `[rows, columns]`, row 0
-    /// the bottom, codes of [`Cell`]); each column is read up to its first empty cell.
-    pub fn from_raster(rows: usize, columns: usize, cells: &[u8]) -> Self {
-        let mut pile = Pile::new(columns, 0);
+    /// the bottom, the codes of [`Cell::code`] for `species` species); each column is read
+    /// up to its first empty cell.
+    pub fn from_raster(rows: usize, columns: usize, cells: &[u8], species: usize) -> Self {
+        let mut pile = Pile::new(columns, 0, species);
         for i in 0..columns {
             for z in 0..rows {
-                match Cell::from_code(cells[z * columns + i]) {
+                match Cell::from_code(cells[z * columns + i], species) {
                     Cell::Empty => break,
                     cell => pile.push(i, cell, 1),
                 }
@@ -73,9 +80,23 @@ impl Pile {
         pile
     }
 
+    /// The number of species of a raster that comes with no run to say (a `pile.npy` read
+    /// alone): its largest code is taken as the substrate's, `K + 1`, within 2 to 9 species.
+    pub fn species_in(cells: &[u8]) -> usize {
+        let top = cells.iter().copied().max().unwrap_or(0);
+        usize::from(top)
+            .saturating_sub(1)
+            .clamp(super::MIN_SPECIES, super::MAX_SPECIES)
+    }
+
     /// Number of columns.
     pub fn columns(&self) -> usize {
         self.runs.len()
+    }
+
+    /// `K`, the number of species of the run.
+    pub fn species(&self) -> usize {
+        self.species
     }
 
     /// Height of every column (static grains, substrate included).
@@ -94,7 +115,13 @@ impl Pile {
     /// The top cell of column `i` (`Cell::Empty` for a bare floor).
     #[inline]
     pub fn top(&self, i: usize) -> Cell {
-        Cell::from_code(run_code(self.top_runs[i]))
+        Cell::from_code(run_code(self.top_runs[i]), self.species)
+    }
+
+    /// The top run word of column `i`.
+    #[inline]
+    pub(super) fn top_run(&self, i: usize) -> u32 {
+        self.top_runs[i]
     }
 
     /// Height of the tallest column.
@@ -108,8 +135,9 @@ impl Pile {
             return;
         }
         self.heights[i] += count;
+        let code = cell.code(self.species);
         let (mut top, mut left) = (self.top_runs[i], count);
-        if run_code(top) == cell as u8 {
+        if run_code(top) == code {
             let add = (LEN_MASK - (top & LEN_MASK)).min(left);
             top += add;
             left -= add;
@@ -119,7 +147,7 @@ impl Pile {
                 self.runs[i].push(top);
             }
             let len = left.min(LEN_MASK);
-            top = (cell as u32) << LEN_BITS | len;
+            top = u32::from(code) << LEN_BITS | len;
             left -= len;
         }
         self.top_runs[i] = top;
@@ -149,7 +177,7 @@ impl Pile {
     pub fn column_runs(&self, i: usize) -> impl Iterator<Item = (Cell, u32)> + '_ {
         (0..self.runs_in(i)).map(move |j| {
             let (code, len) = self.run(i, j);
-            (Cell::from_code(code), len)
+            (Cell::from_code(code, self.species), len)
         })
     }
 
@@ -165,12 +193,14 @@ impl Pile {
         Cell::Empty
     }
 
-    /// Number of grains of each code in the whole pile, indexed by `Cell as usize`.
-    pub fn census(&self) -> [u64; 4] {
-        let mut n = [0u64; 4];
+    /// Number of grains of each code in the whole pile, indexed by [`Cell::code`]
+    /// (`K + 2` entries: empty, the species, substrate).
+    pub fn census(&self) -> Vec<u64> {
+        let mut n = vec![0u64; self.species + 2];
         for i in 0..self.columns() {
-            for (cell, len) in self.column_runs(i) {
-                n[cell as usize] += u64::from(len);
+            for j in 0..self.runs_in(i) {
+                let (code, len) = self.run(i, j);
+                n[usize::from(code).min(self.species + 1)] += u64::from(len);
             }
         }
         n
@@ -183,7 +213,7 @@ impl Pile {
 
     /// Streams the pile as a raster, bottom row first, in bands of at most `band` rows.
     ///
-    /// `emit` receives row-major bytes (`rows * columns`, codes of [`Cell`]), so a pile of
+    /// `emit` receives row-major bytes (`rows * columns`, codes of [`Cell::code`]), so a pile of
     /// any height is written with memory for one band only.
     pub fn for_each_band<E>(
         &self,
@@ -201,7 +231,7 @@ impl Pile {
             let hi = (lo + band).min(height);
             let rows = hi - lo;
             let buf = &mut buf[..rows * width];
-            buf.fill(Cell::Empty as u8);
+            buf.fill(0);
             for (i, (run, base)) in cursor.iter_mut().enumerate() {
                 let count = self.runs_in(i);
                 while *run < count {
@@ -246,23 +276,23 @@ pub(super) struct Surface<'a> {
     pub runs: &'a mut [Vec<u32>],
 }
 
-/// Stacks one grain of `cell` on a column whose top run is `top` (column `i` of `runs`,
-/// the height kept by the caller); returns the new top run.
+/// Stacks one grain of cell code `code` on a column whose top run is `top` (column `i` of
+/// `runs`, the height kept by the caller); returns the new top run.
 #[inline(always)]
-pub(super) fn stack_one(runs: &mut [Vec<u32>], i: usize, top: u32, cell: Cell) -> u32 {
-    if run_code(top) == cell as u8 && top & LEN_MASK < LEN_MASK {
+pub(super) fn stack_one(runs: &mut [Vec<u32>], i: usize, top: u32, code: u8) -> u32 {
+    if run_code(top) == code && top & LEN_MASK < LEN_MASK {
         top + 1
     } else {
-        new_run(runs, i, top, cell)
+        new_run(runs, i, top, code)
     }
 }
 
-/// Closes the top run `top` of column `i`; returns a new one-grain run of `cell`.
+/// Closes the top run `top` of column `i`; returns a new one-grain run of cell code `code`.
 #[cold]
 #[inline(never)]
-fn new_run(runs: &mut [Vec<u32>], i: usize, top: u32, cell: Cell) -> u32 {
+fn new_run(runs: &mut [Vec<u32>], i: usize, top: u32, code: u8) -> u32 {
     if top & LEN_MASK > 0 {
         runs[i].push(top);
     }
-    (cell as u32) << LEN_BITS | 1
+    u32::from(code) << LEN_BITS | 1
 }
