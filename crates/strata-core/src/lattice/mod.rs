@@ -823,8 +823,7 @@ impl Lattice {
         let runs = surface.runs;
         let draws = &mut self.draws;
         let words = l.div_ceil(64);
-        // Each set's words as a plain slice, one per species, for one bounds check a word.
-        // The sets a word of all species at a time.
+        // The sets, a word of every species at a time.
         let rolling = self.rolling.words.as_chunks_mut::<K>().0;
         let screened = self.screened.words.as_chunks_mut::<K>().0;
         let traps = self.traps.words.as_chunks_mut::<K>().0;
