@@ -188,25 +188,6 @@ impl GifWriter {
         pure: &[[u8; 3]],
         written: &[u8],
     ) -> io::Result<Self> {
-        Self::open(path, (width, height), delay_centis, pure, written)
-    }
-
-    /// The bytes of the animation so far, all on disk (no trailer: frames may follow).
-    pub fn written(&mut self) -> io::Result<u64> {
-        self.encoder
-            .get_mut()
-            .flush()
-            .map_err(|e| with_path(&self.path, e))?;
-        Ok(self.encoder.get_ref().length)
-    }
-
-    fn open(
-        path: &Path,
-        (width, height): (u32, u32),
-        delay_centis: u16,
-        pure: &[[u8; 3]],
-        written: &[u8],
-    ) -> io::Result<Self> {
         let side = |v: u32| u16::try_from(v).ok().filter(|&v| v > 0);
         let (Some(w), Some(h)) = (side(width), side(height)) else {
             return Err(path_error(
@@ -258,6 +239,15 @@ impl GifWriter {
         let repeat = writer.encoder.set_repeat(::gif::Repeat::Infinite);
         repeat.map_err(|e| gif_error(path, e))?;
         Ok(writer)
+    }
+
+    /// The bytes of the animation so far, all on disk (no trailer: frames may follow).
+    pub fn written(&mut self) -> io::Result<u64> {
+        self.encoder
+            .get_mut()
+            .flush()
+            .map_err(|e| with_path(&self.path, e))?;
+        Ok(self.encoder.get_ref().length)
     }
 
     /// Appends a frame; it must have the size the GIF was created with.

@@ -17,8 +17,6 @@ mod resample;
 use std::io;
 use std::path::Path;
 
-use strata_core::lattice::Cell;
-
 pub use self::gif::GifWriter;
 pub use self::png::write_png;
 pub use pile::render_pile;
@@ -86,11 +84,6 @@ pub fn lattice_colours(species: usize) -> Vec<[u8; 3]> {
         .chain([SUBSTRATE_COLOUR])
         .chain(rolling)
         .collect()
-}
-
-/// The colour a static cell of a pile of `species` species is drawn in.
-pub fn cell_colour(cell: Cell, species: usize) -> [u8; 3] {
-    lattice_colours(species)[usize::from(cell.code(species))]
 }
 
 /// Picture settings.
@@ -201,6 +194,11 @@ pub(super) mod tests {
             max_pixels,
             min_pixels,
         }
+    }
+
+    /// The colour a static cell of a pile of `species` species is drawn in.
+    pub(super) fn cell_colour(cell: strata_core::lattice::Cell, species: usize) -> [u8; 3] {
+        lattice_colours(species)[usize::from(cell.code(species))]
     }
 
     /// Two-species packets `[small, large]` per column as the flat counts pictures take.

@@ -269,8 +269,8 @@ fn render_pile_tuned(
     let mut rgb = vec![0u8; stride * h];
     for j0 in (0..h).step_by(band) {
         let j1 = (j0 + band).min(h);
+        let band = (j0, j1);
         if vertical.packed_sums && !tuning.wide_sums {
-            let band = (j0, j1);
             sweep_band::<_, true>(
                 &mut sweeps,
                 &mut resume,
@@ -280,7 +280,6 @@ fn render_pile_tuned(
                 &mut changes,
             );
         } else {
-            let band = (j0, j1);
             sweep_band::<_, false>(
                 &mut sweeps,
                 &mut resume,
@@ -308,10 +307,10 @@ fn render_pile_tuned(
 mod tests {
     use strata_core::lattice::Cell;
 
+    use super::super::tests::cell_colour;
     use super::super::tests::{flat, options, pixel, unscaled};
     use super::super::{
-        cell_colour, LARGE_COLOUR, ROLLING_LARGE_COLOUR, ROLLING_SMALL_COLOUR, SMALL_COLOUR,
-        SUBSTRATE_COLOUR,
+        LARGE_COLOUR, ROLLING_LARGE_COLOUR, ROLLING_SMALL_COLOUR, SMALL_COLOUR, SUBSTRATE_COLOUR,
     };
     use super::*;
 

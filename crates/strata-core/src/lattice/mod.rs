@@ -196,13 +196,14 @@ impl LatticeParams {
                 format!("must be {k} x {k}, one s_ab for every pair of species"),
             ));
         }
-        if spec.pour.iter().map(|&n| u64::from(n)).sum::<u64>() == 0 {
+        let poured: u64 = spec.pour.iter().map(|&n| u64::from(n)).sum();
+        if poured == 0 {
             return Err(InvalidParams::new(
                 "N1",
                 "and every other N_a are 0: nothing would be poured",
             ));
         }
-        if spec.pour.iter().map(|&n| u64::from(n)).sum::<u64>() > u64::from(u32::MAX) {
+        if poured > u64::from(u32::MAX) {
             return Err(InvalidParams::new(
                 "N1",
                 "and the other N_a pour more than 2^32 grains a step",
