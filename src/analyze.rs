@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
-use strata_core::analysis::{self, Findings, FrontRecord, Verdict};
+use strata_core::analysis::{self, Findings, FrontRecord, FrontSeries, Verdict};
 use strata_core::continuum::Deposit;
 use strata_core::lattice::Pile;
 use strata_files::npy::{self, Dtype};
@@ -25,7 +25,17 @@ struct Report {
     /// Only where the run's front was recorded (its `series.csv`).
     #[serde(skip_serializing_if = "Option::is_none")]
     kink_speed: Option<f64>,
+    /// The size of a cell of the array, where the numbers are in its units.
+    resolution: Resolution,
     analysis: Findings,
+}
+
+/// The size of a cell of an analysed array, and where it comes from.
+#[derive(Serialize)]
+struct Resolution {
+    dx: f64,
+    dz: f64,
+    source: &'static str,
 }
 
 /// What a run folder says about the pile in it: its summary and its front, where it has
@@ -73,6 +83,9 @@ impl Run {
 pub fn analyze(path: &Path) -> Result<serde_json::Value> {
     let (file, run) = if path.is_dir() {
         let run = Run::of(path)?;
+        if let Some(summary) = &run.summary {
+            return own_numbers(path, summary);
+        }
         let file = ["pile.npy", "deposit.npy"]
             .iter()
             .map(|name| path.join(name))
@@ -97,6 +110,44 @@ pub fn analyze(path: &Path) -> Result<serde_json::Value> {
     analyze_loaded(&array, &file.display().to_string(), &run)
 }
 
+/// What a finished run found, as its `summary.json` records it: the analysis of its full
+/// state (a continuum deposit at full precision, with the fill of its top cells, which
+/// `deposit.npy`'s float32 rows round; re-measuring that array can differ by a few %).
+fn own_numbers(folder: &Path, summary: &Summary) -> Result<serde_json::Value> {
+    let (model, resolution) = match (&summary.run, &summary.config.continuum) {
+        (ModelRecord::Continuum(record), Some(params)) => (
+            "continuum",
+            Resolution {
+                dx: params.length / params.cells as f64,
+                dz: record.deposit_dz,
+                source: "the run's configuration",
+            },
+        ),
+        _ => ("lattice", LATTICE_CELLS),
+    };
+    let report = Report {
+        model,
+        source: format!(
+            "{} (the run's own analysis)",
+            folder.join(crate::output::SUMMARY).display()
+        ),
+        verdict: summary.verdict,
+        wavelength: summary.wavelength,
+        layer_pairs: summary.layer_pairs,
+        kink_speed: summary.analysis.kink.as_ref().map(|k| k.kink_speed),
+        resolution,
+        analysis: summary.analysis.clone(),
+    };
+    Ok(serde_json::to_value(report)?)
+}
+
+/// A lattice pile's cells: a grain wide and high.
+const LATTICE_CELLS: Resolution = Resolution {
+    dx: 1.0,
+    dz: 1.0,
+    source: "lattice cells",
+};
+
 /// Analyses an array as `pile.npy` (`u1`) or `deposit.npy` (`<f4`) hold one, with no run
 /// folder around it (the Python module's `strata.analyze` of a NumPy array).
 pub fn analyze_array(array: &npy::Array) -> Result<serde_json::Value> {
@@ -115,8 +166,9 @@ fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_j
         );
     };
     let front = run.front()?;
+    let front = front.as_ref().map(|f| f as &dyn FrontSeries);
     let config = run.summary.as_ref().map(|s| &s.config);
-    let (model, findings) = match array.dtype {
+    let (model, findings, resolution) = match array.dtype {
         Dtype::U8 => {
             // The run's species, or without its summary those the raster's codes show.
             let lattice = config.and_then(|c| c.lattice.as_ref());
@@ -125,16 +177,26 @@ fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_j
             let flux = lattice.map_or(0.0, |l| l.flux() as f64);
             (
                 "lattice",
-                analysis::lattice_run(&pile, front.as_ref(), flux),
+                analysis::lattice_run(&pile, front, flux),
+                LATTICE_CELLS,
             )
         }
         Dtype::F32 => {
-            let dz = match run.summary.as_ref().map(|s| &s.run) {
-                Some(ModelRecord::Continuum(record)) => record.deposit_dz,
-                _ => 1.0,
-            };
             let params = config.and_then(|c| c.continuum.as_ref());
-            let dx = params.map_or(1.0, |p| p.length / p.cells as f64);
+            let resolution = match (run.summary.as_ref().map(|s| &s.run), params) {
+                (Some(ModelRecord::Continuum(record)), Some(p)) => Resolution {
+                    dx: p.length / p.cells as f64,
+                    dz: record.deposit_dz,
+                    source: "the run's configuration",
+                },
+                _ => Resolution {
+                    dx: 1.0,
+                    dz: 1.0,
+                    source: "assumed (no summary.json beside the array): lengths are in \
+                             cells and rows",
+                },
+            };
+            let (dx, dz) = (resolution.dx, resolution.dz);
             let deposit = Deposit::from_raster(rows, columns, &array.to_f32(), dz, 0.01);
             // The inflow is the streak rule's length scale; without the run's summary, the
             // raster's row is.
@@ -144,7 +206,8 @@ fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_j
             let h: Vec<f64> = (0..columns).map(|i| deposit.thickness(i)).collect();
             (
                 "continuum",
-                analysis::continuum_run(&deposit, &h, dx, scale, v, front.as_ref()),
+                analysis::continuum_run(&deposit, &h, dx, scale, v, front),
+                resolution,
             )
         }
     };
@@ -155,6 +218,7 @@ fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_j
         wavelength: findings.pile.layering.wavelength,
         layer_pairs: findings.pile.layering.layer_pairs,
         kink_speed: findings.kink.as_ref().map(|k| k.kink_speed),
+        resolution,
         analysis: findings,
     };
     Ok(serde_json::to_value(report)?)

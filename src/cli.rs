@@ -27,17 +27,30 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Runs one configuration file.
+    /// Runs configuration files, each into its output folder (several side by side, on
+    /// every core).
+    #[command(
+        long_about = "Runs configuration files, each into its output folder: a \
+        lattice run (a [lattice] table: the cellular automaton of paper section II) or a \
+        continuum run (a [continuum] table: the surface-flow equations of sections III and \
+        IV), and a [stop] table; docs/configuration.md lists every key. Several files run \
+        side by side on every core, each into its own folder. Pictures and the animation \
+        are set in [output]: leave out `frames_every` for no animation, or set \
+        `pictures = false` for data files only."
+    )]
     Run {
-        /// The run file (TOML: a [lattice] or [continuum] table and a [stop] table).
-        config: PathBuf,
-        /// Output folder [default: runs/<config file stem>].
+        /// The run files (TOML: a [lattice] or [continuum] table and a [stop] table).
+        #[arg(required = true, value_name = "CONFIG")]
+        configs: Vec<PathBuf>,
+        /// Output folder [default: runs/<config file stem>]; with several files, the folder
+        /// that holds one folder per file, named by its stem [default: runs].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Replace an existing, non-empty output folder.
+        /// Replace existing, non-empty output folders.
         #[arg(long)]
         force: bool,
-        /// Override a key of the file, e.g. --set lattice.N1=5 (repeatable).
+        /// Override a key of the file(s), e.g. --set lattice.N1=5 or --set
+        /// continuum.theta22=0.7 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
@@ -63,8 +76,9 @@ pub enum Command {
     /// Runs the validation cases (the paper figure by figure, and its analytical results)
     /// and writes validation.md with its figures (validation/), replacing earlier ones.
     Validate {
-        /// Folder for the report and its figures.
-        #[arg(long, default_value = "docs")]
+        /// Folder for the report and its figures (`--out docs` regenerates the report
+        /// committed with the source).
+        #[arg(long, default_value = "runs/validation")]
         out: PathBuf,
         /// Run only these cases (comma-separated: fig3, fig6, thin-transition,
         /// thick-transition, steady-state, stability, front, kink, wavelength,

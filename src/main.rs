@@ -8,12 +8,12 @@ mod cli;
 use std::path::Path;
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 use clap::Parser;
 use strata_files::config::RunConfig;
 
 use cli::{Args, Command, SweepCommand};
-use strata::{analyze, interrupt, run, sweep, theory, validate};
+use strata::{analyze, interrupt, output, run, sweep, theory, validate};
 
 /// The demo: the paper's Fig. 3a with its dynamics (Fig. 4) and Fig. 3b, from the files in
 /// `examples/`, built in so that the demo needs no file.
@@ -59,18 +59,37 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
         None => demo(Path::new("runs/demo"), false, command),
         Some(Command::Demo { out, force }) => demo(&out, force, command),
         Some(Command::Run {
-            config,
+            configs,
             out,
             force,
             overrides,
         }) => {
-            let settings = run::Settings::new(&config, out, force, &overrides)?;
-            let label = config
-                .file_stem()
-                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
-            let finished = run::run(&settings, &label, command)?;
-            report(&label, &finished);
-            Ok(())
+            if let [config] = &configs[..] {
+                let settings = run::Settings::new(config, out, force, &overrides)?;
+                let label = output::label_for(config)?;
+                let finished = run::run(&settings, &label, command)?;
+                report(&label, &finished);
+                return Ok(());
+            }
+            // Every file is read and checked before any runs.
+            let parent = out.unwrap_or_else(|| "runs".into());
+            let mut runs: Vec<(run::Settings, String)> = Vec::new();
+            for config in &configs {
+                let label = output::label_for(config)?;
+                let folder = parent.join(&label);
+                if let Some((other, _)) = runs.iter().find(|(s, _)| s.out == folder) {
+                    bail!(
+                        "{} and {} would both write into {}: run them in separate calls, or \
+                         rename one",
+                        other.config_file.display(),
+                        config.display(),
+                        folder.display()
+                    );
+                }
+                let settings = run::Settings::new(config, Some(folder), force, &overrides)?;
+                runs.push((settings, label));
+            }
+            run_all(&runs, command)
         }
         Some(Command::Resume { dir, overrides }) => {
             let finished = run::resume(&dir, &overrides, command)?;
@@ -130,29 +149,39 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
 
 /// Runs the demo's configurations side by side, one output folder each under `out`.
 fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
-    let settings = DEMO
+    let runs = DEMO
         .iter()
         .map(|(name, text)| {
             let file = format!("examples/{name}.toml");
             let config = RunConfig::parse(&file, text, &[])?;
-            Ok(run::Settings {
+            let settings = run::Settings {
                 config,
                 config_file: file.into(),
                 out: out.join(name),
                 force,
-            })
+            };
+            Ok((settings, name.to_string()))
         })
         .collect::<Result<Vec<_>>>()?;
-    let results: Vec<Result<run::Finished>> = {
-        use rayon::prelude::*;
-        settings
-            .par_iter()
-            .zip(DEMO.par_iter())
-            .map(|(s, (name, _))| run::run(s, name, command))
-            .collect()
-    };
-    for ((name, _), result) in DEMO.iter().zip(results) {
-        report(name, &result?);
+    run_all(&runs, command)
+}
+
+/// Runs several configurations side by side and reports each; an error of one does not
+/// stop the others, and is said after them.
+fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<()> {
+    let results = run::run_several(runs, command);
+    let mut failed = 0;
+    for ((_, label), result) in runs.iter().zip(results) {
+        match result {
+            Ok(finished) => report(label, &finished),
+            Err(error) => {
+                eprintln!("strata: error: {label}: {error:#}");
+                failed += 1;
+            }
+        }
+    }
+    if failed > 0 {
+        bail!("{failed} of {} runs failed", runs.len());
     }
     Ok(())
 }

@@ -12,16 +12,31 @@ pub use strata_files::summary::SUMMARY;
 
 use strata_files::checkpoint::CHECKPOINT;
 
-/// The output folder of `--out`, or by default `runs/<stem of file>`.
+/// The name of the run of `file`: its stem, or for the `config.toml` of a run folder
+/// (rerunning a run), the folder's name.
+pub fn label_for(file: &Path) -> Result<String> {
+    let stem = file
+        .file_stem()
+        .with_context(|| format!("{}: has no file name", file.display()))?;
+    let folder = file.parent().filter(|p| p.join(SUMMARY).is_file());
+    let name = match folder.and_then(|f| fs::canonicalize(f).ok()) {
+        Some(folder) if file.file_name() == Some("config.toml".as_ref()) => {
+            folder.file_name().map(|n| n.to_os_string())
+        }
+        _ => None,
+    };
+    Ok(name
+        .as_deref()
+        .unwrap_or(stem)
+        .to_string_lossy()
+        .into_owned())
+}
+
+/// The output folder of `--out`, or by default `runs/<label of file>` ([`label_for`]).
 pub fn folder_for(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
     let out = match out {
         Some(out) => out,
-        None => {
-            let stem = file
-                .file_stem()
-                .with_context(|| format!("{}: has no file name", file.display()))?;
-            Path::new("runs").join(stem)
-        }
+        None => Path::new("runs").join(label_for(file)?),
     };
     if out.as_os_str().is_empty() {
         bail!("--out: the output folder must not be empty");
@@ -55,6 +70,15 @@ impl OutputDir {
     }
 
     fn stage(target: &Path) -> Result<OutputDir> {
+        // `.` or `a/..` name no folder of their own: the folder they stand for does.
+        let canonical;
+        let target = if target.file_name().is_none() {
+            canonical = fs::canonicalize(target)
+                .with_context(|| format!("{}: not a usable folder", target.display()))?;
+            canonical.as_path()
+        } else {
+            target
+        };
         let parent = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
@@ -259,9 +283,16 @@ fn check_replaceable(target: &Path, force: bool) -> Result<()> {
             target.display()
         );
     }
+    if target.join(SUMMARY).is_file() {
+        bail!(
+            "{}: already holds results; pass --force to replace them (what strata did not \
+             write there is kept), or choose another folder with --out",
+            target.display()
+        )
+    }
     bail!(
-        "{}: already holds results; pass --force to replace them (what strata did not write \
-         there is kept), or choose another folder with --out",
+        "{}: is not empty and holds no strata run; pass --force to write the run into it \
+         anyway (nothing of what is there is touched), or choose another folder with --out",
         target.display()
     )
 }

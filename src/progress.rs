@@ -1,15 +1,18 @@
 //! Progress of long runs: a bar when stderr is a terminal, a plain line every few seconds
 //! otherwise (logs, batch jobs), and nothing at all for runs that finish within a second.
+//! Both show the fraction done, the rate and the time left, all from the fraction of the
+//! run's work that the model estimates from its stop (not from its step count: the grains a
+//! lattice pile needs to grow grow faster than its height).
 
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 /// Runs shorter than this show no progress.
 const QUIET_FOR: Duration = Duration::from_secs(1);
 /// Interval between plain progress lines.
-const LINE_EVERY: Duration = Duration::from_secs(10);
+const LINE_EVERY: Duration = Duration::from_secs(3);
 
 pub struct Progress {
     label: String,
@@ -17,8 +20,23 @@ pub struct Progress {
     /// False for a progress that shows nothing ([`Progress::hidden`]).
     shown: bool,
     terminal: bool,
+    /// The bars of runs shown together, where this is one of them.
+    group: Option<MultiProgress>,
     bar: Option<ProgressBar>,
     last_line: Option<Instant>,
+    /// Where the run was when this process took it up (the start, or where a resumed run
+    /// was): the rate and the pace are those of the work done since.
+    first: (f64, f64),
+    /// What the rate counts ("steps", "time units").
+    unit: &'static str,
+}
+
+/// Where a run is, for its progress.
+pub struct Position {
+    /// Fraction of the run's work done, 0 to 1.
+    pub fraction: f64,
+    /// Steps (lattice) or simulated time (continuum) done, for the rate.
+    pub done: f64,
 }
 
 impl Progress {
@@ -28,8 +46,20 @@ impl Progress {
             start: Instant::now(),
             shown: true,
             terminal: std::io::stderr().is_terminal(),
+            group: None,
             bar: None,
             last_line: None,
+            first: (0.0, 0.0),
+            unit: "steps",
+        }
+    }
+
+    /// One of several runs shown together (`strata run A.toml B.toml`, the demo): on a
+    /// terminal their bars are drawn one under the other.
+    pub fn in_group(label: &str, group: &MultiProgress) -> Progress {
+        Progress {
+            group: Some(group.clone()),
+            ..Progress::new(label)
         }
     }
 
@@ -41,34 +71,61 @@ impl Progress {
         }
     }
 
-    /// Reports that `fraction` (0 to 1) of the run is done; `detail` says where it is.
-    pub fn update(&mut self, fraction: f64, detail: impl FnOnce() -> String) {
+    /// Starts the clock at `at` (where a resumed run is), with `unit` what
+    /// [`Position::done`] counts, for the rate.
+    pub fn begin(&mut self, at: Position, unit: &'static str) {
+        self.start = Instant::now();
+        self.first = (at.fraction, at.done);
+        self.unit = unit;
+    }
+
+    /// Reports where the run is; `detail` says it in the model's terms.
+    pub fn update(&mut self, at: Position, detail: impl FnOnce() -> String) {
         let elapsed = self.start.elapsed();
+        let (first_fraction, first_done) = self.first;
         if !self.shown || elapsed < QUIET_FOR {
             return;
         }
-        let permille = (fraction.clamp(0.0, 1.0) * 1000.0) as u64;
+        let fraction = at.fraction.clamp(0.0, 1.0);
+        let seconds = elapsed.as_secs_f64();
+        let rate = (at.done - first_done) / seconds;
+        // The work left at the pace of the work done in this process.
+        let pace = (fraction - first_fraction) / seconds;
+        let left = (pace > 0.0).then(|| (1.0 - fraction) / pace);
+        let summary = format!(
+            "{}, {} {}/s, {}",
+            detail(),
+            quantity(rate),
+            self.unit,
+            left.map_or("time left unknown".into(), |s| format!(
+                "{} left",
+                duration(s)
+            ))
+        );
         if self.terminal {
             let bar = self.bar.get_or_insert_with(|| {
                 let bar = ProgressBar::new(1000).with_elapsed(elapsed);
+                let bar = match &self.group {
+                    Some(group) => group.add(bar),
+                    None => bar,
+                };
                 let style = ProgressStyle::with_template(
-                    "{prefix} {bar:30} {percent:>3}% [{elapsed_precise}, eta {eta}] {msg}",
+                    "{prefix} {bar:30} {percent:>3}% [{elapsed_precise}] {msg}",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar());
                 bar.set_style(style);
                 bar.set_prefix(self.label.clone());
                 bar
             });
-            bar.set_position(permille);
-            bar.set_message(detail());
+            bar.set_position((fraction * 1000.0) as u64);
+            bar.set_message(summary);
         } else if self.last_line.is_none_or(|t| t.elapsed() >= LINE_EVERY) {
             self.last_line = Some(Instant::now());
             eprintln!(
-                "strata: {}: {:.1}% ({}), {:.1} s",
+                "strata: {}: {:.1}% after {} ({summary})",
                 self.label,
-                permille as f64 / 10.0,
-                detail(),
-                elapsed.as_secs_f64()
+                fraction * 100.0,
+                duration(seconds)
             );
         }
     }
@@ -77,6 +134,43 @@ impl Progress {
     pub fn finish(&mut self) {
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
+            if let Some(group) = &self.group {
+                group.remove(&bar);
+            }
         }
+    }
+}
+
+/// A rate with three significant digits or so: `12300`, `45.6`, `0.789`.
+fn quantity(x: f64) -> String {
+    match x.abs() {
+        a if a >= 100.0 => format!("{x:.0}"),
+        a if a >= 10.0 => format!("{x:.1}"),
+        _ => format!("{x:.3}"),
+    }
+}
+
+/// Seconds as a person reads them: `42 s`, `3 min 20 s`, `2 h 5 min`.
+fn duration(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {} s", s / 60, s % 60),
+        _ => format!("{} h {} min", s / 3600, s % 3600 / 60),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations_and_rates_read_as_people_say_them() {
+        assert_eq!(duration(4.4), "4 s");
+        assert_eq!(duration(200.0), "3 min 20 s");
+        assert_eq!(duration(7500.0), "2 h 5 min");
+        assert_eq!(quantity(123456.7), "123457");
+        assert_eq!(quantity(45.61), "45.6");
+        assert_eq!(quantity(0.7891), "0.789");
     }
 }

@@ -14,6 +14,7 @@ use strata_core::theory::{
 };
 
 use strata_files::config::{Model, RunConfig};
+use strata_files::summary::Summary;
 
 /// What `strata theory` is asked for (from the command line, validated here).
 #[derive(Debug)]
@@ -29,11 +30,36 @@ pub struct Request {
 
 /// Prints the predictions the arguments ask for.
 pub fn run(args: &Request) -> Result<()> {
+    let mut v_up = args.v_up;
     let loaded = match &args.config {
         None => None,
         Some(path) => {
+            // A run folder: its configuration, and the kink speed it measured.
+            let path = if path.is_dir() {
+                let summary = path.join(crate::output::SUMMARY);
+                if !summary.is_file() {
+                    bail!(
+                        "{}: a folder with no {}: give a run file, or the folder of a \
+                         finished run",
+                        path.display(),
+                        crate::output::SUMMARY
+                    );
+                }
+                let measured = Summary::read(path)?.kink_speed;
+                if v_up.is_none() && measured.is_finite() {
+                    eprintln!(
+                        "strata: {}: v_up = {measured} (the kink speed the run measured; \
+                         --v-up to choose another)",
+                        path.display()
+                    );
+                    v_up = Some(measured);
+                }
+                path.join("config.toml")
+            } else {
+                path.clone()
+            };
             let file = path.display().to_string();
-            let config = RunConfig::load(path, &args.overrides)?;
+            let config = RunConfig::load(&path, &args.overrides)?;
             for warning in config.warnings() {
                 eprintln!("strata: warning: {file}: {warning}");
             }
@@ -41,7 +67,7 @@ pub fn run(args: &Request) -> Result<()> {
         }
     };
     let config = loaded.as_ref().map(|(c, f)| (c, f.as_str()));
-    let (json, text) = predictions(config, args.v_up, args.theta0)?;
+    let (json, text) = predictions(config, v_up, args.theta0)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&json)?);
     } else {

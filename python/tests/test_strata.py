@@ -37,7 +37,7 @@ def cli(*args):
 
 def without_timings(summary):
     return {k: v for k, v in summary.items()
-            if k not in ("wall_time", "simulation_time", "command", "config_file")}
+            if k not in ("wall_time", "simulation_time", "command", "config_file", "date")}
 
 
 def test_run_of_a_path_leaves_nothing_behind(tmp_path, monkeypatch):
@@ -135,8 +135,8 @@ def test_analyze_a_folder_a_file_and_an_array(tmp_path):
 
 
 def test_theory_is_strata_theory_json():
-    ours = strata.theory(EXAMPLES / "thin-flow-segregation.toml")
-    done = cli("theory", EXAMPLES / "thin-flow-segregation.toml", "--json")
+    ours = strata.theory(EXAMPLES / "continuum-thin-segregated.toml")
+    done = cli("theory", EXAMPLES / "continuum-thin-segregated.toml", "--json")
     assert done.returncode == 0, done.stderr
     theirs = json.loads(done.stdout)
     assert ours.keys() == theirs.keys()

@@ -21,7 +21,7 @@ use super::{
     picture_options, restore_files, write_file, Frames, FramesState, ModelRun, SavedState, Session,
     Snapshot, Start,
 };
-use crate::progress::Progress;
+use crate::progress::{Position, Progress};
 use crate::render::deposit::{deposit_size, render_deposit};
 
 /// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
@@ -145,6 +145,14 @@ pub(super) fn run(
     };
 
     let mut progress = progress;
+    let t0 = state.model.time();
+    progress.begin(
+        Position {
+            fraction: t0 / stop.time(),
+            done: t0,
+        },
+        "time units",
+    );
     let start = Instant::now();
     // Frames, profiles and checkpoints are taken after the first step at or past each of
     // their times (k * interval, so they do not drift), without shortening any step: what a
@@ -169,7 +177,11 @@ pub(super) fn run(
         let _ = state.segregation.after_step(model);
         if model.steps() % 256 == 0 {
             let t = model.time();
-            progress.update(t / stop.time(), || format!("t = {t:.1} of {}", stop.time()));
+            let at = Position {
+                fraction: t / stop.time(),
+                done: t,
+            };
+            progress.update(at, || format!("t = {t:.1} of {}", stop.time()));
         }
         let t = model.time();
         let due = [0, 1, 2].map(|k| t >= at(state.next[k], schedules[k]));

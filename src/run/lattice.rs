@@ -7,7 +7,7 @@ use std::io::Write;
 
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
-use strata_core::analysis::FrontRecord;
+use strata_core::analysis::StepFronts;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason};
 use strata_core::Observer;
 use strata_files::config::Every;
@@ -18,7 +18,7 @@ use super::{
     picture_options, restore_files, write_file, Frames, FramesState, ModelRun, SavedState, Session,
     Snapshot, Start,
 };
-use crate::progress::Progress;
+use crate::progress::{Position, Progress};
 use crate::render::{self, PictureOptions};
 
 /// A lattice run's checkpointed state: the model, the front of its rolling stream after
@@ -121,6 +121,14 @@ pub(super) fn run(
         Some(Every::Steps(k)) => Some(k),
         _ => None,
     };
+    let mut progress = progress;
+    progress.begin(
+        Position {
+            fraction: lattice.fraction_done(stop),
+            done: lattice.steps() as f64,
+        },
+        "steps",
+    );
     let mut observer = RunObserver {
         progress,
         frames,
@@ -182,25 +190,25 @@ pub(super) fn run(
         every: output.frames_every,
         count,
     });
-    // The kink: the downstream end of the rolling stream, every step.
+    // The kink: the downstream end of the rolling stream, every step, streamed (a run of
+    // millions of steps writes tens of MB).
     write_file(&dir.file("series.csv"), |out| {
         // Millions of rows of two integers: formatted by hand, a few times faster than
         // through `write!`.
-        let mut text = Vec::with_capacity(observer.fronts.len() * 12 + 16);
-        text.extend_from_slice(b"step,front\n");
+        let mut line = Vec::with_capacity(48);
+        out.write_all(b"step,front\n")?;
         for (step, &front) in observer.fronts.iter().enumerate() {
-            push_decimal(&mut text, step as u64 + 1);
-            text.push(b',');
-            push_decimal(&mut text, u64::from(front));
-            text.push(b'\n');
+            line.clear();
+            push_decimal(&mut line, step as u64 + 1);
+            line.push(b',');
+            push_decimal(&mut line, u64::from(front));
+            line.push(b'\n');
+            out.write_all(&line)?;
         }
-        out.write_all(&text)
+        Ok(())
     })?;
     files.push("series.csv".into());
-    let front = FrontRecord {
-        times: (1..=observer.fronts.len()).map(|k| k as f64).collect(),
-        fronts: observer.fronts.iter().map(|&f| f64::from(f)).collect(),
-    };
+    let front = StepFronts(std::mem::take(&mut observer.fronts));
     let flux = params.flux() as f64;
     let findings = strata_core::analysis::lattice_run(pile, Some(&front), flux);
     if output.pictures {
@@ -212,7 +220,7 @@ pub(super) fn run(
         &Snapshot {
             state: LatticeStateRef {
                 lattice: &lattice,
-                fronts: &observer.fronts,
+                fronts: &front.0,
                 frames: final_snapshot.state,
             },
             files: final_snapshot.files,
@@ -351,15 +359,13 @@ impl Observer<Lattice> for RunObserver<'_> {
             }
         }
         if steps.is_multiple_of(4096) {
+            let at = Position {
+                fraction: lattice.fraction_done(&self.stop),
+                done: steps as f64,
+            };
             let h1 = lattice.pile().heights()[0];
-            let by_height = self
-                .stop
-                .max_height()
-                .map_or(0.0, |m| f64::from(h1) / f64::from(m));
-            let by_steps = self.stop.steps().map_or(0.0, |s| steps as f64 / s as f64);
-            self.progress.update(by_height.max(by_steps), || {
-                format!("step {steps}, h1 = {h1}")
-            });
+            self.progress
+                .update(at, || format!("step {steps}, h1 = {h1}"));
         }
         ControlFlow::Continue(())
     }

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
-use strata_core::analysis::{Findings, Verdict};
+use strata_core::analysis::{Findings, FrontSeries, Verdict};
 use strata_files::checkpoint::{self, Header, CHECKPOINT};
 use strata_files::config::{Model, OutputOptions, RunConfig};
 use strata_files::summary::{self, ModelRecord, Size, Summary};
@@ -88,6 +88,34 @@ pub fn run(settings: &Settings, label: &str, command: &[String]) -> Result<Finis
         command,
         None,
     )
+}
+
+/// Runs several configurations side by side, as many at once as there are cores, each
+/// into its own folder with its share of the memory, `label` naming it in the progress
+/// (drawn one bar under the other on a terminal). After an interruption, the runs under
+/// way stop into resumable folders and those not yet started do not start.
+pub fn run_several(runs: &[(Settings, String)], command: &[String]) -> Vec<Result<Finished>> {
+    use rayon::prelude::*;
+    for (settings, _) in runs {
+        for warning in settings.config.warnings() {
+            eprintln!(
+                "strata: warning: {}: {warning}",
+                settings.config_file.display()
+            );
+        }
+    }
+    let at_once = rayon::current_num_threads().min(runs.len()).max(1);
+    let memory = memory_budget() / at_once as u64;
+    let group = indicatif::MultiProgress::new();
+    runs.par_iter()
+        .map(|(settings, label)| {
+            if crate::interrupt::requested() {
+                bail!("not started: interrupted before its turn");
+            }
+            let progress = Progress::in_group(label, &group);
+            run_with(settings, progress, memory, command, None)
+        })
+        .collect()
 }
 
 /// `strata resume DIR`: goes on from the checkpoint in `dir` to the stop, `overrides` (of
@@ -230,6 +258,11 @@ fn run_with(
             .kink
             .as_ref()
             .map_or(f64::NAN, |k| k.kink_speed),
+        kink_speed_spread: model
+            .findings
+            .kink
+            .as_ref()
+            .map_or(f64::NAN, |k| k.kink_speed_spread),
         phi1_by_tenth: model.findings.pile.profile.phi1_by_tenth,
         layered_band: model.findings.pile.profile.layered_band,
         analysis: model.findings,
@@ -241,6 +274,9 @@ fn run_with(
         warnings: config.warnings().to_vec(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         command: command.to_vec(),
+        commit: env!("STRATA_COMMIT").to_string(),
+        source_modified: env!("STRATA_MODIFIED").parse().ok(),
+        date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
         simulation_time: model.simulation_time,
         wall_time: start.elapsed().as_secs_f64(),
     };
@@ -422,7 +458,7 @@ fn plot_findings(
     dir: &OutputDir,
     files: &mut Vec<String>,
     findings: &Findings,
-    front: &strata_core::analysis::FrontRecord,
+    front: &dyn FrontSeries,
     dx: f64,
     (x_unit, time_unit): (&str, &str),
 ) -> Result<()> {
@@ -441,12 +477,7 @@ fn plot_findings(
         "phi1",
         &profile,
     )?;
-    let series: Vec<(f64, f64)> = front
-        .times
-        .iter()
-        .copied()
-        .zip(front.fronts.iter().copied())
-        .collect();
+    let series = plotted(front, PLOTTED_BUCKETS);
     crate::plots::line_plot(
         &dir.file("kink.svg"),
         "Downstream end of the rolling stream (the kink)",
@@ -456,6 +487,44 @@ fn plot_findings(
     )?;
     files.extend(["phi1.svg".to_string(), "kink.svg".to_string()]);
     Ok(())
+}
+
+/// Buckets of samples a plot of the front draws at most: a picture is some thousand
+/// pixels wide, a lattice's record holds a sample per step.
+const PLOTTED_BUCKETS: usize = 2000;
+
+/// The samples of `front` to draw: all of them up to `2 buckets`, else the lowest and the
+/// highest of each of `buckets` runs of consecutive samples, in their order (the saw-tooth
+/// of the climbs keeps its teeth).
+fn plotted(front: &dyn FrontSeries, buckets: usize) -> Vec<(f64, f64)> {
+    let n = front.len();
+    if n <= 2 * buckets {
+        return (0..n).map(|k| front.sample(k)).collect();
+    }
+    let mut points = Vec::with_capacity(2 * buckets);
+    for b in 0..buckets {
+        let (from, to) = (b * n / buckets, (b + 1) * n / buckets);
+        let (mut low, mut high) = (front.sample(from), front.sample(from));
+        for k in from + 1..to {
+            let p = front.sample(k);
+            if p.1 < low.1 {
+                low = p;
+            }
+            if p.1 > high.1 {
+                high = p;
+            }
+        }
+        let (first, second) = if low.0 <= high.0 {
+            (low, high)
+        } else {
+            (high, low)
+        };
+        points.push(first);
+        if second != first {
+            points.push(second);
+        }
+    }
+    points
 }
 
 /// The verdict and the wavelength, for the terminal.

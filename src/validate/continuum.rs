@@ -14,7 +14,7 @@ use crate::render::deposit::render_deposit;
 
 pub const FIG6A: &str = include_str!("../../examples/fig6a.toml");
 pub const FIG6B: &str = include_str!("../../examples/fig6b.toml");
-pub const THIN: &str = include_str!("../../examples/thin-flow-stratification.toml");
+pub const THIN: &str = include_str!("../../examples/continuum-thin-stratified.toml");
 
 /// The continuum parameters and stop of a built-in file with overrides.
 pub fn params(file: &str, text: &str, overrides: &[String]) -> Result<(ContinuumParams, f64)> {
@@ -510,7 +510,7 @@ pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
     let step = 0.05;
     let deltas: Vec<f64> = (0..=14).map(|k| -0.5 + step * f64::from(k)).collect();
     let s = scan(
-        ("examples/thin-flow-stratification.toml", THIN),
+        ("examples/continuum-thin-stratified.toml", THIN),
         0.6,
         &rates,
         &deltas,
@@ -538,7 +538,7 @@ pub fn thin_flow_transition(work: &Workspace) -> Result<Vec<Case>> {
                 the cross rates."
             .into(),
         setup: format!(
-            "examples/thin-flow-stratification.toml on 200 cells (L = 50, thin flow, \
+            "examples/continuum-thin-stratified.toml on 200 cells (L = 50, thin flow, \
              R1_0 = R2_0 = 0.5, v = 1, theta12 = 0.9, theta21 = 0.2, g11 = g22 = 1, \
              t = 1200) with theta11 = 0.6 - delta/2, theta22 = 0.6 + delta/2 for delta from \
              -0.5 to 0.2 in steps of {step}, and g12 = g21 = {rates:?}. delta_c: the boundary \

@@ -16,8 +16,8 @@ use super::continuum::params;
 use super::{num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 
-const SILO: &str = include_str!("../../examples/thin-flow-segregation.toml");
-const SILO_FILE: &str = "examples/thin-flow-segregation.toml";
+const SILO: &str = include_str!("../../examples/continuum-thin-segregated.toml");
+const SILO_FILE: &str = "examples/continuum-thin-segregated.toml";
 /// Simulated time of every run: the front's record is judged over its second half.
 const TIME: f64 = 3000.0;
 const GRIDS: [usize; 2] = [200, 400];

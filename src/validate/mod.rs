@@ -205,7 +205,7 @@ fn report(cases: &[Case]) -> String {
         "# Validation report\n\n\
          The models against the paper (Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408 \
          (1999)), case by case. Written by `strata validate` (strata {}); regenerate it \
-         with `cargo run --release -- validate`. Each case states what the paper says, the \
+         with `cargo run --release -- validate --out docs`. Each case states what the paper says, the \
          parameters, the figures and the checks with their numbers. The tolerances are \
          fixed in `src/validate/`; a failed check is a disagreement between the model, as \
          docs/model.md specifies it, and the paper, and is reported as such.\n\n\

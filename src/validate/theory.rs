@@ -12,11 +12,11 @@ use super::continuum::{params, THIN};
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Points, Series};
 
-const SEGREGATION: &str = include_str!("../../examples/thin-flow-segregation.toml");
-const SEGREGATION_FILE: &str = "examples/thin-flow-segregation.toml";
-const THIN_FILE: &str = "examples/thin-flow-stratification.toml";
+const SEGREGATION: &str = include_str!("../../examples/continuum-thin-segregated.toml");
+const SEGREGATION_FILE: &str = "examples/continuum-thin-segregated.toml";
+const THIN_FILE: &str = "examples/continuum-thin-stratified.toml";
 
-/// The segregating silo of the steady-state cases: examples/thin-flow-segregation.toml with
+/// The segregating silo of the steady-state cases: examples/continuum-thin-segregated.toml with
 /// angles of equal slopes (`theta11 + theta22 = theta12 + theta21`, so that the paper's two
 /// definitions of `psi` and of `m` agree), `delta = -0.3`.
 fn segregating() -> Result<(ContinuumParams, f64)> {

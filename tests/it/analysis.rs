@@ -144,7 +144,7 @@ fn a_segregated_thin_flow_silo_is_not_read_as_layers() {
     // The steady state of eq. steady-up/down lays films whose phi1 wobbles by about 0.1
     // over a few thousandths of a unit: no layers, whatever the grid.
     for cells in [200, 400] {
-        let a = continuum("examples/thin-flow-segregation.toml", cells);
+        let a = continuum("examples/continuum-thin-segregated.toml", cells);
         assert_eq!(a.verdict, Verdict::Segregated, "{cells} cells: {a:?}");
         // A pile without layers has no wavelength.
         assert!(a.layering.wavelength.is_nan() && a.profile.layered_band.is_none());

@@ -388,7 +388,7 @@ fn recording_frames_and_profiles_does_not_change_a_continuum_run() {
     let dir = scratch("recording");
     let plain = dir.join("plain");
     let recorded = dir.join("recorded");
-    let file = example("thin-flow-stratification");
+    let file = example("continuum-thin-stratified");
     let base = [
         "run",
         &file,

@@ -458,7 +458,7 @@ fn fig6b_without_cross_amplification_segregates_without_layers() {
 
 #[test]
 fn thin_flow_segregation_reaches_the_steady_state_of_the_silo() {
-    // examples/thin-flow-segregation.toml: delta = -0.4, weak cross rates. In the steady
+    // examples/continuum-thin-segregated.toml: delta = -0.4, weak cross rates. In the steady
     // state (paper section V.A) the profiles keep their shape and the pile rises uniformly
     // at dh/dt = v R^0 / L.
     let params = ContinuumParams::new(ContinuumSpec {
@@ -589,7 +589,7 @@ fn settled_statistics() {
         ("Fig. 6b", "examples/fig6b.toml", &[]),
         (
             "swinging silo",
-            "examples/thin-flow-segregation.toml",
+            "examples/continuum-thin-segregated.toml",
             &silo,
         ),
     ];

@@ -9,7 +9,7 @@ use strata_files::summary::{ModelRecord, Summary};
 
 use super::common::{scratch, strata, text};
 
-const SILO: &str = "examples/thin-flow-segregation.toml";
+const SILO: &str = "examples/continuum-thin-segregated.toml";
 
 /// The silo: thin flow, theta11 = 0.7, theta12 = 0.9, theta21 = 0.3,
 /// theta22 = 0.5, L = 50, wall, cross rates `g`, on `cells` cells.

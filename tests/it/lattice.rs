@@ -444,7 +444,7 @@ fn grains_are_conserved_in_the_pile_itself() {
 
 #[test]
 fn thin_flow_stratifies_or_segregates_with_the_roughness_order() {
-    // examples/thin-stratified.toml and thin-segregated.toml: as Fig. 3, in thin flow.
+    // examples/lattice-thin-stratified.toml and lattice-thin-segregated.toml: as Fig. 3, in thin flow.
     let thin = |s11, s22| {
         LatticeParams::new(LatticeSpec {
             regime: Regime::Thin,
@@ -467,5 +467,45 @@ fn thin_flow_stratifies_or_segregates_with_the_roughness_order() {
             plain <= 1,
             "column {column}: {plain} boundaries in thin segregation"
         );
+    }
+}
+
+/// The progress of a run to `max_height` follows its work: the fraction done that
+/// [`Lattice::fraction_done`] estimates from the pile's shape stays close to the fraction of
+/// the run's steps taken, in a silo the pile fills at once (L = 200) and in one whose toe
+/// reaches the far wall half-way (L = 2000), where the height alone (`h1 / max_height`)
+/// is far off, the grains needed growing as its square first.
+#[test]
+fn progress_follows_the_steps_not_the_height() {
+    for (columns, max_height, within) in [(200, 900, 0.12), (400, 4000, 0.05), (2000, 4000, 0.05)] {
+        let params = LatticeParams::new(LatticeSpec {
+            columns,
+            ..fig3a().to_spec()
+        })
+        .unwrap();
+        let stop = LatticeStop::new(Some(max_height), None).unwrap();
+        let mut lattice = Lattice::new(params.clone());
+        lattice.run(&stop, &mut ());
+        let total = lattice.steps() as f64;
+        let mut lattice = Lattice::new(params);
+        let (mut worst, mut worst_by_height) = (0.0f64, 0.0f64);
+        while lattice.stop_reason(&stop).is_none() {
+            lattice.step();
+            let done = lattice.steps() as f64 / total;
+            if lattice.steps() % 50 == 0 && done > 0.1 {
+                worst = worst.max((lattice.fraction_done(&stop) - done).abs());
+                let by_height = f64::from(lattice.pile().heights()[0]) / f64::from(max_height);
+                worst_by_height = worst_by_height.max((by_height - done).abs());
+            }
+        }
+        assert!(
+            worst < within,
+            "L = {columns}: off by {worst} (the height alone: {worst_by_height})"
+        );
+        assert!(
+            worst_by_height > 2.0 * worst,
+            "L = {columns}: {worst_by_height} vs {worst}"
+        );
+        assert_eq!(lattice.fraction_done(&stop), 1.0);
     }
 }

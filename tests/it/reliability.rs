@@ -97,7 +97,7 @@ fn assert_same_outputs(a: &Path, b: &Path) {
             let read = |p: &Path| {
                 let mut v: serde_json::Value =
                     serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
-                for key in ["wall_time", "simulation_time", "command"] {
+                for key in ["wall_time", "simulation_time", "command", "date"] {
                     v.as_object_mut().unwrap().remove(key);
                 }
                 v

@@ -176,7 +176,7 @@ fn steady_state_solves_the_spec_equations_where_the_paper_claims_it() {
 
 #[test]
 fn simulated_silo_reaches_the_predicted_steady_state() {
-    // examples/thin-flow-segregation.toml (400 cells) at t = 2400 (it is still settling at
+    // examples/continuum-thin-segregated.toml (400 cells) at t = 2400 (it is still settling at
     // its own t = 1200: differences twice these): delta = -0.4, psi = 0.6,
     // v/(gamma psi) = 1.667, x_m = 25 - 1.667 = 23.33. Its slopes are unequal
     // (theta12 - theta22 = 0.5), which only matters where phi1 is already small. The

@@ -132,7 +132,8 @@ fn the_report_is_whole_and_its_numbers_are_the_committed_ones() {
     // unit of the last digit it is printed with.
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let committed = std::fs::read_to_string(root.join("docs/validation.md")).unwrap();
-    let stale = "docs/validation.md is out of date: run `cargo run --release -- validate`";
+    let stale =
+        "docs/validation.md is out of date: run `cargo run --release -- validate --out docs`";
     let old = checks(&committed);
     assert_eq!(old.len(), rows.len(), "{stale}");
     for (new, old) in rows.iter().zip(&old) {

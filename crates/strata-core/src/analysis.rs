@@ -900,11 +900,23 @@ pub struct Climb {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Kink {
     pub climbs: Vec<Climb>,
-    /// `v_up`: the median speed of the later half of the climbs (the earlier ones belong
-    /// to the growth of the heap before the layering sets in); NaN without climbs.
+    /// `v_up`: the median speed of the steady climbs that agree (within [`AGREE`] of the
+    /// median of the steady ones), if most do; NaN without climbs or where they disagree
+    /// (`note` says so). The steady climbs are the later half (the earlier ones belong to
+    /// the growth of the heap before the layering sets in).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub kink_speed: f64,
-    /// Mean time between the starts of those climbs (NaN with fewer than two).
+    /// The standard deviation of the speeds of the agreeing climbs (NaN with fewer than
+    /// two).
+    #[serde(deserialize_with = "nan_as_null::deserialize")]
+    pub kink_speed_spread: f64,
+    /// The steady climbs, and how many of them agree.
+    pub steady: usize,
+    pub agreeing: usize,
+    /// Why there is no `kink_speed` though the kink climbed: its steady climbs disagree.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    /// Mean time between the starts of the steady climbs (NaN with fewer than two).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub period: f64,
     /// The layer-pair thickness the paper's conservation law predicts from `v_up`:
@@ -912,6 +924,9 @@ pub struct Kink {
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub predicted_wavelength: f64,
 }
+
+/// Steady climbs agree when their speeds lie within this fraction of their median.
+pub const AGREE: f64 = 0.25;
 
 /// A climb must take the front up at least this fraction of the pile's extent.
 pub const CLIMB: f64 = 0.2;
@@ -927,78 +942,53 @@ pub const SMOOTHING: usize = 5;
 /// `2 smoothing` samples later. Each falling stretch that covers at least [`CLIMB`] of the
 /// extent is a climb; its speed is the least-squares slope of the front over its middle
 /// 60% (its ends mix with the avalanches).
-pub fn kink(
-    times: &[f64],
-    front: &[f64],
-    extent: f64,
-    (flux, v): (f64, f64),
-    smoothing: usize,
-) -> Kink {
-    let n = front.len().min(times.len());
-    // Running means over the samples i - smoothing ..= i + smoothing (fewer at the ends),
-    // from prefix sums.
-    let mut prefix = Vec::with_capacity(n + 1);
-    prefix.push(0.0);
-    for f in &front[..n] {
-        prefix.push(prefix[prefix.len() - 1] + f);
-    }
-    let smooth: Vec<f64> = (0..n)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(smoothing), (i + smoothing + 1).min(n));
-            (prefix[b] - prefix[a]) / (b - a) as f64
-        })
-        .collect();
+pub fn kink(front: &dyn FrontSeries, extent: f64, (flux, v): (f64, f64), smoothing: usize) -> Kink {
+    let n = front.len();
+    // The running mean over the samples i - smoothing ..= i + smoothing (fewer at the
+    // ends), summed afresh at each sample (exact for a lattice's integer fronts, and no
+    // array as long as the record: a lattice's holds a sample per step).
+    let smooth = |i: usize| {
+        let (a, b) = (i.saturating_sub(smoothing), (i + smoothing + 1).min(n));
+        (a..b).map(|k| front.sample(k).1).sum::<f64>() / (b - a) as f64
+    };
     let lag = 2 * smoothing;
+    // The running means of the last `lag + 1` samples, `ring[k % (lag + 1)]`.
+    let mut ring: Vec<f64> = (0..(lag + 1).min(n)).map(smooth).collect();
     let mut stretches = Vec::new();
-    let mut start = None;
+    let mut start: Option<(usize, f64)> = None;
     for k in 0..n.saturating_sub(lag) {
-        let falling = smooth[k + lag] < smooth[k];
-        match (falling, start) {
-            (true, None) => start = Some(k),
-            (false, Some(a)) => {
-                stretches.push((a, k + lag));
+        let (now, later) = (ring[k % (lag + 1)], ring[(k + lag) % (lag + 1)]);
+        match (later < now, start) {
+            (true, None) => start = Some((k, now)),
+            (false, Some((a, at_a))) => {
+                stretches.push((a, k + lag, at_a - later));
                 start = None;
             }
             _ => {}
         }
+        if k + lag + 1 < n {
+            ring[k % (lag + 1)] = smooth(k + lag + 1);
+        }
     }
-    if let Some(a) = start {
-        stretches.push((a, n - 1));
+    if let Some((a, at_a)) = start {
+        stretches.push((a, n - 1, at_a - smooth(n - 1)));
     }
     let climbs: Vec<Climb> = stretches
         .into_iter()
-        .filter(|&(a, b)| smooth[a] - smooth[b] >= CLIMB * extent)
-        .filter_map(|(a, b)| {
+        .filter(|&(_, _, fall)| fall >= CLIMB * extent)
+        .filter_map(|(a, b, _)| {
             let cut = (b - a) / 5;
             let (a, b) = (a + cut, b - cut);
-            let points: Vec<(f64, f64)> = (a..=b).map(|k| (times[k], front[k])).collect();
+            let points: Vec<(f64, f64)> = (a..=b).map(|k| front.sample(k)).collect();
             let line = fit_line(&points)?;
             Some(Climb {
-                start: times[a],
-                end: times[b],
+                start: points[0].0,
+                end: points[points.len() - 1].0,
                 speed: -line.slope,
             })
         })
         .collect();
-    let steady = &climbs[climbs.len() / 2..];
-    let mut speeds: Vec<f64> = steady.iter().map(|c| c.speed).collect();
-    speeds.sort_by(f64::total_cmp);
-    let kink_speed = match speeds.len() {
-        0 => f64::NAN,
-        m if m % 2 == 1 => speeds[m / 2],
-        m => 0.5 * (speeds[m / 2 - 1] + speeds[m / 2]),
-    };
-    let period = if steady.len() >= 2 {
-        (steady[steady.len() - 1].start - steady[0].start) / (steady.len() - 1) as f64
-    } else {
-        f64::NAN
-    };
-    Kink {
-        climbs,
-        kink_speed,
-        period,
-        predicted_wavelength: flux * (v + kink_speed) / kink_speed,
-    }
+    Kink::of(climbs, flux, v)
 }
 
 /// A least-squares line `y = slope x + intercept`.
@@ -1045,22 +1035,52 @@ pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
         .unwrap_or(0)
 }
 
-/// The downstream end of the rolling stream with the time it was taken: the record [`kink`]
-/// reads. The lattice's is taken after every step (its time is the step count); the
-/// continuum's at the spacing in time of [`Continuum::sample_due`], whatever the step. The
-/// lattice's front is the column, counted from 1, of the end of its rolling stream ([`Lattice::front`]; 0 when none
-/// rolls); the continuum's is [`Continuum::front_position`].
+/// The downstream end of the rolling stream with the time it was taken: the continuum's
+/// record of its front ([`Continuum::front_position`]), taken at the spacing in time of
+/// [`Continuum::sample_due`] whatever the step, and any record read back from a
+/// `series.csv`. A lattice records its front after every step as [`StepFronts`] (the
+/// column, counted from 1, of the end of its rolling stream, [`Lattice::front`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FrontRecord {
     pub times: Vec<f64>,
     pub fronts: Vec<f64>,
 }
 
-impl Observer<Lattice> for FrontRecord {
+/// A record of the kink's front, sample by sample, as [`kink`] reads it.
+pub trait FrontSeries {
+    fn len(&self) -> usize;
+    /// The time and the front of sample `k`.
+    fn sample(&self, k: usize) -> (f64, f64);
+}
+
+impl FrontSeries for FrontRecord {
+    fn len(&self) -> usize {
+        self.times.len().min(self.fronts.len())
+    }
+
+    fn sample(&self, k: usize) -> (f64, f64) {
+        (self.times[k], self.fronts[k])
+    }
+}
+
+/// A lattice's front after every step, 4 bytes a step (a run of millions of steps holds
+/// no more): `0[k]` is the column, from 1, after step `k + 1`; 0 when nothing rolls.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepFronts(pub Vec<u32>);
+
+impl FrontSeries for StepFronts {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    fn sample(&self, k: usize) -> (f64, f64) {
+        ((k + 1) as f64, f64::from(self.0[k]))
+    }
+}
+
+impl Observer<Lattice> for StepFronts {
     fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()> {
-        self.times.push(lattice.steps() as f64);
-        self.fronts
-            .push(lattice.front().map_or(0.0, |i| i as f64 + 1.0));
+        self.0.push(lattice.front().map_or(0, |i| i as u32 + 1));
         ControlFlow::Continue(())
     }
 }
@@ -1089,12 +1109,12 @@ pub struct Findings {
 impl Findings {
     fn new(
         mut pile: Analysis,
-        front: Option<&FrontRecord>,
+        front: Option<&dyn FrontSeries>,
         extent: f64,
         inflow: (f64, f64),
         smoothing: usize,
     ) -> Self {
-        let kink = front.map(|f| kink(&f.times, &f.fronts, extent, inflow, smoothing));
+        let kink = front.map(|f| kink(f, extent, inflow, smoothing));
         if let Some(kink) = &kink {
             pile.confirm_with(kink);
         }
@@ -1105,7 +1125,7 @@ impl Findings {
 /// The analysis of a lattice run: its pile, and the kink of the front `front` if it was
 /// recorded, under `flux` (`N1 + ... + NK`) grains poured a step. Every lattice run is analysed
 /// through here (`strata run`, `strata analyze`, the validation, the tests).
-pub fn lattice_run(pile: &Pile, front: Option<&FrontRecord>, flux: f64) -> Findings {
+pub fn lattice_run(pile: &Pile, front: Option<&dyn FrontSeries>, flux: f64) -> Findings {
     let extent = extent(pile.heights().iter().map(|&h| f64::from(h))) as f64;
     // The end of a lattice stream jumps by up to tens of columns from one step to the
     // next as its last packets are captured (a random or rough stream the most): its
@@ -1124,7 +1144,7 @@ pub fn continuum_run(
     dx: f64,
     flux: f64,
     v: f64,
-    front: Option<&FrontRecord>,
+    front: Option<&dyn FrontSeries>,
 ) -> Findings {
     let extent = extent(h.iter().copied()) as f64 * dx;
     Findings::new(
@@ -1139,12 +1159,73 @@ pub fn continuum_run(
 impl Kink {
     /// The kink of a run whose front was not recorded: no climbs, no speed.
     pub fn unknown() -> Kink {
+        Kink::of(Vec::new(), f64::NAN, f64::NAN)
+    }
+
+    /// The kink of these climbs, under an inflow `flux` rolling at `v`: `v_up` from the
+    /// steady climbs, where most of them agree.
+    fn of(climbs: Vec<Climb>, flux: f64, v: f64) -> Kink {
+        let steady = &climbs[climbs.len() / 2..];
+        let speeds: Vec<f64> = steady.iter().map(|c| c.speed).collect();
+        let centre = median(&speeds);
+        let agreeing: Vec<f64> = speeds
+            .iter()
+            .copied()
+            .filter(|s| (s / centre - 1.0).abs() <= AGREE)
+            .collect();
+        let agree = 2 * agreeing.len() > speeds.len();
+        let (kink_speed, note) = match (agree, speeds.len()) {
+            (_, 0) => (f64::NAN, None),
+            (true, _) => (median(&agreeing), None),
+            (false, m) => {
+                let (low, high) = speeds
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+                        (a.min(s), b.max(s))
+                    });
+                let note = format!(
+                    "no kink speed: {} of the {m} steady climbs agree within {:.0}% \
+                     (their speeds run from {low:.3} to {high:.3})",
+                    agreeing.len(),
+                    AGREE * 100.0
+                );
+                (f64::NAN, Some(note))
+            }
+        };
+        let kink_speed_spread = if agree && agreeing.len() >= 2 {
+            let m = mean(agreeing.iter().copied());
+            let var =
+                agreeing.iter().map(|s| (s - m).powi(2)).sum::<f64>() / (agreeing.len() - 1) as f64;
+            var.sqrt()
+        } else {
+            f64::NAN
+        };
+        let period = if steady.len() >= 2 {
+            (steady[steady.len() - 1].start - steady[0].start) / (steady.len() - 1) as f64
+        } else {
+            f64::NAN
+        };
         Kink {
-            climbs: Vec::new(),
-            kink_speed: f64::NAN,
-            period: f64::NAN,
-            predicted_wavelength: f64::NAN,
+            steady: steady.len(),
+            agreeing: if agree { agreeing.len() } else { 0 },
+            climbs,
+            kink_speed,
+            kink_speed_spread,
+            note,
+            period,
+            predicted_wavelength: flux * (v + kink_speed) / kink_speed,
         }
+    }
+}
+
+/// The median of `values` (NaN if there are none).
+fn median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    match sorted.len() {
+        0 => f64::NAN,
+        m if m % 2 == 1 => sorted[m / 2],
+        m => 0.5 * (sorted[m / 2 - 1] + sorted[m / 2]),
     }
 }
 
@@ -1153,7 +1234,7 @@ impl Kink {
 pub fn run_lattice(params: LatticeParams, stop: &LatticeStop) -> (Lattice, Analysis, Kink) {
     let flux = params.flux() as f64;
     let mut model = Lattice::new(params);
-    let mut record = FrontRecord::default();
+    let mut record = StepFronts::default();
     model.run(stop, &mut record);
     let findings = lattice_run(model.pile(), Some(&record), flux);
     let kink = findings.kink.unwrap_or_else(Kink::unknown);
@@ -1180,6 +1261,48 @@ pub fn run_continuum(params: ContinuumParams, stop: &ContinuumStop) -> (Continuu
 
 #[cfg(test)]
 mod tests {
+    use super::{Climb, Kink};
+
+    fn climbs(speeds: &[f64]) -> Vec<Climb> {
+        speeds
+            .iter()
+            .enumerate()
+            .map(|(k, &speed)| Climb {
+                start: 100.0 * k as f64,
+                end: 100.0 * k as f64 + 50.0,
+                speed,
+            })
+            .collect()
+    }
+
+    /// `v_up` comes from the later half of the climbs where most of them agree, with their
+    /// spread; where they do not, there is none, and the note says why.
+    #[test]
+    fn kink_speed_only_from_climbs_that_agree() {
+        // The first two are the heap's growth; of the steady four, three agree.
+        let kink = Kink::of(climbs(&[3.0, 2.0, 0.25, 0.26, 0.24, 0.40]), 20.0, 1.0);
+        assert_eq!((kink.steady, kink.agreeing), (4, 3));
+        assert_eq!(kink.kink_speed, 0.25);
+        assert!((kink.kink_speed_spread - 0.01).abs() < 1e-12);
+        assert!(kink.note.is_none());
+        assert_eq!(kink.predicted_wavelength, 20.0 * 1.25 / 0.25);
+
+        // Two steady climbs 7 times apart: their median is no speed of the kink.
+        let kink = Kink::of(climbs(&[0.5, 1.90, 0.28]), 20.0, 1.0);
+        assert_eq!(kink.steady, 2);
+        assert!(kink.kink_speed.is_nan() && kink.predicted_wavelength.is_nan());
+        let note = kink.note.unwrap();
+        assert!(
+            note.contains("0 of the 2") && note.contains("0.280 to 1.900"),
+            "{note}"
+        );
+
+        // One steady climb: its speed, no spread.
+        let kink = Kink::of(climbs(&[0.3]), 20.0, 1.0);
+        assert_eq!((kink.kink_speed, kink.steady, kink.agreeing), (0.3, 1, 1));
+        assert!(kink.kink_speed_spread.is_nan());
+        assert!(Kink::unknown().kink_speed.is_nan() && Kink::unknown().note.is_none());
+    }
     /// The rule of [`super::without_streaks`] as written: the thinnest run under `streak`
     /// (the lowest of equals) joins its neighbours, again and again.
     fn plain(vertical: &[(u8, f64)], streak: f64) -> Vec<(u8, f64)> {

@@ -17,12 +17,10 @@ use crate::reader::{describe, Keys};
 /// A bad run file or override.
 #[derive(Debug, Error)]
 pub enum ConfigError {
-    #[error("{file}: cannot read it: {source}")]
-    Read {
-        file: String,
-        source: std::io::Error,
-    },
-    #[error("{file}: not valid TOML: {message}")]
+    /// (The OS error is part of the message, not a source, so that it is said once.)
+    #[error("{file}: cannot read it: {error}")]
+    Read { file: String, error: std::io::Error },
+    #[error("{file}: not valid TOML {message}")]
     Syntax { file: String, message: String },
     #[error("{file}: key `{key}`: {message}")]
     Key {
@@ -167,9 +165,17 @@ impl RunConfig {
     /// (`--set lattice.N1=5`); the value is a TOML value, or a bare word taken as a string.
     pub fn load(path: &Path, overrides: &[String]) -> Result<RunConfig, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        if path.is_dir() {
+            return Err(ConfigError::File {
+                file,
+                message: "is a folder, not a run file (a TOML file with a [lattice] or \
+                          [continuum] table and a [stop] table)"
+                    .into(),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Read {
             file: file.clone(),
-            source,
+            error,
         })?;
         Self::parse(&file, &text, overrides)
     }
@@ -180,7 +186,7 @@ impl RunConfig {
             text.parse()
                 .map_err(|e: toml::de::Error| ConfigError::Syntax {
                     file: file.to_string(),
-                    message: e.to_string().trim().replace('\n', " "),
+                    message: syntax_message(&e),
                 })?;
         Self::from_table(file, table, overrides)
     }
@@ -563,6 +569,38 @@ impl<'a> Section<'a> {
         })
     }
 
+    /// Fails on the first key of the table that is not one of `accepted`, before any key
+    /// is read: a misspelt `s222` is then named as unknown, not taken for a missing `s22`.
+    fn refuse_unknown<'k>(
+        &self,
+        accepted: impl IntoIterator<Item = &'k str> + Clone,
+    ) -> Result<(), ConfigError> {
+        let unknown = self
+            .keys
+            .table_keys()
+            .find(|key| !accepted.clone().into_iter().any(|a| a == *key));
+        let Some(key) = unknown else {
+            return Ok(());
+        };
+        let lower = key.to_ascii_lowercase();
+        let closest = accepted
+            .clone()
+            .into_iter()
+            .map(|a| (strsim::osa_distance(&a.to_ascii_lowercase(), &lower), a))
+            .min()
+            .filter(|&(distance, a)| distance <= 2 && distance < a.len().min(key.len()));
+        let hint = closest.map_or(String::new(), |(_, a)| format!(" (did you mean `{a}`?)"));
+        let all: Vec<&str> = accepted.into_iter().collect();
+        Err(self.error(
+            key,
+            format!(
+                "unknown key{hint}; [{}] accepts {}",
+                self.name,
+                all.join(", ")
+            ),
+        ))
+    }
+
     /// Fails on the first key of the table that was never read.
     fn finish(self) -> Result<(), ConfigError> {
         match self.keys.unread() {
@@ -577,6 +615,23 @@ impl<'a> Section<'a> {
             )),
         }
     }
+}
+
+/// A TOML parser's complaint as a message: where (`at line 2, column 11:`), then its
+/// diagram of the line with a caret under the fault and what it expected, each line
+/// indented, so that the caret stays under the fault.
+pub fn syntax_message(error: &toml::de::Error) -> String {
+    let text = error.to_string();
+    let text = text.trim_end();
+    let text = text.strip_prefix("TOML parse error ").unwrap_or(text);
+    let mut lines = text.lines();
+    let mut message = lines.next().unwrap_or_default().to_string();
+    message.push(':');
+    for line in lines {
+        message.push_str("\n    ");
+        message.push_str(line);
+    }
+    message
 }
 
 /// The second stage: a raw table into a typed run.
@@ -598,9 +653,14 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
     let table = |name: &str| root.get(name).and_then(toml::Value::as_table);
     let empty = toml::Table::new();
     let mut warnings = Vec::new();
-    let stop = table("stop")
-        .ok_or_else(|| source.file_error("no [stop] table: say when the run ends".into()))?;
-    let (model, lattice) = match (table("lattice"), table("continuum")) {
+    if root.is_empty() {
+        return Err(source.file_error(
+            "is empty: a run file holds a [lattice] or a [continuum] table, and a [stop] table \
+             (examples/fig3a.toml is one)"
+                .into(),
+        ));
+    }
+    let (model_table, lattice) = match (table("lattice"), table("continuum")) {
         (Some(_), Some(_)) => {
             return Err(source.file_error(
                 "holds both [lattice] and [continuum]: a run file describes one model".into(),
@@ -611,14 +671,17 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
                 "no [lattice] or [continuum] table: a run file must describe a model".into(),
             ))
         }
-        (Some(lattice), None) => {
-            let (params, stop) = validate_lattice(source, lattice, stop, &mut warnings)?;
-            (Model::Lattice { params, stop }, true)
-        }
-        (None, Some(continuum)) => {
-            let (params, stop) = validate_continuum(source, continuum, stop, &mut warnings)?;
-            (Model::Continuum { params, stop }, false)
-        }
+        (Some(lattice), None) => (lattice, true),
+        (None, Some(continuum)) => (continuum, false),
+    };
+    let stop = table("stop")
+        .ok_or_else(|| source.file_error("no [stop] table: say when the run ends".into()))?;
+    let model = if lattice {
+        let (params, stop) = validate_lattice(source, model_table, stop, &mut warnings)?;
+        Model::Lattice { params, stop }
+    } else {
+        let (params, stop) = validate_continuum(source, model_table, stop, &mut warnings)?;
+        Model::Continuum { params, stop }
     };
     let output = validate_output(source, table("output").unwrap_or(&empty), lattice)?;
     Ok(RunConfig {
@@ -668,6 +731,20 @@ fn validate_lattice(
     let regime = t.regime()?;
     let species = t.int_value(&lk::SPECIES)? as usize;
     t.beyond_species(species)?;
+    let templates = [lk::N_A.name, lk::S_AB.name];
+    t.refuse_unknown(
+        lk::SECTION
+            .keys
+            .iter()
+            .map(|k| k.name())
+            .filter(|name| !templates.contains(name))
+            .chain(lk::POUR[..species].iter().copied())
+            .chain(
+                lk::SLOPES[..species]
+                    .iter()
+                    .flat_map(|row| row[..species].iter().copied()),
+            ),
+    )?;
     let pour = lk::POUR[..species]
         .iter()
         .map(|name| t.count_named(&lk::N_A, name))
@@ -756,6 +833,7 @@ fn validate_lattice(
     );
 
     let mut t = Section::new(source, "stop", stop_table);
+    t.refuse_unknown(lk::STOP.keys.iter().map(|k| k.name()))?;
     let max_height = t.int_from(&lk::MAX_HEIGHT, i64::from(substrate) + 1)?;
     let steps = t.int(&lk::STEPS)?;
     t.finish()?;
@@ -856,6 +934,7 @@ fn validate_continuum(
     warnings: &mut Vec<String>,
 ) -> Result<(ContinuumParams, ContinuumStop), ConfigError> {
     let mut t = Section::new(source, "continuum", table);
+    t.refuse_unknown(ck::SECTION.keys.iter().map(|k| k.name()))?;
     let length = t.num_value(&ck::LENGTH)?;
     let cells = t.int_value(&ck::CELLS)? as usize;
     let regime = t.regime()?;
@@ -926,6 +1005,7 @@ fn validate_continuum(
     );
 
     let mut t = Section::new(source, "stop", stop_table);
+    t.refuse_unknown(ck::STOP.keys.iter().map(|k| k.name()))?;
     let time = t.num_value(&ck::TIME)?;
     t.finish()?;
     let stop = ContinuumStop::new(time).map_err(|e| source.invalid("stop", e))?;

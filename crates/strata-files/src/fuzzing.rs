@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use strata_core::analysis::{self, FrontRecord};
+use strata_core::analysis::{self, FrontRecord, StepFronts};
 use strata_core::continuum::{Continuum, Deposit};
 use strata_core::lattice::{Lattice, Pile};
 
@@ -168,7 +168,7 @@ pub fn models(data: &[u8]) -> bool {
                 return false;
             }
             let mut lattice = Lattice::new(params.clone());
-            let mut front = FrontRecord::default();
+            let mut front = StepFronts::default();
             for _ in 0..300 {
                 lattice.step();
                 let _ = strata_core::Observer::after_step(&mut front, &lattice);

@@ -1,5 +1,5 @@
 //! The NumPy `.npy` format (version 1.0), written and read for the array types the models
-//! export (C order): `uint8` lattice piles (`pile.npy`) and `float32` continuum deposits
+//! export (written in C order; Fortran-order arrays are read too): `uint8` lattice piles (`pile.npy`) and `float32` continuum deposits
 //! (`deposit.npy`), as docs/interface.md describes them.
 
 use std::io::{self, Read, Write};
@@ -133,16 +133,23 @@ pub fn read(input: &mut impl Read) -> io::Result<Array> {
         Ok(dict[start..].trim_start().to_string())
     };
     let descr = field("descr")?;
-    let dtype = if descr.starts_with("'|u1'") || descr.starts_with("'u1'") {
-        Dtype::U8
-    } else if descr.starts_with("'<f4'") {
-        Dtype::F32
-    } else {
-        return Err(invalid(format!("unsupported dtype {descr}")));
+    let descr = descr
+        .strip_prefix('\'')
+        .and_then(|d| d.split('\'').next())
+        .ok_or_else(|| invalid("bad descr in header".into()))?;
+    let dtype = match descr {
+        "|u1" | "u1" => Dtype::U8,
+        "<f4" => Dtype::F32,
+        other => {
+            return Err(invalid(format!(
+                "an array of {} ('{other}'): strata reads piles as uint8 (the codes of \
+                 pile.npy) and deposits as float32 (phi1); convert it first, e.g. with \
+                 `a.astype(numpy.uint8)` or `a.astype(numpy.float32)`",
+                dtype_name(other)
+            )))
+        }
     };
-    if field("fortran_order")?.starts_with("True") {
-        return Err(invalid("Fortran-order arrays are not supported".into()));
-    }
+    let fortran = field("fortran_order")?.starts_with("True");
     let shape = field("shape")?;
     let inner = shape
         .strip_prefix('(')
@@ -172,5 +179,78 @@ pub fn read(input: &mut impl Read) -> io::Result<Array> {
             data.len()
         )));
     }
+    let data = match shape[..] {
+        [rows, columns] if fortran && rows > 0 => c_order(&data, rows, columns, width),
+        // A Fortran-order array of one dimension is the same bytes as a C-order one; one of
+        // more than two is no pile, which the caller says from its shape.
+        _ => data,
+    };
     Ok(Array { dtype, shape, data })
+}
+
+/// The elements of a Fortran-order (column-major) `rows x columns` array, `width` bytes
+/// each, in C (row-major) order.
+fn c_order(data: &[u8], rows: usize, columns: usize, width: usize) -> Vec<u8> {
+    let mut out = vec![0u8; data.len()];
+    for (j, column) in data.chunks_exact(rows * width).enumerate() {
+        for (i, element) in column.chunks_exact(width).enumerate() {
+            let at = (i * columns + j) * width;
+            out[at..at + width].copy_from_slice(element);
+        }
+    }
+    out
+}
+
+/// NumPy's name of a dtype string such as `<i8` (int64), for messages.
+fn dtype_name(descr: &str) -> String {
+    let code = descr.trim_start_matches(['<', '>', '|', '=']);
+    let (kind, bytes) = code.split_at(code.len().min(1));
+    let bits = bytes.parse::<u32>().map(|b| b * 8);
+    match (kind, bits) {
+        ("b", Ok(8)) => "bool".into(),
+        ("i", Ok(bits)) => format!("int{bits}"),
+        ("u", Ok(bits)) => format!("uint{bits}"),
+        ("f", Ok(bits)) => format!("float{bits}"),
+        ("c", Ok(bits)) => format!("complex{bits}"),
+        _ => format!("dtype {descr}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The header of `header(dtype, shape)` with its dtype or its order changed, its length
+    /// kept.
+    fn edited(dtype: Dtype, shape: &[usize], from: &str, to: &str) -> Vec<u8> {
+        assert_eq!(from.len(), to.len());
+        let mut bytes = header(dtype, shape);
+        let text = String::from_utf8(bytes.split_off(10)).unwrap();
+        bytes.extend_from_slice(text.replacen(from, to, 1).as_bytes());
+        bytes
+    }
+
+    #[test]
+    fn fortran_order_arrays_are_read_in_c_order() {
+        // [[1, 2, 3], [4, 5, 6]] stored column by column.
+        let mut file = edited(
+            Dtype::U8,
+            &[2, 3],
+            "'fortran_order': False",
+            "'fortran_order': True ",
+        );
+        file.extend_from_slice(&[1, 4, 2, 5, 3, 6]);
+        let array = read(&mut file.as_slice()).unwrap();
+        assert_eq!(array.shape, [2, 3]);
+        assert_eq!(array.data, [1, 2, 3, 4, 5, 6]);
+    }
+
+    #[test]
+    fn other_dtypes_are_named() {
+        let mut file = edited(Dtype::F32, &[1, 1], "'<f4'", "'<i8'");
+        file.extend_from_slice(&[0; 8]);
+        let error = read(&mut file.as_slice()).unwrap_err().to_string();
+        assert!(error.starts_with("an array of int64 ('<i8')"), "{error}");
+        assert!(!error.contains("fortran_order"), "{error}");
+    }
 }

@@ -34,9 +34,17 @@ pub struct Summary {
     /// Complete layer pairs crossed per vertical.
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub layer_pairs: f64,
-    /// `v_up`, the uphill speed of the kink (`null` without climbs).
+    /// `v_up`, the uphill speed of the kink (`null` without climbs, or where its steady
+    /// climbs disagree: `analysis.kink.note` then says so).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub kink_speed: f64,
+    /// The standard deviation of the speeds of the climbs `kink_speed` is taken from
+    /// (`null` with fewer than two).
+    #[serde(
+        default = "not_a_number",
+        deserialize_with = "nan_as_null::deserialize"
+    )]
+    pub kink_speed_spread: f64,
     /// The deposit's mean `phi1` in each tenth of the slope.
     #[serde(with = "nan_as_null::tenths")]
     pub phi1_by_tenth: [f64; 10],
@@ -61,9 +69,22 @@ pub struct Summary {
     /// The version of strata that ran it, and its command line.
     pub version: String,
     pub command: Vec<String>,
+    /// The commit of strata's source it was built from ("unknown" outside a git
+    /// repository), and whether that source had changes not committed (`null`: unknown).
+    #[serde(default)]
+    pub commit: String,
+    #[serde(default)]
+    pub source_modified: Option<bool>,
+    /// When the run ended, in UTC (RFC 3339, to the second).
+    #[serde(default)]
+    pub date: String,
     /// Seconds of the simulation alone, and of the whole run with its outputs.
     pub simulation_time: f64,
     pub wall_time: f64,
+}
+
+fn not_a_number() -> f64 {
+    f64::NAN
 }
 
 /// What only one of the models records.

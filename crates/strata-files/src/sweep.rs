@@ -17,12 +17,10 @@ pub const MAX_POINTS: usize = 100_000;
 /// A bad sweep file, or a point of it that is not a valid run.
 #[derive(Debug, Error)]
 pub enum SweepError {
-    #[error("{file}: cannot read it: {source}")]
-    Read {
-        file: String,
-        source: std::io::Error,
-    },
-    #[error("{file}: not valid TOML: {message}")]
+    /// (The OS error is part of the message, not a source, so that it is said once.)
+    #[error("{file}: cannot read it: {error}")]
+    Read { file: String, error: std::io::Error },
+    #[error("{file}: not valid TOML {message}")]
     Syntax { file: String, message: String },
     /// `place` is empty or names the table the key is in, such as `[[axis]] 2: `.
     #[error("{file}: {place}key `{key}`: {message}")]
@@ -268,9 +266,9 @@ impl Sweep {
     /// --set`), applied before the axes (a key an axis sets cannot be overridden).
     pub fn load_with(path: &Path, base_overrides: &[String]) -> Result<Sweep, SweepError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| SweepError::Read {
             file: file.clone(),
-            source,
+            error,
         })?;
         let folder = path.parent().unwrap_or(Path::new(""));
         Self::parse_with(&file, &text, folder, base_overrides)
@@ -293,7 +291,7 @@ impl Sweep {
             .parse()
             .map_err(|e: toml::de::Error| SweepError::Syntax {
                 file: file.to_string(),
-                message: e.to_string().trim().replace('\n', " "),
+                message: crate::config::syntax_message(&e),
             })?;
         let ctx = Context { file };
         const TABLES: [&str; 6] = ["sweep", "base", "axis", "point", "output", "plot"];
@@ -799,7 +797,7 @@ fn read_base(ctx: &Context, path: &Path) -> Result<(toml::Table, String), SweepE
         .parse::<toml::Table>()
         .map_err(|e| SweepError::Syntax {
             file: name.clone(),
-            message: e.to_string().trim().replace('\n', " "),
+            message: crate::config::syntax_message(&e),
         })?;
     Ok((table, name))
 }

@@ -667,6 +667,39 @@ impl Lattice {
         }
     }
 
+    /// The fraction of the run to `stop` done, as work (steps, grains poured), for progress
+    /// and its remaining time: `steps` done of `stop.steps()`, or for `max_height` the
+    /// static grains `g` against those the pile will hold at that height `H`, whichever
+    /// stop is nearer. The pile grows alike in shape while its toe has not reached the far
+    /// side: its grains grow as the square of its height `h` at column 1 (`g H^2 / h^2`
+    /// at `H`) until its toe, `e` columns out now, reaches the `L`-th, at the height
+    /// `h L / e`; from there on its whole surface rises together, `L` grains a row. (`h`
+    /// grows in jumps of a layer pair as the kink completes one, so the estimate wavers by
+    /// about `wavelength / H`.)
+    pub fn fraction_done(&self, stop: &LatticeStop) -> f64 {
+        let by_steps = stop.steps.map_or(0.0, |s| self.steps as f64 / s as f64);
+        let by_height = stop.max_height.map_or(0.0, |max| {
+            let substrate = self.params.substrate;
+            let heights = self.pile.heights();
+            let g = self.static_.iter().sum::<u64>() as f64;
+            let h = f64::from(heights[0].saturating_sub(substrate));
+            let e = heights.iter().take_while(|&&z| z > substrate).count() as f64;
+            if g <= 0.0 || h <= 0.0 {
+                return 0.0;
+            }
+            let (l, target) = (heights.len() as f64, f64::from(max - substrate));
+            // The height at which the toe reaches the far side, and the grains then.
+            let spanning = (h * l / e).max(h);
+            let needed = if target <= spanning {
+                g * (target / h).powi(2)
+            } else {
+                g * (spanning / h).powi(2) + l * (target - spanning)
+            };
+            g / needed
+        });
+        by_steps.max(by_height).clamp(0.0, 1.0)
+    }
+
     /// Steps until a stop limit is reached, showing every step to `observer`.
     pub fn run(&mut self, stop: &LatticeStop, observer: &mut impl Observer<Self>) -> StopReason {
         loop {
