@@ -98,6 +98,24 @@ pub struct PictureOptions {
     /// Smallest long side: small piles are scaled up to at least this (so a 50-column pile
     /// is legible).
     pub min_pixels: u32,
+    /// How the cells under a pixel make its colour.
+    pub reduction: Reduction,
+}
+
+/// How a lattice picture smaller than its pile colours a pixel that covers several cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reduction {
+    /// The area-weighted mean colour (a box filter). Layers thinner than a pixel blend into
+    /// one grey and alias into moiré; kept for animation frames, where the rolling stream is
+    /// thinner than a pixel of a big pile and shows as a tint.
+    Mean,
+    /// The colour that covers most of the pixel: first the code covering most of each
+    /// column's part of a pixel row, then the one of largest weight among the columns of the
+    /// pixel (ties go to the lower, then the left one). Every pixel is a species that is
+    /// there, at full contrast, and a layer at least a pixel thick keeps at least one pixel
+    /// of its own, so the alternation of the layers survives any reduction that leaves them
+    /// a pixel thick. For `pile.png`.
+    Dominant,
 }
 
 /// An RGB picture, row 0 at the top.
@@ -193,6 +211,7 @@ pub(super) mod tests {
             stretch,
             max_pixels,
             min_pixels,
+            reduction: Reduction::Mean,
         }
     }
 

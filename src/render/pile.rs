@@ -12,7 +12,9 @@
 use strata_core::lattice::Pile;
 
 use super::resample::{pack, Packed, Resampler, Vertical, FIELD_BITS, FRACTION_BITS};
-use super::{canvas_size, lattice_colours, picture_size, Image, PictureOptions, EMPTY_COLOUR};
+use super::{
+    canvas_size, lattice_colours, picture_size, Image, PictureOptions, Reduction, EMPTY_COLOUR,
+};
 
 /// Colour codes of the vertical sweep: the cell codes of a pile of `K` species
 /// ([`Cell::code`]), then the rolling grains of each species, `K + 2 + a`; under 32.
@@ -76,10 +78,11 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
     /// where the column's colour differs from the row below is posted to `changes[row -
     /// j0]` as `(i, colour)`. Returns the next row where the colour may change (at least
     /// `j1`): the rows up to it have the colour of the last row swept. A run that covers
-    /// many output rows costs one step, not one per row. `PACKED`: sum the channels
-    /// packed ([`Vertical::packed_sums`]).
+    /// many output rows costs one step, not one per row. `DOMINANT`: the colour of the code
+    /// covering most of the row ([`Reduction::Dominant`]), else the mean; `PACKED`: sum the
+    /// channels of the mean packed ([`Vertical::packed_sums`]).
     #[inline(always)]
-    fn sweep<const PACKED: bool>(
+    fn sweep<const DOMINANT: bool, const PACKED: bool>(
         &mut self,
         i: u32,
         mut j: usize,
@@ -105,7 +108,26 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
                 (palette.packed[usize::from(code & 31)], next)
             } else {
                 let mut pos = bottom;
-                let value = if PACKED {
+                let value = if DOMINANT {
+                    // The code covering most of the row; codes recur where layers are
+                    // thinner than it.
+                    let mut cover = [0u64; CODES];
+                    let mut best = (0, code);
+                    let mut add = |overlap: u64, code: u8| {
+                        let c = &mut cover[usize::from(code & 31)];
+                        *c += overlap;
+                        if *c > best.0 {
+                            best = (*c, code);
+                        }
+                    };
+                    while end < top {
+                        add(end - pos, code);
+                        pos = end;
+                        (code, end) = next_run(pos);
+                    }
+                    add(top - pos, code);
+                    palette.packed[usize::from(best.1 & 31)]
+                } else if PACKED {
                     let mut sum: Packed = 0;
                     while end < top {
                         sum += (end - pos) * palette.raw[usize::from(code & 31)];
@@ -147,7 +169,7 @@ impl<I: Iterator<Item = (u8, u32)>> ColumnSweep<I> {
 /// Sweeps every column over the band of output rows `band` (see [`ColumnSweep::sweep`]);
 /// `resume[i]`: the next row where the colour of column `i` may change.
 #[inline(never)]
-fn sweep_band<I: Iterator<Item = (u8, u32)>, const PACKED: bool>(
+fn sweep_band<I: Iterator<Item = (u8, u32)>, const DOMINANT: bool, const PACKED: bool>(
     sweeps: &mut [ColumnSweep<I>],
     resume: &mut [usize],
     band: (usize, usize),
@@ -157,7 +179,8 @@ fn sweep_band<I: Iterator<Item = (u8, u32)>, const PACKED: bool>(
 ) {
     for (i, (sweep, resume)) in sweeps.iter_mut().zip(resume).enumerate() {
         if *resume < band.1 {
-            *resume = sweep.sweep::<PACKED>(i as u32, *resume, band, v, palette, changes);
+            *resume =
+                sweep.sweep::<DOMINANT, PACKED>(i as u32, *resume, band, v, palette, changes);
         }
     }
 }
@@ -177,7 +200,8 @@ const BAND_CHANGES: usize = 1 << 16;
 ///
 /// Geometry: the logical picture is `columns * stretch` wide and `rows` tall; one factor
 /// scales both axes so that the long side is at most `max_pixels` and at least
-/// `min_pixels`. Each pixel is the area-weighted mean colour of the cells it overlaps.
+/// `min_pixels`. Each pixel is the area-weighted mean colour of the cells it overlaps, or
+/// the colour covering most of it ([`Reduction`]).
 ///
 /// Panics if `opts.stretch` is not a positive finite number.
 pub fn render_pile(
@@ -245,7 +269,7 @@ fn render_pile_tuned(
     // whose mean colour differs from the row below (along a run, none does). Each picture
     // row is then the one below it, copied, with the pixels that take from a changed
     // column redrawn.
-    let resampler = Resampler::new(columns, w);
+    let resampler = Resampler::new(columns, w, opts.reduction == Reduction::Dominant);
     let vertical = Vertical::new(rows, h);
     let mut sweeps: Vec<_> = (0..columns)
         .map(|i| {
@@ -270,25 +294,21 @@ fn render_pile_tuned(
     for j0 in (0..h).step_by(band) {
         let j1 = (j0 + band).min(h);
         let band = (j0, j1);
-        if vertical.packed_sums && !tuning.wide_sums {
-            sweep_band::<_, true>(
-                &mut sweeps,
-                &mut resume,
-                band,
-                &vertical,
-                &palette,
-                &mut changes,
-            );
+        let sweep = if opts.reduction == Reduction::Dominant {
+            sweep_band::<_, true, false>
+        } else if vertical.packed_sums && !tuning.wide_sums {
+            sweep_band::<_, false, true>
         } else {
-            sweep_band::<_, false>(
-                &mut sweeps,
-                &mut resume,
-                band,
-                &vertical,
-                &palette,
-                &mut changes,
-            );
-        }
+            sweep_band::<_, false, false>
+        };
+        sweep(
+            &mut sweeps,
+            &mut resume,
+            band,
+            &vertical,
+            &palette,
+            &mut changes,
+        );
         for (j, list) in (j0..j1).zip(&mut changes) {
             // Output row `j` from the bottom is picture row `y`; the first one changes in
             // every column, so that all of it is drawn.
@@ -401,6 +421,119 @@ mod tests {
         for p in image.rgb.chunks_exact(3) {
             assert_eq!(p, [mixed; 3]);
         }
+    }
+
+    /// The options of a dominant-colour picture.
+    fn dominant(stretch: f64, max_pixels: u32) -> PictureOptions {
+        PictureOptions {
+            reduction: Reduction::Dominant,
+            ..options(stretch, max_pixels, 1)
+        }
+    }
+
+    #[test]
+    fn dominant_colours_are_pure() {
+        // Alternating layers 3 rows thick under pixels 2 rows high, 3 columns a pixel.
+        let mut pile = Pile::new(12, 0, 2);
+        for i in 0..12 {
+            for _ in 0..10 {
+                pile.push(i, Cell::LARGE, 3);
+                pile.push(i, Cell::SMALL, 3);
+            }
+        }
+        let image = render_pile(&pile, None, None, &dominant(1.0, 30));
+        assert_eq!((image.width, image.height), (6, 30));
+        // Bottom up, rows 2j, 2j + 1: L L, L S (a tie: the lower), S S, then again.
+        for y in 0..30 {
+            let expect = [LARGE_COLOUR, LARGE_COLOUR, SMALL_COLOUR][(29 - y as usize) % 3];
+            for x in 0..6 {
+                assert_eq!(pixel(&image, x, y), expect, "pixel ({x}, {y})");
+            }
+        }
+        // Columns: two large, one small a pixel; the large win.
+        let mut pile = Pile::new(30, 0, 2);
+        for i in 0..30 {
+            pile.push(i, [Cell::LARGE, Cell::LARGE, Cell::SMALL][i % 3], 4);
+        }
+        let image = render_pile(&pile, None, None, &dominant(1.0, 10));
+        assert_eq!((image.width, image.height), (10, 1));
+        assert!(image.rgb.chunks_exact(3).all(|p| p == LARGE_COLOUR));
+    }
+
+    /// Runs of dark pixels along picture column `x` of a two-species pile: pixels within a
+    /// quarter of the contrast of black or of grey, those between skipped.
+    fn dark_runs(image: &Image, x: u32) -> usize {
+        let (dark, light) = (SMALL_COLOUR[0] / 4, SMALL_COLOUR[0] / 4 * 3);
+        let mut last = None;
+        let mut runs = 0;
+        for y in (0..image.height).rev() {
+            let c = pixel(image, x, y);
+            if c[0] != c[1] || c[1] != c[2] {
+                continue;
+            }
+            let is_dark = match c[0] {
+                v if v < dark => true,
+                v if v > light && v <= SMALL_COLOUR[0] => false,
+                _ => continue,
+            };
+            runs += usize::from(is_dark && last != Some(true));
+            last = Some(is_dark);
+        }
+        runs
+    }
+
+    /// Large layers of column `i`: runs of large grains at least `thinnest` thick, once
+    /// the thinner runs (streaks) of either species are left out.
+    fn large_layers(pile: &Pile, i: usize, thinnest: u32) -> usize {
+        let mut last = None;
+        let mut layers = 0;
+        for (cell, n) in pile.column_runs(i) {
+            if n < thinnest || cell == Cell::Substrate {
+                continue;
+            }
+            layers += usize::from(cell == Cell::LARGE && last != Some(Cell::LARGE));
+            last = Some(cell);
+        }
+        layers
+    }
+
+    /// Fig. 3a's layers, about 50 rows thick, under pixels of 50 rows (`pile.png` of an
+    /// 8000-column pile 1200 pixels wide): along the verticals the dominant colour keeps
+    /// 88% of them, the mean (a grey of moiré) 9%.
+    #[test]
+    fn dominant_colours_keep_the_layers_of_fig3a() {
+        use strata_core::flow::{Boundary, Regime};
+        use strata_core::lattice::{Lattice, LatticeParams, LatticeSpec, LatticeStop, Pouring};
+        let params = LatticeParams::new(LatticeSpec {
+            columns: 400,
+            regime: Regime::Thick,
+            pour: vec![10, 10],
+            epsilon: 1,
+            slopes: vec![vec![4, 7], vec![2, 5]],
+            substrate: 1,
+            boundary: Boundary::Wall,
+            pouring: Pouring::Packets,
+            seed: 1,
+            slope_noise: 0,
+        });
+        let mut lattice = Lattice::new(params.unwrap());
+        lattice.run(&LatticeStop::at_height(1800), &mut ());
+        let pile = lattice.pile();
+        let wavelength = strata_core::analysis::lattice(pile).layering.wavelength;
+        assert!((90.0..110.0).contains(&wavelength), "{wavelength}");
+        let [mean, dominant] = [options(8.0, 64, 1), dominant(8.0, 64)].map(|opts| {
+            let image = render_pile(pile, None, None, &opts);
+            assert_eq!(image.height, 36);
+            let (mut seen, mut layers) = (0, 0);
+            for x in (0..image.width / 2).step_by(4) {
+                let i = ((x as f64 + 0.5) / f64::from(image.width) * 400.0) as usize;
+                seen += dark_runs(&image, x);
+                layers += large_layers(pile, i, (wavelength / 5.0) as u32);
+            }
+            seen as f64 / layers as f64
+        });
+        assert!(dominant >= 0.8, "dominant: {dominant} of the layers");
+        assert!(mean < 0.2, "mean: {mean} of the layers");
     }
 
     #[test]

@@ -218,6 +218,37 @@ impl Taps {
         ]
     }
 
+    /// The colour of largest weight among the taps of pixel (or group) `x`, `cur` holding
+    /// the pure colour of every column in the output row; ties go to the leftmost.
+    #[inline]
+    fn dominant(&self, x: usize, cur: &[Packed]) -> [u8; 3] {
+        match self {
+            Taps::Two(two) => {
+                let (i, j, a, b) = two[x];
+                unpack(cur[if a >= b { i } else { j } as usize])
+            }
+            Taps::Many { start, taps } => {
+                // The distinct colours of the taps (at most one per colour code) and their
+                // weights.
+                let mut weights = [(0 as Packed, 0u64); 32];
+                let (mut n, mut best) = (0, 0);
+                for &(i, w) in &taps[start[x]..start[x + 1]] {
+                    let p = cur[i as usize];
+                    let k = weights[..n].iter().position(|e| e.0 == p).unwrap_or_else(|| {
+                        weights[n] = (p, 0);
+                        n += 1;
+                        n - 1
+                    });
+                    weights[k].1 += u64::from(w);
+                    if weights[k].1 > weights[best].1 {
+                        best = k;
+                    }
+                }
+                unpack(weights[best].0)
+            }
+        }
+    }
+
     /// The colour of pixel (or group) `x`, `cur` holding the colour of every column in
     /// the output row.
     #[inline]
@@ -240,6 +271,12 @@ impl Taps {
     }
 }
 
+/// The colour of a [`Packed`] pure colour (its fraction bits 0).
+#[inline(always)]
+fn unpack(p: Packed) -> [u8; 3] {
+    [0, 1, 2].map(|c| (p >> (c * FIELD_BITS + FRACTION_BITS)) as u8)
+}
+
 /// The horizontal resampling in groups of consecutive pixels that have the same taps
 /// (one group a pixel when downsampling; the pixels inside one column when upscaling).
 pub(super) struct Resampler {
@@ -250,11 +287,14 @@ pub(super) struct Resampler {
     /// The groups that take from column `i`: `groups_of[i].0..groups_of[i].1`; they rise
     /// with `i`.
     groups_of: Vec<(u32, u32)>,
+    /// Take the colour of largest weight ([`super::Reduction::Dominant`]), not the mean.
+    dominant: bool,
 }
 
 impl Resampler {
-    /// The groups of `width` output pixels over `columns` columns.
-    pub(super) fn new(columns: usize, width: usize) -> Self {
+    /// The groups of `width` output pixels over `columns` columns, each the mean of its
+    /// columns or, `dominant`, the colour of largest weight among them.
+    pub(super) fn new(columns: usize, width: usize, dominant: bool) -> Self {
         let pixels = Taps::new(columns, width);
         let mut firsts = Vec::new();
         for x in 0..pixels.len() {
@@ -277,6 +317,7 @@ impl Resampler {
             taps,
             bounds,
             groups_of,
+            dominant,
         }
     }
 
@@ -286,6 +327,11 @@ impl Resampler {
     #[inline(never)]
     pub(super) fn redraw(&self, changes: &[(u32, Packed)], cur: &mut [Packed], row: &mut [u8]) {
         match &self.taps {
+            taps if self.dominant => self.redraw_with(changes, cur, |gs, cur| {
+                for g in gs {
+                    self.fill(g, taps.dominant(g, cur), row);
+                }
+            }),
             // One pixel a group: no bounds to look up.
             Taps::Two(two) if two.len() * 3 == row.len() => {
                 self.redraw_with(changes, cur, |gs, cur| {

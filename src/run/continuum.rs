@@ -23,6 +23,7 @@ use super::{
 };
 use crate::progress::Progress;
 use crate::render::deposit::{deposit_size, render_deposit};
+use crate::render::Reduction;
 
 /// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
 const PROFILE_HEADER: &str = "x,h,R1,R2,phi1,theta";
@@ -75,7 +76,7 @@ pub(super) fn run(
         Some(Every::Time(t)) => Some(t),
         _ => None,
     };
-    let frame_options = picture_options(output, output.frame_pixels);
+    let frame_options = picture_options(output, output.frame_pixels, Reduction::Mean);
     let (mut state, mut frames, profile_prefix) = match start {
         Start::Fresh => {
             let frames = match frame_every {
@@ -222,7 +223,7 @@ pub(super) fn run(
         write_profile(out, model, None)
     })?;
     let picture = if output.pictures {
-        let options = picture_options(output, output.picture_pixels);
+        let options = picture_options(output, output.picture_pixels, Reduction::Mean);
         let picture = render_deposit(model, dz, false, None, &options);
         crate::render::write_png(&dir.file("deposit.png"), &picture)?;
         files.insert(1, "deposit.png".to_string());

@@ -19,7 +19,7 @@ use super::{
     Snapshot, Start,
 };
 use crate::progress::Progress;
-use crate::render::{self, PictureOptions};
+use crate::render::{self, PictureOptions, Reduction};
 
 /// A lattice run's checkpointed state: the model, the front of its rolling stream after
 /// every step so far, its animation.
@@ -67,7 +67,7 @@ pub(super) fn run(
         Start::Fresh => {
             let frames = match output.frames_every {
                 Some(Every::Steps(_)) if output.pictures => {
-                    let options = picture_options(output, output.frame_pixels);
+                    let options = picture_options(output, output.frame_pixels, Reduction::Mean);
                     let rows = frame_rows(params, stop);
                     let size = render::canvas_size(params.columns, rows, &options);
                     Some(Frames::create(
@@ -113,7 +113,7 @@ pub(super) fn run(
             rows: frames.state().rows as u32,
             frames,
             every,
-            options: picture_options(output, output.frame_pixels),
+            options: picture_options(output, output.frame_pixels, Reduction::Mean),
         }),
         _ => None,
     };
@@ -148,7 +148,7 @@ pub(super) fn run(
     let pile = lattice.pile();
     write_file(&dir.file("pile.npy"), |out| npy::write_pile(out, pile))?;
     let picture = if output.pictures {
-        let options = picture_options(output, output.picture_pixels);
+        let options = picture_options(output, output.picture_pixels, Reduction::Dominant);
         let picture = render::render_pile(pile, None, None, &options);
         render::write_png(&dir.file("pile.png"), &picture)?;
         files.insert(1, "pile.png".to_string());

@@ -17,7 +17,7 @@ use strata_files::summary::{self, ModelRecord, Size, Summary};
 
 use crate::output::OutputDir;
 use crate::progress::Progress;
-use crate::render::{self, GifWriter, Image, PictureOptions};
+use crate::render::{self, GifWriter, Image, PictureOptions, Reduction};
 
 /// A validated request to run one configuration.
 #[derive(Debug)]
@@ -407,11 +407,18 @@ struct ModelRun {
     interrupted: bool,
 }
 
-pub(crate) fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
+/// Options of the pictures of a run at most `pixels` long, their cells reduced by
+/// `reduction`.
+pub(crate) fn picture_options(
+    output: &OutputOptions,
+    pixels: u32,
+    reduction: Reduction,
+) -> PictureOptions {
     PictureOptions {
         stretch: output.stretch,
         max_pixels: pixels,
         min_pixels: pixels.min(800),
+        reduction,
     }
 }
 

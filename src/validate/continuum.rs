@@ -11,6 +11,7 @@ use strata_files::config::{Model, RunConfig};
 use super::{num, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 use crate::render::deposit::render_deposit;
+use crate::render::Reduction;
 
 pub const FIG6A: &str = include_str!("../../examples/fig6a.toml");
 pub const FIG6B: &str = include_str!("../../examples/fig6b.toml");
@@ -58,7 +59,7 @@ fn deposit_figure(
         .find(|r| r.0 == 400 && r.1 == a)
         .expect("every run was made")
         .3;
-    let options = crate::run::picture_options(&output, output.picture_pixels);
+    let options = crate::run::picture_options(&output, output.picture_pixels, Reduction::Mean);
     let picture = render_deposit(model, model.params().deposit_dz, false, None, &options);
     crate::render::write_png(&work.figure(name), &picture)?;
     Ok(Figure {
