@@ -179,8 +179,7 @@ fn sweep_band<I: Iterator<Item = (u8, u32)>, const DOMINANT: bool, const PACKED:
 ) {
     for (i, (sweep, resume)) in sweeps.iter_mut().zip(resume).enumerate() {
         if *resume < band.1 {
-            *resume =
-                sweep.sweep::<DOMINANT, PACKED>(i as u32, *resume, band, v, palette, changes);
+            *resume = sweep.sweep::<DOMINANT, PACKED>(i as u32, *resume, band, v, palette, changes);
         }
     }
 }

@@ -234,11 +234,14 @@ impl Taps {
                 let (mut n, mut best) = (0, 0);
                 for &(i, w) in &taps[start[x]..start[x + 1]] {
                     let p = cur[i as usize];
-                    let k = weights[..n].iter().position(|e| e.0 == p).unwrap_or_else(|| {
-                        weights[n] = (p, 0);
-                        n += 1;
-                        n - 1
-                    });
+                    let k = weights[..n]
+                        .iter()
+                        .position(|e| e.0 == p)
+                        .unwrap_or_else(|| {
+                            weights[n] = (p, 0);
+                            n += 1;
+                            n - 1
+                        });
                     weights[k].1 += u64::from(w);
                     if weights[k].1 > weights[best].1 {
                         best = k;

@@ -10,7 +10,7 @@ use strata_core::analysis::FrontRecord;
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_core::front::FrontSeries;
 use strata_core::Observer;
-use strata_files::config::Every;
+use strata_files::config::{Every, FrameSchedule};
 use strata_files::npy;
 use strata_files::summary::{
     self, Conservation, ContinuumRecord, ContinuumStopReason, DepositRecord, Grains, ModelRecord,
@@ -68,8 +68,12 @@ pub(super) fn run(
     let (dir, output) = (session.dir, session.output);
     let mut files = vec!["deposit.npy".to_string(), "profile.csv".to_string()];
     let dz = params.deposit_dz;
+    // `"auto"`: `max_frames` frames up to the stop.
     let frame_every = match output.frames_every {
-        Some(Every::Time(t)) if output.pictures => Some(t),
+        Some(FrameSchedule::Every(Every::Time(t))) if output.pictures => Some(t),
+        Some(FrameSchedule::Auto(_)) if output.pictures => {
+            Some(stop.time() / f64::from(output.max_frames))
+        }
         _ => None,
     };
     let checkpoint_every = match output.checkpoint_every {

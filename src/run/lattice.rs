@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use strata_core::analysis::FrontRecord;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason};
 use strata_core::Observer;
-use strata_files::config::Every;
+use strata_files::config::{Every, FrameSchedule};
 use strata_files::npy;
 use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
 
@@ -66,7 +66,7 @@ pub(super) fn run(
     let (mut lattice, fronts, frames) = match start {
         Start::Fresh => {
             let frames = match output.frames_every {
-                Some(Every::Steps(_)) if output.pictures => {
+                Some(_) if output.pictures => {
                     let options = picture_options(output, output.frame_pixels, Reduction::Mean);
                     let rows = frame_rows(params, stop);
                     let size = render::canvas_size(params.columns, rows, &options);
@@ -109,10 +109,10 @@ pub(super) fn run(
         }
     };
     let frames = match (frames, output.frames_every) {
-        (Some(frames), Some(Every::Steps(every))) => Some(FrameRecorder {
+        (Some(frames), Some(schedule)) => Some(FrameRecorder {
             rows: frames.state().rows as u32,
             frames,
-            every,
+            every: frame_interval(schedule, params, stop, output.max_frames),
             options: picture_options(output, output.frame_pixels, Reduction::Mean),
         }),
         _ => None,
@@ -141,7 +141,7 @@ pub(super) fn run(
     // resumed, holds the animation as it is before its trailer.
     let final_snapshot = observer.snapshot()?;
     let frame_count = match observer.frames {
-        Some(recorder) => Some(recorder.frames.finish()?),
+        Some(recorder) => Some((recorder.frames.finish()?, recorder.every)),
         None => None,
     };
 
@@ -178,8 +178,8 @@ pub(super) fn run(
             runs: pile.run_count(),
         },
     };
-    let frames = frame_count.map(|count| summary::Frames {
-        every: output.frames_every,
+    let frames = frame_count.map(|(count, every)| summary::Frames {
+        every: Some(Every::Steps(every)),
         count,
     });
     // The kink: the downstream end of the rolling stream, every step.
@@ -254,6 +254,48 @@ fn push_decimal(out: &mut Vec<u8>, mut n: u64) {
         }
     }
     out.extend_from_slice(&digits[k..]);
+}
+
+/// Steps between frames: `frames_every`, or for `"auto"` the steps of the run (at most
+/// [`run_steps`]) over `max_frames`, rounded up so the frames cover the whole run.
+fn frame_interval(
+    schedule: FrameSchedule,
+    params: &LatticeParams,
+    stop: &LatticeStop,
+    max_frames: u32,
+) -> u64 {
+    match schedule {
+        FrameSchedule::Every(Every::Steps(k)) => k,
+        FrameSchedule::Every(Every::Time(_)) | FrameSchedule::Auto(_) => run_steps(params, stop)
+            .div_ceil(u64::from(max_frames))
+            .max(1),
+    }
+}
+
+/// The steps of a run, from its stop: `stop.steps`, or fewer, those a wall pile takes to
+/// bring column 1 to `max_height`. A pile of apex height `h` (above the substrate) and
+/// slope `s` holds `h^2 / (2 s)` grains while its toe is short of the far wall, `L h - s
+/// L^2 / 2` after; `s` is taken as the smallest repose slope less the slope noise, so that
+/// a run no flatter than that ends within the estimate (erring towards frames that cover
+/// the whole run, fewer of them). The same on every machine: a resumed run gets the same.
+fn run_steps(params: &LatticeParams, stop: &LatticeStop) -> u64 {
+    let by_height = stop.max_height().map(|h| {
+        let apex = f64::from(h.saturating_sub(params.substrate));
+        let smallest = params.slopes.iter().flatten().copied().min().unwrap_or(0);
+        let s = f64::from(smallest.saturating_sub(params.slope_noise));
+        let l = params.columns as f64;
+        let grains = if apex <= s * l {
+            apex * apex / (2.0 * s)
+        } else {
+            l * apex - s * l * l / 2.0
+        };
+        (grains / params.flux() as f64).ceil() as u64
+    });
+    // A stop has one limit or both.
+    match (by_height, stop.steps()) {
+        (Some(a), Some(b)) => a.min(b),
+        (a, b) => a.or(b).unwrap_or(1),
+    }
 }
 
 /// Rows every animation frame shows: the tallest the pile can get, plus a packet.

@@ -598,7 +598,8 @@ impl Frames {
         if self.state.count == self.max_frames {
             eprintln!(
                 "strata: warning: recorded the maximum of {} frames (output.max_frames) at {}; \
-                 the rest of the run is not in the animation",
+                 the rest of the run is not in the animation (output.frames_every = \"auto\" \
+                 spreads the frames over the whole run)",
                 self.max_frames,
                 when()
             );

@@ -108,6 +108,35 @@ fn resolved_configuration_reads_back_the_same() {
     }
 }
 
+/// `frames_every = "auto"` is kept as the word (a run works out its interval), in the
+/// resolved file and in `summary.json`'s configuration; integers stay integers.
+#[test]
+fn frames_every_auto_reads_back_the_same() {
+    use strata_files::config::{Auto, Every, FrameSchedule};
+    for (value, expect) in [
+        ("auto", FrameSchedule::Auto(Auto::Auto)),
+        ("20", FrameSchedule::Every(Every::Steps(20))),
+    ] {
+        let set = [format!("output.frames_every={value}")];
+        let config = RunConfig::load(&fig3a(), &set).unwrap();
+        assert_eq!(config.output().frames_every, Some(expect));
+        let text = config.to_toml_string();
+        assert_eq!(
+            RunConfig::parse("resolved.toml", &text, &[]).unwrap(),
+            config
+        );
+        let json: strata_files::config::Resolved =
+            serde_json::from_value(config.to_json()).unwrap();
+        assert_eq!(json, config.resolved());
+    }
+    let continuum = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/fig6a.toml");
+    let config = RunConfig::load(&continuum, &["output.frames_every=\"auto\"".into()]).unwrap();
+    assert_eq!(
+        config.output().frames_every,
+        Some(FrameSchedule::Auto(Auto::Auto))
+    );
+}
+
 #[test]
 fn warnings_for_the_papers_inequalities() {
     let overrides = [

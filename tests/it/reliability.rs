@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 
 use super::common::{scratch, strata, text};
 
-/// A lattice run of about a second: Fig. 3a on 1000 columns, with frames and frame PNGs.
+/// A lattice run of about a second: Fig. 3a on 1000 columns, with frames spread over the
+/// run (their interval estimated from the stop) and frame PNGs.
 const LATTICE: &[&str] = &[
     "examples/fig3a.toml",
     "--set",
@@ -16,7 +17,7 @@ const LATTICE: &[&str] = &[
     "--set",
     "stop.max_height=4000",
     "--set",
-    "output.frames_every=1000",
+    "output.frames_every=auto",
     "--set",
     "output.frame_pngs=true",
     "--set",

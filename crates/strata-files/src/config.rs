@@ -66,6 +66,23 @@ pub enum Every {
     Time(f64),
 }
 
+/// When an animation records its frames.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum FrameSchedule {
+    /// `max_frames` frames evenly over the run (`"auto"`); the run works out the interval.
+    Auto(Auto),
+    /// Every so many steps or time units.
+    Every(Every),
+}
+
+/// The word `"auto"` ([`keys::output::AUTO`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Auto {
+    Auto,
+}
+
 /// Settings of the pictures and animations a run writes (the `[output]` table; the keys
 /// are described in [`keys::output`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,7 +90,7 @@ pub struct OutputOptions {
     pub stretch: f64,
     pub picture_pixels: u32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub frames_every: Option<Every>,
+    pub frames_every: Option<FrameSchedule>,
     pub frame_pixels: u32,
     pub max_frames: u32,
     pub frame_delay: u32,
@@ -436,6 +453,10 @@ impl<'a> Section<'a> {
         match self.keys.get(key.name) {
             None => Ok(None),
             Some(toml::Value::Integer(n)) if (min..=key.max).contains(n) => Ok(Some(*n)),
+            Some(other) if key.word.is_some() => Err(self.error(
+                key.name,
+                format!("must be {}, got {}", key.accepted(), describe(other)),
+            )),
             Some(other) => Err(self.error(
                 key.name,
                 format!(
@@ -505,6 +526,16 @@ impl<'a> Section<'a> {
             )),
             None => Ok(()),
         }
+    }
+
+    /// Whether key `name` holds the string `word` (read if so; else its entry reads it,
+    /// naming `word` among what it accepts).
+    fn word(&mut self, name: &'static str, word: &str) -> bool {
+        let found = self.keys.peek(name).and_then(toml::Value::as_str) == Some(word);
+        if found {
+            self.keys.get(name);
+        }
+        found
     }
 
     /// A number key, if given (integers are accepted as numbers).
@@ -818,11 +849,14 @@ fn validate_output(
         t.num_value(&ok::STRETCH_CONTINUUM)?
     };
     let picture_pixels = t.count(&ok::PICTURE_PIXELS)?;
-    let frames_every = if lattice {
+    let frames_every = if t.word(ok::FRAMES_EVERY_LATTICE.name, ok::AUTO) {
+        Some(FrameSchedule::Auto(Auto::Auto))
+    } else if lattice {
         t.int(&ok::FRAMES_EVERY_LATTICE)?
-            .map(|k| Every::Steps(k as u64))
+            .map(|k| FrameSchedule::Every(Every::Steps(k as u64)))
     } else {
-        t.num(&ok::FRAMES_EVERY_CONTINUUM)?.map(Every::Time)
+        t.num(&ok::FRAMES_EVERY_CONTINUUM)?
+            .map(|x| FrameSchedule::Every(Every::Time(x)))
     };
     let options = OutputOptions {
         stretch,

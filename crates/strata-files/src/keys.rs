@@ -42,6 +42,8 @@ pub struct Int {
     pub meaning: &'static str,
     /// The lower end in words where it depends on another key (`max_height`).
     pub min_in_words: Option<&'static str>,
+    /// A string accepted besides the integers (`"auto"`).
+    pub word: Option<&'static str>,
 }
 
 /// A finite number in `min..=max`, or above `min` when `above` (integers are accepted).
@@ -53,6 +55,8 @@ pub struct Num {
     pub above: bool,
     pub default: Fallback<f64>,
     pub meaning: &'static str,
+    /// A string accepted besides the numbers (`"auto"`).
+    pub word: Option<&'static str>,
 }
 
 /// One of a few strings.
@@ -84,20 +88,22 @@ pub enum Key {
 impl Int {
     /// What is accepted, in words, for messages and the reference.
     pub fn accepted(&self) -> String {
-        match self.min_in_words {
+        let numbers = match self.min_in_words {
             Some(min) => format!("an integer from {min} to {}", self.max),
             None => format!("an integer from {} to {}", self.min, self.max),
-        }
+        };
+        or_word(numbers, self.word)
     }
 }
 
 impl Num {
     pub fn accepted(&self) -> String {
-        if self.above {
+        let numbers = if self.above {
             format!("a number above {}, at most {}", self.min, self.max)
         } else {
             format!("a number from {} to {}", self.min, self.max)
-        }
+        };
+        or_word(numbers, self.word)
     }
 
     /// Whether `x` is in range.
@@ -109,6 +115,14 @@ impl Num {
             } else {
                 x >= self.min
             }
+    }
+}
+
+/// `numbers`, or also `word` where a key accepts one.
+fn or_word(numbers: String, word: Option<&str>) -> String {
+    match word {
+        Some(word) => format!("{numbers}, or \"{word}\""),
+        None => numbers,
     }
 }
 
@@ -180,6 +194,7 @@ macro_rules! int {
             default: $default,
             meaning: $meaning,
             min_in_words: None,
+            word: None,
         }
     };
 }
@@ -193,6 +208,7 @@ macro_rules! num {
             above: false,
             default: $default,
             meaning: $meaning,
+            word: None,
         }
     };
     ($name:literal, above $min:expr, $max:expr, $default:expr, $meaning:literal) => {
@@ -203,6 +219,7 @@ macro_rules! num {
             above: true,
             default: $default,
             meaning: $meaning,
+            word: None,
         }
     };
 }
@@ -507,8 +524,17 @@ pub mod output {
         Value(2400),
         "longest side of `pile.png` or `deposit.png`, in pixels (larger piles are downsampled)"
     );
-    pub const FRAMES_EVERY_LATTICE: Int = int!("frames_every", 1, MAX_STEPS, Otherwise("none"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`");
-    pub const FRAMES_EVERY_CONTINUUM: Num = num!("frames_every", above 0.0, MAX_TIME, Otherwise("none"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`");
+    /// The word of `frames_every` that spreads the frames over the run.
+    pub const AUTO: &str = "auto";
+    pub const FRAMES_EVERY_LATTICE: Int = Int {
+        word: Some(AUTO),
+        ..int!("frames_every", 1, MAX_STEPS, Otherwise("none: no animation"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`; `\"auto\"`: `max_frames` frames evenly over the whole run (the continuum's `stop.time`; the lattice's `stop.steps`, or where it stops by `max_height`, the steps a wall pile of its smallest repose slope (less `slope_noise`) takes to reach it, which a run steeper than that does not exceed, so its frames may be fewer but cover it); without the key, or with `pictures = false`, no animation"
+    )};
+    pub const FRAMES_EVERY_CONTINUUM: Num = Num {
+        word: Some(AUTO),
+        ..num!("frames_every", above 0.0, MAX_TIME, Otherwise("none: no animation"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`; `\"auto\"`: `max_frames` frames evenly over the whole run (the continuum's `stop.time`; the lattice's `stop.steps`, or where it stops by `max_height`, the steps a wall pile of its smallest repose slope (less `slope_noise`) takes to reach it, which a run steeper than that does not exceed, so its frames may be fewer but cover it); without the key, or with `pictures = false`, no animation"
+        )
+    };
     pub const FRAME_PIXELS: Int = int!(
         "frame_pixels",
         16,
@@ -521,7 +547,7 @@ pub mod output {
         1,
         100_000,
         Value(600),
-        "frames recorded at most (a warning says when it is reached)"
+        "frames recorded at most (a warning says when it is reached); with `frames_every = \"auto\"`, the frames spread over the run"
     );
     pub const FRAME_DELAY: Int = int!(
         "frame_delay",
