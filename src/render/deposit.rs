@@ -31,8 +31,27 @@ pub fn render_deposit(
     let deposit = continuum.deposit();
     let cells = continuum.params().cells;
     let rows = canvas_rows.unwrap_or_else(|| deposit.rows(dz)).max(1);
-    let phi = deposit.raster(dz, rows);
+    let window = opts.window.map(|w| {
+        let (r0, r1) = w.rows.unwrap_or((0, rows as u64));
+        (w.columns, (r0 as usize, r1 as usize))
+    });
+    let phi = deposit.raster(dz, window.map_or(rows, |(_, (_, r1))| r1));
     let mut raster: Vec<[f32; 3]> = phi.iter().map(|&p| deposit_colour(p)).collect();
+    if let Some(((c0, c1), (r0, r1))) = window {
+        // The picture of the window alone.
+        let raster: Vec<[f32; 3]> = (r0..r1)
+            .flat_map(|row| raster[row * cells + c0..row * cells + c1].iter().copied())
+            .collect();
+        let (width, height) = canvas_size(
+            c1 - c0,
+            (r1 - r0).min(u32::MAX as usize) as u32,
+            &PictureOptions {
+                stretch: opts.stretch * continuum.params().dx() / dz,
+                ..*opts
+            },
+        );
+        return resample(&raster, c1 - c0, r1 - r0, width as usize, height as usize);
+    }
     if rolling {
         let (h, r1, r2) = (continuum.h(), continuum.r1(), continuum.r2());
         for i in 0..cells {

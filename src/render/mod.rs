@@ -100,6 +100,16 @@ pub struct PictureOptions {
     pub min_pixels: u32,
     /// How the cells under a pixel make its colour.
     pub reduction: Reduction,
+    /// The part of the pile drawn; `None`, all of it.
+    pub window: Option<CellWindow>,
+}
+
+/// A part of a pile, in cells: columns (or continuum cells) `columns.0..columns.1`, and
+/// rows `rows.0..rows.1` (of the lattice, or of `deposit_dz`), or the whole height.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CellWindow {
+    pub columns: (usize, usize),
+    pub rows: Option<(u64, u64)>,
 }
 
 /// How a lattice picture smaller than its pile colours a pixel that covers several cells.
@@ -212,6 +222,7 @@ pub(super) mod tests {
             max_pixels,
             min_pixels,
             reduction: Reduction::Mean,
+            window: None,
         }
     }
 

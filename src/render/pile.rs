@@ -16,6 +16,16 @@ use super::{
     canvas_size, lattice_colours, picture_size, Image, PictureOptions, Reduction, EMPTY_COLOUR,
 };
 
+/// The runs of a column from height `r0` up: those below dropped, the one across cut.
+fn above(runs: impl Iterator<Item = (u8, u32)>, r0: u64) -> impl Iterator<Item = (u8, u32)> {
+    let mut top = 0u64;
+    runs.filter_map(move |(code, n)| {
+        let bottom = top;
+        top += u64::from(n);
+        (top > r0).then(|| (code, (top - bottom.max(r0)) as u32))
+    })
+}
+
 /// Colour codes of the vertical sweep: the cell codes of a pile of `K` species
 /// ([`Cell::code`]), then the rolling grains of each species, `K + 2 + a`; under 32.
 const CODES: usize = 32;
@@ -234,7 +244,10 @@ fn render_pile_tuned(
         "picture stretch must be positive, not {}",
         opts.stretch
     );
-    let (columns, k) = (pile.columns(), pile.species());
+    let k = pile.species();
+    // The columns drawn, and the rows from `r0` up.
+    let (c0, c1) = opts.window.map_or((0, pile.columns()), |w| w.columns);
+    let columns = c1 - c0;
     let palette = CodeColours::new(k);
     let empty = vec![0; k];
     let packet = |i: usize| {
@@ -242,9 +255,12 @@ fn render_pile_tuned(
             .and_then(|r| r.get(i * k..(i + 1) * k))
             .unwrap_or(&empty)
     };
-    let rows = match canvas_rows {
-        Some(n) => u64::from(n),
-        None => (0..columns)
+    let window_rows = opts.window.and_then(|w| w.rows);
+    let r0 = window_rows.map_or(0, |r| r.0);
+    let rows = match (window_rows, canvas_rows) {
+        (Some((r0, r1)), _) => r1 - r0,
+        (None, Some(n)) => u64::from(n),
+        (None, None) => (c0..c1)
             .map(|i| {
                 let rolling: u64 = packet(i).iter().map(|&n| u64::from(n)).sum();
                 u64::from(pile.heights()[i]) + rolling
@@ -253,9 +269,9 @@ fn render_pile_tuned(
             .unwrap_or(0),
     }
     .max(1);
-    let (width, height) = match canvas_rows {
-        Some(n) => canvas_size(columns, n, opts),
-        None => picture_size(columns as f64 * opts.stretch, rows as f64, opts),
+    let (width, height) = match (window_rows, canvas_rows) {
+        (None, Some(n)) => canvas_size(columns, n, opts),
+        _ => picture_size(columns as f64 * opts.stretch, rows as f64, opts),
     };
     let (w, h) = (width as usize, height as usize);
     if columns == 0 {
@@ -270,7 +286,7 @@ fn render_pile_tuned(
     // column redrawn.
     let resampler = Resampler::new(columns, w, opts.reduction == Reduction::Dominant);
     let vertical = Vertical::new(rows, h);
-    let mut sweeps: Vec<_> = (0..columns)
+    let mut sweeps: Vec<_> = (c0..c1)
         .map(|i| {
             let runs = pile
                 .column_runs(i)
@@ -281,7 +297,7 @@ fn render_pile_tuned(
                         .enumerate()
                         .map(move |(a, &n)| ((k + 2 + a) as u8, n)),
                 );
-            ColumnSweep::new(runs)
+            ColumnSweep::new(above(runs, r0))
         })
         .collect();
     let mut resume = vec![0; columns];
@@ -367,6 +383,37 @@ mod tests {
         assert_eq!((short.width, short.height), (3, 2));
         assert_eq!(pixel(&short, 0, 0), SMALL_COLOUR);
         assert_eq!(pixel(&short, 0, 1), SUBSTRATE_COLOUR);
+    }
+
+    #[test]
+    fn a_window_draws_its_cells_only() {
+        // Column 0: substrate, 2 small, 1 large; column 1: substrate, 1 small; column 2: bare.
+        let mut pile = Pile::new(3, 1, 2);
+        pile.push(0, Cell::SMALL, 2);
+        pile.push(0, Cell::LARGE, 1);
+        pile.push(1, Cell::SMALL, 1);
+        let window = |columns, rows| PictureOptions {
+            window: Some(super::super::CellWindow { columns, rows }),
+            ..unscaled()
+        };
+        // Columns 0 and 1, rows 2 to 4: above the pile is white.
+        let image = render_pile(&pile, None, None, &window((0, 2), Some((2, 5))));
+        assert_eq!((image.width, image.height), (2, 3));
+        let expect = [
+            [EMPTY_COLOUR, EMPTY_COLOUR],
+            [LARGE_COLOUR, EMPTY_COLOUR],
+            [SMALL_COLOUR, EMPTY_COLOUR],
+        ];
+        for (y, row) in expect.iter().enumerate() {
+            for (x, &c) in row.iter().enumerate() {
+                assert_eq!(pixel(&image, x as u32, y as u32), c, "pixel ({x}, {y})");
+            }
+        }
+        // Columns 1 and 2 to their top.
+        let image = render_pile(&pile, None, None, &window((1, 3), None));
+        assert_eq!((image.width, image.height), (2, 2));
+        assert_eq!(pixel(&image, 0, 0), SMALL_COLOUR);
+        assert_eq!(pixel(&image, 1, 1), SUBSTRATE_COLOUR);
     }
 
     #[test]

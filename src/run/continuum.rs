@@ -23,7 +23,7 @@ use super::{
 };
 use crate::progress::Progress;
 use crate::render::deposit::{deposit_size, render_deposit};
-use crate::render::Reduction;
+use crate::render::{CellWindow, PictureOptions, Reduction};
 
 /// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
 const PROFILE_HEADER: &str = "x,h,R1,R2,phi1,theta";
@@ -227,7 +227,26 @@ pub(super) fn run(
         write_profile(out, model, None)
     })?;
     let picture = if output.pictures {
-        let options = picture_options(output, output.picture_pixels, Reduction::Mean);
+        let options = PictureOptions {
+            window: output.window.map(|w| {
+                // The cells and rows that hold the window, at least one of each.
+                let cells = |[a, b]: [f64; 2], size: f64, most: usize| {
+                    let lo = ((a / size).floor() as usize).min(most - 1);
+                    (lo, ((b / size).ceil() as usize).clamp(lo + 1, most))
+                };
+                let rows = |[a, b]: [f64; 2]| {
+                    let lo = (a / dz).floor() as u64;
+                    (lo, ((b / dz).ceil() as u64).max(lo + 1))
+                };
+                CellWindow {
+                    columns: w
+                        .x
+                        .map_or((0, params.cells), |x| cells(x, params.dx(), params.cells)),
+                    rows: w.h.map(rows),
+                }
+            }),
+            ..picture_options(output, output.picture_pixels, Reduction::Mean)
+        };
         let picture = render_deposit(model, dz, false, None, &options);
         crate::render::write_png(&dir.file("deposit.png"), &picture)?;
         files.insert(1, "deposit.png".to_string());

@@ -19,7 +19,7 @@ use super::{
     Snapshot, Start,
 };
 use crate::progress::Progress;
-use crate::render::{self, PictureOptions, Reduction};
+use crate::render::{self, CellWindow, PictureOptions, Reduction};
 
 /// A lattice run's checkpointed state: the model, the front of its rolling stream after
 /// every step so far, its animation.
@@ -148,7 +148,15 @@ pub(super) fn run(
     let pile = lattice.pile();
     write_file(&dir.file("pile.npy"), |out| npy::write_pile(out, pile))?;
     let picture = if output.pictures {
-        let options = picture_options(output, output.picture_pixels, Reduction::Dominant);
+        let options = PictureOptions {
+            window: output.window.map(|w| CellWindow {
+                columns: w
+                    .columns
+                    .map_or((0, params.columns), |[a, b]| (a as usize - 1, b as usize)),
+                rows: w.rows.map(|[c, d]| (c, d)),
+            }),
+            ..picture_options(output, output.picture_pixels, Reduction::Dominant)
+        };
         let picture = render::render_pile(pile, None, None, &options);
         render::write_png(&dir.file("pile.png"), &picture)?;
         files.insert(1, "pile.png".to_string());

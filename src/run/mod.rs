@@ -419,6 +419,7 @@ pub(crate) fn picture_options(
         max_pixels: pixels,
         min_pixels: pixels.min(800),
         reduction,
+        window: None,
     }
 }
 

@@ -83,6 +83,21 @@ pub enum Auto {
     Auto,
 }
 
+/// The part of the pile `pile.png` or `deposit.png` draws (`output.window`), in the
+/// model's units: the lattice's `columns` (from 1, both ends drawn) and `rows` (heights),
+/// the continuum's `x` and `h`; a range left out is the whole pile's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PictureWindow {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<[u64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows: Option<[u64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub h: Option<[f64; 2]>,
+}
+
 /// Settings of the pictures and animations a run writes (the `[output]` table; the keys
 /// are described in [`keys::output`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -100,6 +115,8 @@ pub struct OutputOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_every: Option<Every>,
     pub pictures: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<PictureWindow>,
 }
 
 /// The resolved configuration as `config.toml` and `summary.json` hold it: every key of the
@@ -538,6 +555,66 @@ impl<'a> Section<'a> {
         found
     }
 
+    /// A window key, if given: its two ranges, each if given, the first at most `width`.
+    fn window(
+        &mut self,
+        key: &keys::Window,
+        width: f64,
+    ) -> Result<Option<[Option<[f64; 2]>; 2]>, ConfigError> {
+        let Some(value) = self.keys.get(key.name) else {
+            return Ok(None);
+        };
+        let Some(table) = value.as_table() else {
+            return Err(self.error(
+                key.name,
+                format!("must be {}, got {}", key.accepted(), describe(value)),
+            ));
+        };
+        let names = key.parts.map(|p| p.name);
+        if let Some(unknown) = table.keys().find(|k| !names.contains(&k.as_str())) {
+            return Err(self.error(
+                &format!("{}.{unknown}", key.name),
+                format!("unknown key; {} accepts {}", key.name, names.join(", ")),
+            ));
+        }
+        let mut ranges = [None; 2];
+        for (range, (part, max)) in ranges
+            .iter_mut()
+            .zip(key.parts.iter().zip([width, f64::INFINITY]))
+        {
+            let Some(value) = table.get(part.name) else {
+                continue;
+            };
+            let number = |v: &toml::Value| match v {
+                toml::Value::Integer(n) => Some(*n as f64),
+                toml::Value::Float(x) if !part.integer => Some(*x),
+                _ => None,
+            };
+            let pair = match value.as_array().map(Vec::as_slice) {
+                Some([lo, hi]) => number(lo).zip(number(hi)),
+                _ => None,
+            };
+            let max = max.min(part.max);
+            let ordered = |lo: f64, hi: f64| if part.closed { lo <= hi } else { lo < hi };
+            match pair {
+                Some((lo, hi)) if lo >= part.min && hi <= max && ordered(lo, hi) => {
+                    *range = Some([lo, hi]);
+                }
+                _ => {
+                    let bound = match part.max_key {
+                        Some(name) => format!(" ({name} = {max})"),
+                        None => String::new(),
+                    };
+                    return Err(self.error(
+                        &format!("{}.{}", key.name, part.name),
+                        format!("must be {}{bound}, got {value}", part.accepted()),
+                    ));
+                }
+            }
+        }
+        Ok(Some(ranges))
+    }
+
     /// A number key, if given (integers are accepted as numbers).
     fn num(&mut self, key: &keys::Num) -> Result<Option<f64>, ConfigError> {
         let value = match self.keys.get(key.name) {
@@ -651,7 +728,11 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
             (Model::Continuum { params, stop }, false)
         }
     };
-    let output = validate_output(source, table("output").unwrap_or(&empty), lattice)?;
+    let width = match &model {
+        Model::Lattice { params, .. } => params.columns as f64,
+        Model::Continuum { params, .. } => params.length,
+    };
+    let output = validate_output(source, table("output").unwrap_or(&empty), lattice, width)?;
     Ok(RunConfig {
         model,
         output,
@@ -837,10 +918,12 @@ fn grain_bound(params: &LatticeParams, stop: &LatticeStop) -> u64 {
     }
 }
 
+/// The `[output]` table of a lattice run or not, of a pile `width` columns or long.
 fn validate_output(
     source: &Source,
     table: &toml::Table,
     lattice: bool,
+    width: f64,
 ) -> Result<OutputOptions, ConfigError> {
     let mut t = Section::new(source, "output", table);
     let stretch = if lattice {
@@ -878,6 +961,21 @@ fn validate_output(
             t.num(&ok::CHECKPOINT_EVERY_CONTINUUM)?.map(Every::Time)
         },
         pictures: t.boolean(&ok::PICTURES)?,
+        window: if lattice {
+            t.window(&ok::WINDOW_LATTICE, width)?
+                .map(|[columns, rows]| PictureWindow {
+                    columns: columns.map(|r| r.map(|v| v as u64)),
+                    rows: rows.map(|r| r.map(|v| v as u64)),
+                    ..PictureWindow::default()
+                })
+        } else {
+            t.window(&ok::WINDOW_CONTINUUM, width)?
+                .map(|[x, h]| PictureWindow {
+                    x,
+                    h,
+                    ..PictureWindow::default()
+                })
+        },
     };
     t.finish()?;
     Ok(options)

@@ -76,6 +76,54 @@ pub struct Bool {
     pub meaning: &'static str,
 }
 
+/// A part of the picture to draw: a table of two ranges, each `[lo, hi]` and optional.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Window {
+    pub name: &'static str,
+    /// The horizontal range, then the vertical one.
+    pub parts: [Span; 2],
+    pub meaning: &'static str,
+}
+
+/// One range of a [`Window`]: `name = [lo, hi]`, `min <= lo`, `hi <= max` (or the key
+/// `max_key` where it is set), `lo <= hi` if `closed`, else `lo < hi`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    pub name: &'static str,
+    pub integer: bool,
+    pub min: f64,
+    pub max: f64,
+    /// The upper end where it is another key of the run (`columns`, `length`).
+    pub max_key: Option<&'static str>,
+    pub closed: bool,
+}
+
+impl Span {
+    /// What is accepted, in words.
+    pub fn accepted(&self) -> String {
+        let kind = if self.integer { "integers" } else { "numbers" };
+        let max = match self.max_key {
+            Some(key) => format!("`{key}`"),
+            None => self.max.to_string(),
+        };
+        let order = if self.closed { "lo <= hi" } else { "lo < hi" };
+        format!(
+            "`{} = [lo, hi]`, {kind} from {} to {max}, {order}",
+            self.name, self.min
+        )
+    }
+}
+
+impl Window {
+    pub fn accepted(&self) -> String {
+        format!(
+            "a table of {} and {}, each optional",
+            self.parts[0].accepted(),
+            self.parts[1].accepted()
+        )
+    }
+}
+
 /// A key of any type, for listing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Key {
@@ -83,6 +131,7 @@ pub enum Key {
     Num(&'static Num),
     Choice(&'static Choice),
     Bool(&'static Bool),
+    Window(&'static Window),
 }
 
 impl Int {
@@ -133,6 +182,7 @@ impl Key {
             Key::Num(k) => k.name,
             Key::Choice(k) => k.name,
             Key::Bool(k) => k.name,
+            Key::Window(k) => k.name,
         }
     }
 
@@ -142,6 +192,7 @@ impl Key {
             Key::Num(k) => k.meaning,
             Key::Choice(k) => k.meaning,
             Key::Bool(k) => k.meaning,
+            Key::Window(k) => k.meaning,
         }
     }
 
@@ -156,6 +207,7 @@ impl Key {
                 .collect::<Vec<_>>()
                 .join(", "),
             Key::Bool(_) => "true or false".to_string(),
+            Key::Window(k) => k.accepted(),
         }
     }
 
@@ -172,6 +224,7 @@ impl Key {
             Key::Num(k) => fallback(k.default),
             Key::Choice(k) => format!("`\"{}\"`", k.default),
             Key::Bool(k) => format!("`{}`", k.default),
+            Key::Window(_) => "the whole pile".to_string(),
         }
     }
 }
@@ -570,6 +623,50 @@ pub mod output {
         meaning: "`false`: write no pictures, plots or animation (`pile.png` or `deposit.png`, `phi1.svg`, `kink.svg`, `dynamics.gif`; `frames_every` is then ignored), only the data files, `summary.json` and `config.toml`; for sweeps of many runs",
     };
 
+    pub const WINDOW_LATTICE: Window = Window {
+        name: "window",
+        parts: [
+            Span {
+                name: "columns",
+                integer: true,
+                min: 1.0,
+                max: MAX_COLUMNS as f64,
+                max_key: Some("lattice.columns"),
+                closed: true,
+            },
+            Span {
+                name: "rows",
+                integer: true,
+                min: 0.0,
+                max: super::MAX_HEIGHT as f64,
+                max_key: None,
+                closed: false,
+            },
+        ],
+        meaning: "draw only this part of the pile in `pile.png` or `deposit.png`, at the same rule for its size: lattice columns `lo` to `hi` (from 1, both drawn) and heights `lo` to `hi` (rows `lo` to `hi - 1` of `pile.npy`, white above the pile); continuum `x` from `lo` to `hi` and heights `h` from `lo` to `hi`, in the run's units, to the cells and rows of `deposit_dz` that hold them; animation frames show the whole pile",
+    };
+    pub const WINDOW_CONTINUUM: Window = Window {
+        parts: [
+            Span {
+                name: "x",
+                integer: false,
+                min: 0.0,
+                max: MAX_TIME,
+                max_key: Some("continuum.length"),
+                closed: false,
+            },
+            Span {
+                name: "h",
+                integer: false,
+                min: 0.0,
+                max: MAX_TIME,
+                max_key: None,
+                closed: false,
+            },
+        ],
+        ..WINDOW_LATTICE
+    };
+
     pub const LATTICE: Section = Section {
         table: "output",
         model: Some("lattice"),
@@ -583,6 +680,7 @@ pub mod output {
             Key::Bool(&FRAME_PNGS),
             Key::Int(&CHECKPOINT_EVERY_LATTICE),
             Key::Bool(&PICTURES),
+            Key::Window(&WINDOW_LATTICE),
         ],
     };
     pub const CONTINUUM: Section = Section {
@@ -599,6 +697,7 @@ pub mod output {
             Key::Num(&PROFILE_EVERY),
             Key::Num(&CHECKPOINT_EVERY_CONTINUUM),
             Key::Bool(&PICTURES),
+            Key::Window(&WINDOW_CONTINUUM),
         ],
     };
 }
