@@ -10,7 +10,7 @@ use strata_core::analysis::FrontRecord;
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_core::front::FrontSeries;
 use strata_core::Observer;
-use strata_files::config::Every;
+use strata_files::config::{Every, FrameSchedule};
 use strata_files::npy;
 use strata_files::summary::{
     self, Conservation, ContinuumRecord, ContinuumStopReason, DepositRecord, Grains, ModelRecord,
@@ -23,6 +23,7 @@ use super::{
 };
 use crate::progress::{Position, Progress};
 use crate::render::deposit::{deposit_size, render_deposit};
+use crate::render::{CellWindow, PictureOptions, Reduction};
 
 /// Columns of `profile.csv` (and, after `t`, of `profiles.csv`).
 const PROFILE_HEADER: &str = "x,h,R1,R2,phi1,theta";
@@ -67,15 +68,19 @@ pub(super) fn run(
     let (dir, output) = (session.dir, session.output);
     let mut files = vec!["deposit.npy".to_string(), "profile.csv".to_string()];
     let dz = params.deposit_dz;
+    // `"auto"`: `max_frames` frames up to the stop.
     let frame_every = match output.frames_every {
-        Some(Every::Time(t)) if output.pictures => Some(t),
+        Some(FrameSchedule::Every(Every::Time(t))) if output.pictures => Some(t),
+        Some(FrameSchedule::Auto(_)) if output.pictures => {
+            Some(stop.time() / f64::from(output.max_frames))
+        }
         _ => None,
     };
     let checkpoint_every = match output.checkpoint_every {
         Some(Every::Time(t)) => Some(t),
         _ => None,
     };
-    let frame_options = picture_options(output, output.frame_pixels);
+    let frame_options = picture_options(output, output.frame_pixels, Reduction::Mean);
     let (mut state, mut frames, profile_prefix) = match start {
         Start::Fresh => {
             let frames = match frame_every {
@@ -234,7 +239,26 @@ pub(super) fn run(
         write_profile(out, model, None)
     })?;
     let picture = if output.pictures {
-        let options = picture_options(output, output.picture_pixels);
+        let options = PictureOptions {
+            window: output.window.map(|w| {
+                // The cells and rows that hold the window, at least one of each.
+                let cells = |[a, b]: [f64; 2], size: f64, most: usize| {
+                    let lo = ((a / size).floor() as usize).min(most - 1);
+                    (lo, ((b / size).ceil() as usize).clamp(lo + 1, most))
+                };
+                let rows = |[a, b]: [f64; 2]| {
+                    let lo = (a / dz).floor() as u64;
+                    (lo, ((b / dz).ceil() as u64).max(lo + 1))
+                };
+                CellWindow {
+                    columns: w
+                        .x
+                        .map_or((0, params.cells), |x| cells(x, params.dx(), params.cells)),
+                    rows: w.h.map(rows),
+                }
+            }),
+            ..picture_options(output, output.picture_pixels, Reduction::Mean)
+        };
         let picture = render_deposit(model, dz, false, None, &options);
         crate::render::write_png(&dir.file("deposit.png"), &picture)?;
         files.insert(1, "deposit.png".to_string());

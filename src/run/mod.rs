@@ -17,7 +17,7 @@ use strata_files::summary::{self, ModelRecord, Size, Summary};
 
 use crate::output::OutputDir;
 use crate::progress::Progress;
-use crate::render::{self, GifWriter, Image, PictureOptions};
+use crate::render::{self, GifWriter, Image, PictureOptions, Reduction};
 
 /// A validated request to run one configuration.
 #[derive(Debug)]
@@ -443,11 +443,19 @@ struct ModelRun {
     interrupted: bool,
 }
 
-pub(crate) fn picture_options(output: &OutputOptions, pixels: u32) -> PictureOptions {
+/// Options of the pictures of a run at most `pixels` long, their cells reduced by
+/// `reduction`.
+pub(crate) fn picture_options(
+    output: &OutputOptions,
+    pixels: u32,
+    reduction: Reduction,
+) -> PictureOptions {
     PictureOptions {
         stretch: output.stretch,
         max_pixels: pixels,
         min_pixels: pixels.min(800),
+        reduction,
+        window: None,
     }
 }
 
@@ -660,7 +668,8 @@ impl Frames {
         if self.state.count == self.max_frames {
             eprintln!(
                 "strata: warning: recorded the maximum of {} frames (output.max_frames) at {}; \
-                 the rest of the run is not in the animation",
+                 the rest of the run is not in the animation (output.frames_every = \"auto\" \
+                 spreads the frames over the whole run)",
                 self.max_frames,
                 when()
             );

@@ -64,6 +64,38 @@ pub enum Every {
     Time(f64),
 }
 
+/// When an animation records its frames.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum FrameSchedule {
+    /// `max_frames` frames evenly over the run (`"auto"`); the run works out the interval.
+    Auto(Auto),
+    /// Every so many steps or time units.
+    Every(Every),
+}
+
+/// The word `"auto"` ([`keys::output::AUTO`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Auto {
+    Auto,
+}
+
+/// The part of the pile `pile.png` or `deposit.png` draws (`output.window`), in the
+/// model's units: the lattice's `columns` (from 1, both ends drawn) and `rows` (heights),
+/// the continuum's `x` and `h`; a range left out is the whole pile's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PictureWindow {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<[u64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows: Option<[u64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub h: Option<[f64; 2]>,
+}
+
 /// Settings of the pictures and animations a run writes (the `[output]` table; the keys
 /// are described in [`keys::output`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -71,7 +103,7 @@ pub struct OutputOptions {
     pub stretch: f64,
     pub picture_pixels: u32,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub frames_every: Option<Every>,
+    pub frames_every: Option<FrameSchedule>,
     pub frame_pixels: u32,
     pub max_frames: u32,
     pub frame_delay: u32,
@@ -81,6 +113,8 @@ pub struct OutputOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_every: Option<Every>,
     pub pictures: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<PictureWindow>,
 }
 
 /// The resolved configuration as `config.toml` and `summary.json` hold it: every key of the
@@ -442,6 +476,10 @@ impl<'a> Section<'a> {
         match self.keys.get(key.name) {
             None => Ok(None),
             Some(toml::Value::Integer(n)) if (min..=key.max).contains(n) => Ok(Some(*n)),
+            Some(other) if key.word.is_some() => Err(self.error(
+                key.name,
+                format!("must be {}, got {}", key.accepted(), describe(other)),
+            )),
             Some(other) => Err(self.error(
                 key.name,
                 format!(
@@ -511,6 +549,76 @@ impl<'a> Section<'a> {
             )),
             None => Ok(()),
         }
+    }
+
+    /// Whether key `name` holds the string `word` (read if so; else its entry reads it,
+    /// naming `word` among what it accepts).
+    fn word(&mut self, name: &'static str, word: &str) -> bool {
+        let found = self.keys.peek(name).and_then(toml::Value::as_str) == Some(word);
+        if found {
+            self.keys.get(name);
+        }
+        found
+    }
+
+    /// A window key, if given: its two ranges, each if given, the first at most `width`.
+    fn window(
+        &mut self,
+        key: &keys::Window,
+        width: f64,
+    ) -> Result<Option<[Option<[f64; 2]>; 2]>, ConfigError> {
+        let Some(value) = self.keys.get(key.name) else {
+            return Ok(None);
+        };
+        let Some(table) = value.as_table() else {
+            return Err(self.error(
+                key.name,
+                format!("must be {}, got {}", key.accepted(), describe(value)),
+            ));
+        };
+        let names = key.parts.map(|p| p.name);
+        if let Some(unknown) = table.keys().find(|k| !names.contains(&k.as_str())) {
+            return Err(self.error(
+                &format!("{}.{unknown}", key.name),
+                format!("unknown key; {} accepts {}", key.name, names.join(", ")),
+            ));
+        }
+        let mut ranges = [None; 2];
+        for (range, (part, max)) in ranges
+            .iter_mut()
+            .zip(key.parts.iter().zip([width, f64::INFINITY]))
+        {
+            let Some(value) = table.get(part.name) else {
+                continue;
+            };
+            let number = |v: &toml::Value| match v {
+                toml::Value::Integer(n) => Some(*n as f64),
+                toml::Value::Float(x) if !part.integer => Some(*x),
+                _ => None,
+            };
+            let pair = match value.as_array().map(Vec::as_slice) {
+                Some([lo, hi]) => number(lo).zip(number(hi)),
+                _ => None,
+            };
+            let max = max.min(part.max);
+            let ordered = |lo: f64, hi: f64| if part.closed { lo <= hi } else { lo < hi };
+            match pair {
+                Some((lo, hi)) if lo >= part.min && hi <= max && ordered(lo, hi) => {
+                    *range = Some([lo, hi]);
+                }
+                _ => {
+                    let bound = match part.max_key {
+                        Some(name) => format!(" ({name} = {max})"),
+                        None => String::new(),
+                    };
+                    return Err(self.error(
+                        &format!("{}.{}", key.name, part.name),
+                        format!("must be {}{bound}, got {value}", part.accepted()),
+                    ));
+                }
+            }
+        }
+        Ok(Some(ranges))
     }
 
     /// A number key, if given (integers are accepted as numbers).
@@ -683,7 +791,11 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
         let (params, stop) = validate_continuum(source, model_table, stop, &mut warnings)?;
         Model::Continuum { params, stop }
     };
-    let output = validate_output(source, table("output").unwrap_or(&empty), lattice)?;
+    let width = match &model {
+        Model::Lattice { params, .. } => params.columns as f64,
+        Model::Continuum { params, .. } => params.length,
+    };
+    let output = validate_output(source, table("output").unwrap_or(&empty), lattice, width)?;
     Ok(RunConfig {
         model,
         output,
@@ -884,10 +996,12 @@ fn grain_bound(params: &LatticeParams, stop: &LatticeStop) -> u64 {
     }
 }
 
+/// The `[output]` table of a lattice run or not, of a pile `width` columns or long.
 fn validate_output(
     source: &Source,
     table: &toml::Table,
     lattice: bool,
+    width: f64,
 ) -> Result<OutputOptions, ConfigError> {
     let mut t = Section::new(source, "output", table);
     let stretch = if lattice {
@@ -896,11 +1010,14 @@ fn validate_output(
         t.num_value(&ok::STRETCH_CONTINUUM)?
     };
     let picture_pixels = t.count(&ok::PICTURE_PIXELS)?;
-    let frames_every = if lattice {
+    let frames_every = if t.word(ok::FRAMES_EVERY_LATTICE.name, ok::AUTO) {
+        Some(FrameSchedule::Auto(Auto::Auto))
+    } else if lattice {
         t.int(&ok::FRAMES_EVERY_LATTICE)?
-            .map(|k| Every::Steps(k as u64))
+            .map(|k| FrameSchedule::Every(Every::Steps(k as u64)))
     } else {
-        t.num(&ok::FRAMES_EVERY_CONTINUUM)?.map(Every::Time)
+        t.num(&ok::FRAMES_EVERY_CONTINUUM)?
+            .map(|x| FrameSchedule::Every(Every::Time(x)))
     };
     let options = OutputOptions {
         stretch,
@@ -922,6 +1039,21 @@ fn validate_output(
             t.num(&ok::CHECKPOINT_EVERY_CONTINUUM)?.map(Every::Time)
         },
         pictures: t.boolean(&ok::PICTURES)?,
+        window: if lattice {
+            t.window(&ok::WINDOW_LATTICE, width)?
+                .map(|[columns, rows]| PictureWindow {
+                    columns: columns.map(|r| r.map(|v| v as u64)),
+                    rows: rows.map(|r| r.map(|v| v as u64)),
+                    ..PictureWindow::default()
+                })
+        } else {
+            t.window(&ok::WINDOW_CONTINUUM, width)?
+                .map(|[x, h]| PictureWindow {
+                    x,
+                    h,
+                    ..PictureWindow::default()
+                })
+        },
     };
     t.finish()?;
     Ok(options)

@@ -42,6 +42,8 @@ pub struct Int {
     pub meaning: &'static str,
     /// The lower end in words where it depends on another key (`max_height`).
     pub min_in_words: Option<&'static str>,
+    /// A string accepted besides the integers (`"auto"`).
+    pub word: Option<&'static str>,
 }
 
 /// A finite number in `min..=max`, or above `min` when `above` (integers are accepted).
@@ -53,6 +55,8 @@ pub struct Num {
     pub above: bool,
     pub default: Fallback<f64>,
     pub meaning: &'static str,
+    /// A string accepted besides the numbers (`"auto"`).
+    pub word: Option<&'static str>,
 }
 
 /// One of a few strings.
@@ -72,6 +76,54 @@ pub struct Bool {
     pub meaning: &'static str,
 }
 
+/// A part of the picture to draw: a table of two ranges, each `[lo, hi]` and optional.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Window {
+    pub name: &'static str,
+    /// The horizontal range, then the vertical one.
+    pub parts: [Span; 2],
+    pub meaning: &'static str,
+}
+
+/// One range of a [`Window`]: `name = [lo, hi]`, `min <= lo`, `hi <= max` (or the key
+/// `max_key` where it is set), `lo <= hi` if `closed`, else `lo < hi`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Span {
+    pub name: &'static str,
+    pub integer: bool,
+    pub min: f64,
+    pub max: f64,
+    /// The upper end where it is another key of the run (`columns`, `length`).
+    pub max_key: Option<&'static str>,
+    pub closed: bool,
+}
+
+impl Span {
+    /// What is accepted, in words.
+    pub fn accepted(&self) -> String {
+        let kind = if self.integer { "integers" } else { "numbers" };
+        let max = match self.max_key {
+            Some(key) => format!("`{key}`"),
+            None => self.max.to_string(),
+        };
+        let order = if self.closed { "lo <= hi" } else { "lo < hi" };
+        format!(
+            "`{} = [lo, hi]`, {kind} from {} to {max}, {order}",
+            self.name, self.min
+        )
+    }
+}
+
+impl Window {
+    pub fn accepted(&self) -> String {
+        format!(
+            "a table of {} and {}, each optional",
+            self.parts[0].accepted(),
+            self.parts[1].accepted()
+        )
+    }
+}
+
 /// A key of any type, for listing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Key {
@@ -79,25 +131,28 @@ pub enum Key {
     Num(&'static Num),
     Choice(&'static Choice),
     Bool(&'static Bool),
+    Window(&'static Window),
 }
 
 impl Int {
     /// What is accepted, in words, for messages and the reference.
     pub fn accepted(&self) -> String {
-        match self.min_in_words {
+        let numbers = match self.min_in_words {
             Some(min) => format!("an integer from {min} to {}", self.max),
             None => format!("an integer from {} to {}", self.min, self.max),
-        }
+        };
+        or_word(numbers, self.word)
     }
 }
 
 impl Num {
     pub fn accepted(&self) -> String {
-        if self.above {
+        let numbers = if self.above {
             format!("a number above {}, at most {}", self.min, self.max)
         } else {
             format!("a number from {} to {}", self.min, self.max)
-        }
+        };
+        or_word(numbers, self.word)
     }
 
     /// Whether `x` is in range.
@@ -112,6 +167,14 @@ impl Num {
     }
 }
 
+/// `numbers`, or also `word` where a key accepts one.
+fn or_word(numbers: String, word: Option<&str>) -> String {
+    match word {
+        Some(word) => format!("{numbers}, or \"{word}\""),
+        None => numbers,
+    }
+}
+
 impl Key {
     pub fn name(self) -> &'static str {
         match self {
@@ -119,6 +182,7 @@ impl Key {
             Key::Num(k) => k.name,
             Key::Choice(k) => k.name,
             Key::Bool(k) => k.name,
+            Key::Window(k) => k.name,
         }
     }
 
@@ -128,6 +192,7 @@ impl Key {
             Key::Num(k) => k.meaning,
             Key::Choice(k) => k.meaning,
             Key::Bool(k) => k.meaning,
+            Key::Window(k) => k.meaning,
         }
     }
 
@@ -142,6 +207,7 @@ impl Key {
                 .collect::<Vec<_>>()
                 .join(", "),
             Key::Bool(_) => "true or false".to_string(),
+            Key::Window(k) => k.accepted(),
         }
     }
 
@@ -158,6 +224,7 @@ impl Key {
             Key::Num(k) => fallback(k.default),
             Key::Choice(k) => format!("`\"{}\"`", k.default),
             Key::Bool(k) => format!("`{}`", k.default),
+            Key::Window(_) => "the whole pile".to_string(),
         }
     }
 }
@@ -180,6 +247,7 @@ macro_rules! int {
             default: $default,
             meaning: $meaning,
             min_in_words: None,
+            word: None,
         }
     };
 }
@@ -193,6 +261,7 @@ macro_rules! num {
             above: false,
             default: $default,
             meaning: $meaning,
+            word: None,
         }
     };
     ($name:literal, above $min:expr, $max:expr, $default:expr, $meaning:literal) => {
@@ -203,6 +272,7 @@ macro_rules! num {
             above: true,
             default: $default,
             meaning: $meaning,
+            word: None,
         }
     };
 }
@@ -507,8 +577,17 @@ pub mod output {
         Value(2400),
         "longest side of `pile.png` or `deposit.png`, in pixels (larger piles are downsampled)"
     );
-    pub const FRAMES_EVERY_LATTICE: Int = int!("frames_every", 1, MAX_STEPS, Otherwise("none"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`");
-    pub const FRAMES_EVERY_CONTINUUM: Num = num!("frames_every", above 0.0, MAX_TIME, Otherwise("none"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`");
+    /// The word of `frames_every` that spreads the frames over the run.
+    pub const AUTO: &str = "auto";
+    pub const FRAMES_EVERY_LATTICE: Int = Int {
+        word: Some(AUTO),
+        ..int!("frames_every", 1, MAX_STEPS, Otherwise("none: no animation"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`; `\"auto\"`: `max_frames` frames evenly over the whole run (the continuum's `stop.time`; the lattice's `stop.steps`, or where it stops by `max_height`, the steps a wall pile of its smallest repose slope (less `slope_noise`) takes to reach it, which a run steeper than that does not exceed, so its frames may be fewer but cover it); without the key, or with `pictures = false`, no animation"
+    )};
+    pub const FRAMES_EVERY_CONTINUUM: Num = Num {
+        word: Some(AUTO),
+        ..num!("frames_every", above 0.0, MAX_TIME, Otherwise("none: no animation"), "record the pile every this many steps (lattice) or time units (continuum) into `dynamics.gif`; `\"auto\"`: `max_frames` frames evenly over the whole run (the continuum's `stop.time`; the lattice's `stop.steps`, or where it stops by `max_height`, the steps a wall pile of its smallest repose slope (less `slope_noise`) takes to reach it, which a run steeper than that does not exceed, so its frames may be fewer but cover it); without the key, or with `pictures = false`, no animation"
+        )
+    };
     pub const FRAME_PIXELS: Int = int!(
         "frame_pixels",
         16,
@@ -521,7 +600,7 @@ pub mod output {
         1,
         100_000,
         Value(600),
-        "frames recorded at most (a warning says when it is reached)"
+        "frames recorded at most (a warning says when it is reached); with `frames_every = \"auto\"`, the frames spread over the run"
     );
     pub const FRAME_DELAY: Int = int!(
         "frame_delay",
@@ -544,6 +623,50 @@ pub mod output {
         meaning: "`false`: write no pictures, plots or animation (`pile.png` or `deposit.png`, `phi1.svg`, `kink.svg`, `dynamics.gif`; `frames_every` is then ignored), only the data files, `summary.json` and `config.toml`; for sweeps of many runs",
     };
 
+    pub const WINDOW_LATTICE: Window = Window {
+        name: "window",
+        parts: [
+            Span {
+                name: "columns",
+                integer: true,
+                min: 1.0,
+                max: MAX_COLUMNS as f64,
+                max_key: Some("lattice.columns"),
+                closed: true,
+            },
+            Span {
+                name: "rows",
+                integer: true,
+                min: 0.0,
+                max: super::MAX_HEIGHT as f64,
+                max_key: None,
+                closed: false,
+            },
+        ],
+        meaning: "draw only this part of the pile in `pile.png` or `deposit.png`, at the same rule for its size: lattice columns `lo` to `hi` (from 1, both drawn) and heights `lo` to `hi` (rows `lo` to `hi - 1` of `pile.npy`, white above the pile); continuum `x` from `lo` to `hi` and heights `h` from `lo` to `hi`, in the run's units, to the cells and rows of `deposit_dz` that hold them; animation frames show the whole pile",
+    };
+    pub const WINDOW_CONTINUUM: Window = Window {
+        parts: [
+            Span {
+                name: "x",
+                integer: false,
+                min: 0.0,
+                max: MAX_TIME,
+                max_key: Some("continuum.length"),
+                closed: false,
+            },
+            Span {
+                name: "h",
+                integer: false,
+                min: 0.0,
+                max: MAX_TIME,
+                max_key: None,
+                closed: false,
+            },
+        ],
+        ..WINDOW_LATTICE
+    };
+
     pub const LATTICE: Section = Section {
         table: "output",
         model: Some("lattice"),
@@ -557,6 +680,7 @@ pub mod output {
             Key::Bool(&FRAME_PNGS),
             Key::Int(&CHECKPOINT_EVERY_LATTICE),
             Key::Bool(&PICTURES),
+            Key::Window(&WINDOW_LATTICE),
         ],
     };
     pub const CONTINUUM: Section = Section {
@@ -573,6 +697,7 @@ pub mod output {
             Key::Num(&PROFILE_EVERY),
             Key::Num(&CHECKPOINT_EVERY_CONTINUUM),
             Key::Bool(&PICTURES),
+            Key::Window(&WINDOW_CONTINUUM),
         ],
     };
 }
