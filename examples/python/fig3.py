@@ -1,7 +1,7 @@
 """Fig. 3a and 3b of the paper from Python, and a short scan: the wavelength against N.
 
     pip install ./python matplotlib
-    python examples/python/fig3.py          # writes fig3.png and wavelength.png here
+    python examples/python/fig3.py          # writes runs/python/fig3.png, wavelength.png
 
 Fig. 3a (large grains rougher, s22 > s11) stratifies; Fig. 3b (small grains rougher)
 segregates. The scan pours N small and N large grains a step into Fig. 3a's silo and
@@ -21,6 +21,8 @@ import numpy as np
 import strata
 
 EXAMPLES = Path(__file__).resolve().parents[1]
+# Where the figures go: runs/ of the folder it is run from, as the command line's runs do.
+OUT = Path("runs") / "python"
 # Cell codes of pile.npy: empty, small, large, substrate.
 COLOURS = np.array([[1, 1, 1], [0.15, 0.35, 0.85], [0.85, 0.25, 0.15], [0.4, 0.4, 0.4]])
 
@@ -34,13 +36,14 @@ def show(ax, run, title):
 
 
 def main():
+    OUT.mkdir(parents=True, exist_ok=True)
     fig3a = strata.run(EXAMPLES / "fig3a.toml")
     fig3b = strata.run(EXAMPLES / "fig3b.toml")
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     show(axes[0], fig3a, "Fig. 3a")
     show(axes[1], fig3b, "Fig. 3b")
     fig.tight_layout()
-    fig.savefig("fig3.png", dpi=120)
+    fig.savefig(OUT / "fig3.png", dpi=120)
     print(f"Fig. 3a: {fig3a.summary['verdict']}, wavelength {fig3a.summary['wavelength']:.1f}")
     print(f"Fig. 3b: {fig3b.summary['verdict']}")
 
@@ -59,7 +62,8 @@ def main():
     ax.set_xlabel("N (small and large grains poured a step)")
     ax.set_ylabel("wavelength (cells)")
     fig.tight_layout()
-    fig.savefig("wavelength.png", dpi=120)
+    fig.savefig(OUT / "wavelength.png", dpi=120)
+    print(f"-> {OUT / 'fig3.png'}, {OUT / 'wavelength.png'}")
     for n, w in zip(ns, wavelengths):
         print(f"N = {n:2d}: wavelength {w:.1f}")
 

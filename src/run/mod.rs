@@ -505,7 +505,7 @@ const PLOTTED_BUCKETS: usize = 2000;
 /// highest of each of `buckets` runs of consecutive samples, in their order (the saw-tooth
 /// of the climbs keeps its teeth).
 fn plotted(front: &dyn FrontSeries, buckets: usize) -> Vec<(f64, f64)> {
-    let n = front.len();
+    let n = front.samples();
     if n <= 2 * buckets {
         return (0..n).map(|k| front.sample(k)).collect();
     }

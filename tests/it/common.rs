@@ -13,6 +13,15 @@ pub fn strata(args: &[&str]) -> Output {
         .expect("strata runs")
 }
 
+/// Runs the `strata` binary from `dir`, as a user would from a folder of their own.
+pub fn strata_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("strata runs")
+}
+
 pub fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }

@@ -492,7 +492,7 @@ fn progress_follows_the_steps_not_the_height() {
         while lattice.stop_reason(&stop).is_none() {
             lattice.step();
             let done = lattice.steps() as f64 / total;
-            if lattice.steps() % 50 == 0 && done > 0.1 {
+            if lattice.steps().is_multiple_of(50) && done > 0.1 {
                 worst = worst.max((lattice.fraction_done(&stop) - done).abs());
                 let by_height = f64::from(lattice.pile().heights()[0]) / f64::from(max_height);
                 worst_by_height = worst_by_height.max((by_height - done).abs());

@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod config;
 mod continuum;
+mod everyday;
 mod front;
 mod fuzzed;
 mod lattice;

@@ -943,7 +943,7 @@ pub const SMOOTHING: usize = 5;
 /// extent is a climb; its speed is the least-squares slope of the front over its middle
 /// 60% (its ends mix with the avalanches).
 pub fn kink(front: &dyn FrontSeries, extent: f64, (flux, v): (f64, f64), smoothing: usize) -> Kink {
-    let n = front.len();
+    let n = front.samples();
     // The running mean over the samples i - smoothing ..= i + smoothing (fewer at the
     // ends), summed afresh at each sample (exact for a lattice's integer fronts, and no
     // array as long as the record: a lattice's holds a sample per step).
@@ -1048,13 +1048,14 @@ pub struct FrontRecord {
 
 /// A record of the kink's front, sample by sample, as [`kink`] reads it.
 pub trait FrontSeries {
-    fn len(&self) -> usize;
+    /// The number of samples.
+    fn samples(&self) -> usize;
     /// The time and the front of sample `k`.
     fn sample(&self, k: usize) -> (f64, f64);
 }
 
 impl FrontSeries for FrontRecord {
-    fn len(&self) -> usize {
+    fn samples(&self) -> usize {
         self.times.len().min(self.fronts.len())
     }
 
@@ -1069,7 +1070,7 @@ impl FrontSeries for FrontRecord {
 pub struct StepFronts(pub Vec<u32>);
 
 impl FrontSeries for StepFronts {
-    fn len(&self) -> usize {
+    fn samples(&self) -> usize {
         self.0.len()
     }
 
@@ -1279,8 +1280,9 @@ mod tests {
     /// spread; where they do not, there is none, and the note says why.
     #[test]
     fn kink_speed_only_from_climbs_that_agree() {
-        // The first two are the heap's growth; of the steady four, three agree.
-        let kink = Kink::of(climbs(&[3.0, 2.0, 0.25, 0.26, 0.24, 0.40]), 20.0, 1.0);
+        // The first four are the heap's growth; of the steady four, three agree.
+        let speeds = [3.0, 2.0, 1.0, 0.5, 0.25, 0.26, 0.24, 0.40];
+        let kink = Kink::of(climbs(&speeds), 20.0, 1.0);
         assert_eq!((kink.steady, kink.agreeing), (4, 3));
         assert_eq!(kink.kink_speed, 0.25);
         assert!((kink.kink_speed_spread - 0.01).abs() < 1e-12);

@@ -679,32 +679,24 @@ impl<'a> Section<'a> {
 
     /// Fails on the first key of the table that is not one of `accepted`, before any key
     /// is read: a misspelt `s222` is then named as unknown, not taken for a missing `s22`.
-    fn refuse_unknown<'k>(
-        &self,
-        accepted: impl IntoIterator<Item = &'k str> + Clone,
-    ) -> Result<(), ConfigError> {
-        let unknown = self
-            .keys
-            .table_keys()
-            .find(|key| !accepted.clone().into_iter().any(|a| a == *key));
+    fn refuse_unknown(&self, accepted: &[&str]) -> Result<(), ConfigError> {
+        let unknown = self.keys.table_keys().find(|key| !accepted.contains(key));
         let Some(key) = unknown else {
             return Ok(());
         };
         let lower = key.to_ascii_lowercase();
         let closest = accepted
-            .clone()
-            .into_iter()
+            .iter()
             .map(|a| (strsim::osa_distance(&a.to_ascii_lowercase(), &lower), a))
             .min()
             .filter(|&(distance, a)| distance <= 2 && distance < a.len().min(key.len()));
         let hint = closest.map_or(String::new(), |(_, a)| format!(" (did you mean `{a}`?)"));
-        let all: Vec<&str> = accepted.into_iter().collect();
         Err(self.error(
             key,
             format!(
                 "unknown key{hint}; [{}] accepts {}",
                 self.name,
-                all.join(", ")
+                accepted.join(", ")
             ),
         ))
     }
@@ -723,6 +715,11 @@ impl<'a> Section<'a> {
             )),
         }
     }
+}
+
+/// The names of `keys`.
+fn names(keys: &[keys::Key]) -> Vec<&'static str> {
+    keys.iter().map(|k| k.name()).collect()
 }
 
 /// A TOML parser's complaint as a message: where (`at line 2, column 11:`), then its
@@ -843,20 +840,18 @@ fn validate_lattice(
     let regime = t.regime()?;
     let species = t.int_value(&lk::SPECIES)? as usize;
     t.beyond_species(species)?;
-    let templates = [lk::N_A.name, lk::S_AB.name];
-    t.refuse_unknown(
-        lk::SECTION
-            .keys
-            .iter()
-            .map(|k| k.name())
-            .filter(|name| !templates.contains(name))
-            .chain(lk::POUR[..species].iter().copied())
-            .chain(
-                lk::SLOPES[..species]
-                    .iter()
-                    .flat_map(|row| row[..species].iter().copied()),
-            ),
-    )?;
+    // The keys in the registry's order, `N1 .. NK` and `s11 .. sKK` spelt out.
+    let mut accepted = Vec::new();
+    for key in lk::SECTION.keys {
+        match key.name() {
+            name if name == lk::N_A.name => accepted.extend(&lk::POUR[..species]),
+            name if name == lk::S_AB.name => {
+                accepted.extend(lk::SLOPES[..species].iter().flat_map(|row| &row[..species]))
+            }
+            name => accepted.push(name),
+        }
+    }
+    t.refuse_unknown(&accepted)?;
     let pour = lk::POUR[..species]
         .iter()
         .map(|name| t.count_named(&lk::N_A, name))
@@ -945,7 +940,7 @@ fn validate_lattice(
     );
 
     let mut t = Section::new(source, "stop", stop_table);
-    t.refuse_unknown(lk::STOP.keys.iter().map(|k| k.name()))?;
+    t.refuse_unknown(&names(lk::STOP.keys))?;
     let max_height = t.int_from(&lk::MAX_HEIGHT, i64::from(substrate) + 1)?;
     let steps = t.int(&lk::STEPS)?;
     t.finish()?;
@@ -1066,7 +1061,7 @@ fn validate_continuum(
     warnings: &mut Vec<String>,
 ) -> Result<(ContinuumParams, ContinuumStop), ConfigError> {
     let mut t = Section::new(source, "continuum", table);
-    t.refuse_unknown(ck::SECTION.keys.iter().map(|k| k.name()))?;
+    t.refuse_unknown(&names(ck::SECTION.keys))?;
     let length = t.num_value(&ck::LENGTH)?;
     let cells = t.int_value(&ck::CELLS)? as usize;
     let regime = t.regime()?;
@@ -1137,7 +1132,7 @@ fn validate_continuum(
     );
 
     let mut t = Section::new(source, "stop", stop_table);
-    t.refuse_unknown(ck::STOP.keys.iter().map(|k| k.name()))?;
+    t.refuse_unknown(&names(ck::STOP.keys))?;
     let time = t.num_value(&ck::TIME)?;
     t.finish()?;
     let stop = ContinuumStop::new(time).map_err(|e| source.invalid("stop", e))?;
