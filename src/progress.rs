@@ -4,6 +4,7 @@
 //! run's work that the model estimates from its stop (not from its step count: the grains a
 //! lattice pile needs to grow grow faster than its height).
 
+use std::collections::VecDeque;
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
@@ -24,9 +25,11 @@ pub struct Progress {
     group: Option<MultiProgress>,
     bar: Option<ProgressBar>,
     last_line: Option<Instant>,
-    /// Where the run was when this process took it up (the start, or where a resumed run
-    /// was): the rate and the pace are those of the work done since.
-    first: (f64, f64),
+    /// Where the run was (seconds, fraction done, amount done) at the updates of the
+    /// later half of the time so far, the first when this process took it up (the start,
+    /// or where a resumed run was): the rate and the pace are those of that window (a
+    /// lattice's steps slow down as its pile widens).
+    recent: VecDeque<(f64, f64, f64)>,
     /// What the rate counts ("steps", "time units").
     unit: &'static str,
 }
@@ -49,7 +52,7 @@ impl Progress {
             group: None,
             bar: None,
             last_line: None,
-            first: (0.0, 0.0),
+            recent: VecDeque::from([(0.0, 0.0, 0.0)]),
             unit: "steps",
         }
     }
@@ -75,30 +78,29 @@ impl Progress {
     /// [`Position::done`] counts, for the rate.
     pub fn begin(&mut self, at: Position, unit: &'static str) {
         self.start = Instant::now();
-        self.first = (at.fraction, at.done);
+        self.recent = VecDeque::from([(0.0, at.fraction, at.done)]);
         self.unit = unit;
     }
 
     /// Reports where the run is; `detail` says it in the model's terms.
     pub fn update(&mut self, at: Position, detail: impl FnOnce() -> String) {
-        let elapsed = self.start.elapsed();
-        let (first_fraction, first_done) = self.first;
-        if !self.shown || elapsed < QUIET_FOR {
+        if !self.shown {
             return;
         }
+        let elapsed = self.start.elapsed();
         let fraction = at.fraction.clamp(0.0, 1.0);
         let seconds = elapsed.as_secs_f64();
-        let rate = (at.done - first_done) / seconds;
-        // The work left at the pace of the work done in this process.
-        let pace = (fraction - first_fraction) / seconds;
-        let left = (pace > 0.0).then(|| (1.0 - fraction) / pace);
+        let (rate, left) = self.pace(seconds, fraction, at.done);
+        if elapsed < QUIET_FOR {
+            return;
+        }
         let summary = format!(
             "{}, {} {}/s, {}",
             detail(),
             quantity(rate),
             self.unit,
-            left.map_or("time left unknown".into(), |s| format!(
-                "{} left",
+            left.map_or("time to the stop unknown".into(), |s| format!(
+                "{} to the stop",
                 duration(s)
             ))
         );
@@ -130,13 +132,44 @@ impl Progress {
         }
     }
 
-    /// Ends the display (the bar disappears; plain output needs no closing line).
+    /// Records where the run is after `seconds`, and returns the rate of the work done
+    /// (of [`Position::done`] a second) and the seconds left to the stop, both from the
+    /// later half of the time so far.
+    fn pace(&mut self, seconds: f64, fraction: f64, done: f64) -> (f64, Option<f64>) {
+        while self.recent.len() > 1 && self.recent[1].0 < seconds / 2.0 {
+            self.recent.pop_front();
+        }
+        let (since, first_fraction, first_done) = self.recent[0];
+        // A sample every quarter of a second at most: a long run keeps a few thousand.
+        if self
+            .recent
+            .back()
+            .is_none_or(|last| seconds - last.0 >= 0.25)
+        {
+            self.recent.push_back((seconds, fraction, done));
+        }
+        let window = (seconds - since).max(1e-9);
+        let pace = (fraction - first_fraction) / window;
+        let left = (pace > 0.0).then(|| (1.0 - fraction) / pace);
+        ((done - first_done) / window, left)
+    }
+
+    /// Ends the display at the run's stop (the bar disappears), saying, if it showed
+    /// anything, that the outputs are being written (those of a large pile take seconds).
     pub fn finish(&mut self) {
+        let shown = self.bar.is_some() || self.last_line.is_some();
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
             if let Some(group) = &self.group {
                 group.remove(&bar);
             }
+        }
+        if shown {
+            eprintln!(
+                "strata: {}: stopped after {}; writing its outputs",
+                self.label,
+                duration(self.start.elapsed().as_secs_f64())
+            );
         }
     }
 }
@@ -163,6 +196,36 @@ fn duration(seconds: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The time left is the work left at the pace of the later half of the run so far:
+    /// exact for a steady pace, and following a pace that slows (a lattice's steps as its
+    /// pile widens) where the mean since the start would promise the end too soon.
+    #[test]
+    fn time_left_follows_the_recent_pace() {
+        let mut steady = Progress::hidden();
+        let mut left = None;
+        for k in 1..=40 {
+            let t = 0.25 * f64::from(k);
+            (_, left) = steady.pace(t, t / 20.0, 1000.0 * t);
+        }
+        assert!((left.unwrap() - 10.0).abs() < 1e-9, "{left:?}");
+
+        // Half the work in the first 4 s, then a quarter as fast: the rest takes 16 s.
+        let mut slowing = Progress::hidden();
+        let (mut rate, mut left) = (0.0, None);
+        for k in 1..=64 {
+            let t = 0.25 * f64::from(k);
+            let fraction = if t <= 4.0 {
+                t / 8.0
+            } else {
+                0.5 + (t - 4.0) / 32.0
+            };
+            (rate, left) = slowing.pace(t, fraction, fraction * 1e6);
+        }
+        // At t = 16 (0.875 done), the pace since t = 8 is 1/32 a second: 4 s left.
+        assert!((left.unwrap() - 4.0).abs() < 0.1, "{left:?}");
+        assert!((rate - 1e6 / 32.0).abs() < 1e3, "{rate}");
+    }
 
     #[test]
     fn durations_and_rates_read_as_people_say_them() {

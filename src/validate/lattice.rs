@@ -1,11 +1,11 @@
 //! The lattice model's cases: Fig. 3a and 3b with the frames of Fig. 4, and the wavelength
 //! against the flux with the kink's conservation law.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use strata_core::analysis::{self, Verdict};
 use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{Every, Model, RunConfig};
 
 use super::continuum::verdict_name;
 use super::{fit, num, off, Case, Check, Figure, Workspace};
@@ -39,7 +39,11 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
     let climbs = &kink.climbs;
     let last = climbs.last().context("fig3a: the kink never climbed")?;
     let (start, end) = (last.start, last.end);
-    let every = 20.0; // examples/fig3a.toml: frames_every
+    // The interval the animation came to (examples/fig3a.toml spreads its frames).
+    let every = match a.frames.as_ref().and_then(|f| f.every) {
+        Some(Every::Steps(every)) => every as f64,
+        _ => bail!("fig3a: no animation recorded"),
+    };
     for k in 0..4 {
         let step = start + (end - start) * f64::from(k) / 3.0;
         let frame = ((step / every).round() as u64).max(1);
@@ -48,7 +52,7 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
             caption: format!(
                 "Fig. 4, frame {} of 4: step {}, the kink {} (rolling grains blue and red)",
                 k + 1,
-                frame * 20,
+                frame as f64 * every,
                 [
                     "starting at the wall",
                     "climbing",

@@ -336,3 +336,38 @@ fn licences_and_citation_are_there() {
     assert!(citation.contains(&version), "CITATION.cff: {version}");
     assert!(citation.contains("doi: \"10.1103/PhysRevE.59.4408\""));
 }
+
+/// The commands of the README's "Using it", as written, from a folder holding the examples:
+/// each succeeds, and all they write lies under `runs/`.
+#[test]
+fn the_readme_commands_work_as_written() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let section = &readme[readme.find("## Using it").unwrap()..];
+    let block = section.split("```").nth(1).unwrap();
+    let commands: Vec<Vec<&str>> = block
+        .lines()
+        .map(|line| line.split('#').next().unwrap().trim())
+        .filter(|line| !line.is_empty())
+        .map(|line| line.split_whitespace().collect())
+        .collect();
+    assert!(commands.len() >= 10, "{block}");
+    let dir = scratch("readme");
+    std::os::unix::fs::symlink(root().join("examples"), dir.join("examples")).unwrap();
+    for command in &commands {
+        assert_eq!(command[0], "strata", "{command:?}");
+        let result = strata_in(&dir, &command[1..]);
+        assert!(
+            result.status.success(),
+            "{}: {}",
+            command.join(" "),
+            text(&result.stderr)
+        );
+    }
+    let mut written: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    written.sort();
+    assert_eq!(written, ["examples", "runs"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
