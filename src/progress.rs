@@ -165,11 +165,20 @@ impl Progress {
             }
         }
         if shown {
-            eprintln!(
+            let line = format!(
                 "strata: {}: stopped after {}; writing its outputs",
                 self.label,
                 duration(self.start.elapsed().as_secs_f64())
             );
+            // Above the bars of the runs still going, where there are some.
+            match (&self.group, self.terminal) {
+                (Some(group), true) => {
+                    if group.println(&line).is_err() {
+                        eprintln!("{line}");
+                    }
+                }
+                _ => eprintln!("{line}"),
+            }
         }
     }
 }
