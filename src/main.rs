@@ -169,7 +169,7 @@ fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
 /// Runs several configurations side by side and reports each; an error of one does not
 /// stop the others, and is said after them.
 fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<()> {
-    let results = run::run_several(runs, command);
+    let results = run::run_several(runs, command)?;
     let mut failed = 0;
     for ((_, label), result) in runs.iter().zip(results) {
         match result {

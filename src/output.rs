@@ -58,9 +58,7 @@ impl OutputDir {
     /// Checks that `target` may be written (absent, empty, or with `force` any folder),
     /// clears what killed runs left beside it, and creates the staging folder.
     pub fn prepare(target: &Path, force: bool) -> Result<OutputDir> {
-        // A killed run's half-written checkpoint is no result: cleared before the check.
-        clear_half_written(target);
-        check_replaceable(target, force)?;
+        check_writable(target, force)?;
         Self::stage(target)
     }
 
@@ -256,6 +254,14 @@ fn clear_half_written(target: &Path) {
             half_written.display()
         );
     }
+}
+
+/// Whether `target` may receive a new run ([`check_replaceable`]), a checkpoint a killed
+/// run was writing there cleared first (it is no result). For runs started together, all
+/// their folders are checked before any starts.
+pub fn check_writable(target: &Path, force: bool) -> Result<()> {
+    clear_half_written(target);
+    check_replaceable(target, force)
 }
 
 /// Whether `target` may receive a new result: absent or empty, or with `force` any

@@ -92,10 +92,17 @@ pub fn run(settings: &Settings, label: &str, command: &[String]) -> Result<Finis
 
 /// Runs several configurations side by side, as many at once as there are cores, each
 /// into its own folder with its share of the memory, `label` naming it in the progress
-/// (drawn one bar under the other on a terminal). After an interruption, the runs under
-/// way stop into resumable folders and those not yet started do not start.
-pub fn run_several(runs: &[(Settings, String)], command: &[String]) -> Vec<Result<Finished>> {
+/// (drawn one bar under the other on a terminal). Every output folder is checked before
+/// any run starts. After an interruption, the runs under way stop into resumable folders
+/// and those not yet started do not start.
+pub fn run_several(
+    runs: &[(Settings, String)],
+    command: &[String],
+) -> Result<Vec<Result<Finished>>> {
     use rayon::prelude::*;
+    for (settings, _) in runs {
+        crate::output::check_writable(&settings.out, settings.force)?;
+    }
     for (settings, _) in runs {
         for warning in settings.config.warnings() {
             eprintln!(
@@ -107,7 +114,8 @@ pub fn run_several(runs: &[(Settings, String)], command: &[String]) -> Vec<Resul
     let at_once = rayon::current_num_threads().min(runs.len()).max(1);
     let memory = memory_budget() / at_once as u64;
     let group = indicatif::MultiProgress::new();
-    runs.par_iter()
+    Ok(runs
+        .par_iter()
         .map(|(settings, label)| {
             if crate::interrupt::requested() {
                 bail!("not started: interrupted before its turn");
@@ -115,7 +123,7 @@ pub fn run_several(runs: &[(Settings, String)], command: &[String]) -> Vec<Resul
             let progress = Progress::in_group(label, &group);
             run_with(settings, progress, memory, command, None)
         })
-        .collect()
+        .collect())
 }
 
 /// `strata resume DIR`: goes on from the checkpoint in `dir` to the stop, `overrides` (of

@@ -72,11 +72,14 @@ fn several_run_files_run_side_by_side_each_into_its_folder() {
         std::fs::read(alone.join("pile.npy")).unwrap(),
         std::fs::read(out.join("fig3a/pile.npy")).unwrap()
     );
-    // Again without --force: refused, nothing run; two files of one name: refused.
+    // Again without --force, with a third file: refused before anything runs; two files
+    // of one name: refused.
+    let c = example("fig3b");
     refused(
-        &strata(&["run", &a, &b, "--out", &out_arg]),
+        &strata(&["run", &c, &a, &b, "--out", &out_arg]),
         "already holds results",
     );
+    assert!(!out.join("fig3b").exists());
     refused(
         &strata(&["run", &a, &a, "--out", &dir.join("twice").to_string_lossy()]),
         "would both write into",
