@@ -75,6 +75,16 @@ fn overrides_change_keys_and_are_validated() {
         "{text}"
     );
 
+    // A key of a table given whole on the command line names that --set.
+    let window = "output.window={columns=[0,5]}".to_string();
+    let error = RunConfig::load(&fig3a(), &[window])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("(--set output.window): key `output.window.columns`"),
+        "{error}"
+    );
+
     let error = RunConfig::load(&fig3a(), &["lattice.N9=1".into()]).unwrap_err();
     assert!(
         error.to_string().contains("names a species above 2"),

@@ -415,10 +415,15 @@ struct Source<'a> {
 
 impl Source<'_> {
     fn key_error(&self, key: &str, message: String) -> ConfigError {
-        let file = if self.overridden.contains(key) {
-            format!("{} (--set {key})", self.file)
-        } else {
-            self.file.to_string()
+        // The override of the key, or of the table that holds it (`--set output.window=..`
+        // for `output.window.columns`).
+        let set = self.overridden.iter().find(|set| {
+            key.strip_prefix(set.as_str())
+                .is_some_and(|rest| rest.is_empty() || rest.starts_with('.'))
+        });
+        let file = match set {
+            Some(set) => format!("{} (--set {set})", self.file),
+            None => self.file.to_string(),
         };
         ConfigError::Key {
             file,
