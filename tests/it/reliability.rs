@@ -174,6 +174,76 @@ fn interrupted_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
     }
 }
 
+/// Ctrl-C while several run files run side by side (`strata run A B C`): exit 130, each
+/// run that started is written with what it reached and resumes to the outputs of a run
+/// never interrupted, and none starts after the signal.
+#[test]
+fn interrupted_runs_of_several_files_each_resume() {
+    let dir = scratch("interrupt-several");
+    let files = [
+        "examples/fig6a.toml",
+        "examples/fig6b.toml",
+        "examples/continuum-thin-stratified.toml",
+    ];
+    let set = [
+        "--set",
+        "continuum.cells=400",
+        "--set",
+        "stop.time=300",
+        "--set",
+        "output.frame_pngs=true",
+    ];
+    let (whole, cut) = (dir.join("whole"), dir.join("cut"));
+    let several = |out: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_strata"))
+            .arg("run")
+            .args(files)
+            .args(set)
+            .args(["--set", "output.frames_every=auto", "--out", &path(out)])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("strata starts")
+    };
+    let begun = Instant::now();
+    let done = several(&whole).wait_with_output().unwrap();
+    assert!(done.status.success(), "{}", text(&done.stderr));
+    let took = begun.elapsed();
+
+    let child = several(&cut);
+    std::thread::sleep(took.mul_f64(0.3));
+    signal(&child, "INT");
+    let done = child.wait_with_output().unwrap();
+    let stderr = text(&done.stderr);
+    assert_eq!(done.status.code(), Some(130), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_no_staging(&cut);
+    let (mut started, mut interrupted) = (0, 0);
+    for name in ["fig6a", "fig6b", "continuum-thin-stratified"] {
+        let out = cut.join(name);
+        if !out.exists() {
+            assert!(
+                stderr.contains("not started: interrupted before its turn"),
+                "{stderr}"
+            );
+            continue;
+        }
+        started += 1;
+        if stop_reason(&out) == "interrupted" {
+            interrupted += 1;
+            let resumed = resume(&out);
+            assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+        }
+        assert_same_outputs(&whole.join(name), &out);
+    }
+    assert!(
+        started >= 1 && interrupted >= 1,
+        "{started} started, {interrupted} interrupted"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// SIGKILL at three moments, then `strata resume` from the last checkpoint
 /// (`output.checkpoint_every`): the outputs of a run never killed. The staging folder the
 /// killed run left is cleared, with a message.
