@@ -314,6 +314,22 @@ fn commands_run_elsewhere_write_where_they_say() {
     assert!(result.status.success(), "{}", text(&result.stderr));
     assert!(dir.join("runs/validation/validation.md").is_file());
     assert!(!dir.join("docs").exists());
+    // Every command says what it does in `strata --help`.
+    let help = text(&strata(&["--help"]).stdout);
+    let commands = help
+        .split("Commands:")
+        .nth(1)
+        .unwrap()
+        .split("Options:")
+        .next()
+        .unwrap();
+    // A command's line is indented by two; its description's continuations, more.
+    let named = |l: &&str| l.starts_with("  ") && !l.starts_with("   ");
+    for line in commands.lines().filter(named) {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        assert!(words.len() >= 3, "a command without a description: {line}");
+    }
+    assert!(commands.contains("check"), "{commands}");
     // `run --help` names both models and says how to leave the animation out.
     let help = text(&strata(&["run", "--help"]).stdout);
     for words in [
@@ -373,4 +389,26 @@ fn the_readme_commands_work_as_written() {
     written.sort();
     assert_eq!(written, ["examples", "runs"]);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The examples' names say their model where the paper's figure does not: the lattice's and
+/// the continuum's thin-flow pairs are told apart by their first word.
+#[test]
+fn example_names_say_their_model() {
+    for path in super::common::files_in("examples") {
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let config = strata_files::config::RunConfig::load(&path, &[]).unwrap();
+        let lattice = matches!(config.model(), strata_files::config::Model::Lattice { .. });
+        for (prefix, is_lattice) in [
+            ("lattice-", true),
+            ("continuum-", false),
+            ("fig3", true),
+            ("fig6", false),
+        ] {
+            if stem.starts_with(prefix) {
+                assert_eq!(lattice, is_lattice, "{stem}");
+            }
+        }
+        assert!(!stem.starts_with("thin-"), "{stem}: name its model");
+    }
 }
