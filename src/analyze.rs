@@ -114,16 +114,9 @@ pub fn analyze(path: &Path) -> Result<serde_json::Value> {
 /// state (a continuum deposit at full precision, with the fill of its top cells, which
 /// `deposit.npy`'s float32 rows round; re-measuring that array can differ by a few %).
 fn own_numbers(folder: &Path, summary: &Summary) -> Result<serde_json::Value> {
-    let (model, resolution) = match (&summary.run, &summary.config.continuum) {
-        (ModelRecord::Continuum(record), Some(params)) => (
-            "continuum",
-            Resolution {
-                dx: params.length / params.cells as f64,
-                dz: record.deposit_dz,
-                source: "the run's configuration",
-            },
-        ),
-        _ => ("lattice", LATTICE_CELLS),
+    let (model, resolution) = match continuum_cells(summary) {
+        Some(cells) => ("continuum", cells),
+        None => ("lattice", LATTICE_CELLS),
     };
     let report = Report {
         model,
@@ -139,6 +132,19 @@ fn own_numbers(folder: &Path, summary: &Summary) -> Result<serde_json::Value> {
         analysis: summary.analysis.clone(),
     };
     Ok(serde_json::to_value(report)?)
+}
+
+/// The cells of a continuum run's deposit, as its configuration sets them (`None` for a
+/// lattice run).
+fn continuum_cells(summary: &Summary) -> Option<Resolution> {
+    match (&summary.run, &summary.config.continuum) {
+        (ModelRecord::Continuum(record), Some(params)) => Some(Resolution {
+            dx: params.length / params.cells as f64,
+            dz: record.deposit_dz,
+            source: "the run's configuration",
+        }),
+        _ => None,
+    }
 }
 
 /// A lattice pile's cells: a grain wide and high.
@@ -183,19 +189,16 @@ fn analyze_loaded(array: &npy::Array, source: &str, run: &Run) -> Result<serde_j
         }
         Dtype::F32 => {
             let params = config.and_then(|c| c.continuum.as_ref());
-            let resolution = match (run.summary.as_ref().map(|s| &s.run), params) {
-                (Some(ModelRecord::Continuum(record)), Some(p)) => Resolution {
-                    dx: p.length / p.cells as f64,
-                    dz: record.deposit_dz,
-                    source: "the run's configuration",
-                },
-                _ => Resolution {
+            let resolution = run
+                .summary
+                .as_ref()
+                .and_then(continuum_cells)
+                .unwrap_or(Resolution {
                     dx: 1.0,
                     dz: 1.0,
                     source: "assumed (no summary.json beside the array): lengths are in \
                              cells and rows",
-                },
-            };
+                });
             let (dx, dz) = (resolution.dx, resolution.dz);
             let deposit = Deposit::from_raster(rows, columns, &array.to_f32(), dz, 0.01);
             // The inflow is the streak rule's length scale; without the run's summary, the
