@@ -12,7 +12,7 @@ use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop, Pouring};
 use thiserror::Error;
 
 use crate::keys::{self, continuum as ck, lattice as lk, output as ok, Fallback};
-use crate::reader::{describe, Keys};
+use crate::reader::{describe, suggestion, Keys};
 
 /// A bad run file or override.
 #[derive(Debug, Error)]
@@ -689,13 +689,7 @@ impl<'a> Section<'a> {
         let Some(key) = unknown else {
             return Ok(());
         };
-        let lower = key.to_ascii_lowercase();
-        let closest = accepted
-            .iter()
-            .map(|a| (strsim::osa_distance(&a.to_ascii_lowercase(), &lower), a))
-            .min()
-            .filter(|&(distance, a)| distance <= 2 && distance < a.len().min(key.len()));
-        let hint = closest.map_or(String::new(), |(_, a)| format!(" (did you mean `{a}`?)"));
+        let hint = suggestion(key, accepted);
         Err(self.error(
             key,
             format!(

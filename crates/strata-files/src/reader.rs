@@ -71,21 +71,28 @@ impl<'a> Keys<'a> {
         &self.known
     }
 
-    /// The first key of the table that was never read, and a hint if it is a known key
-    /// spelt with other capitals (` (did you mean `N1`?)`, or empty).
+    /// The first key of the table that was never read, and a hint if it is close to a
+    /// known key ([`suggestion`]).
     pub fn unread(&self) -> Option<(&'a str, String)> {
         let key = self
             .table
             .keys()
             .find(|key| !self.known.contains(&key.as_str()))?;
-        let hint = self
-            .known
-            .iter()
-            .find(|k| k.eq_ignore_ascii_case(key))
-            .map(|k| format!(" (did you mean `{k}`?)"))
-            .unwrap_or_default();
-        Some((key, hint))
+        Some((key, suggestion(key, &self.known)))
     }
+}
+
+/// ` (did you mean `N1`?)` when `key` is one of `known` spelt with other capitals or
+/// within two edits of one (the closest), else empty.
+pub fn suggestion(key: &str, known: &[&str]) -> String {
+    let lower = key.to_ascii_lowercase();
+    known
+        .iter()
+        .map(|k| (strsim::osa_distance(&k.to_ascii_lowercase(), &lower), k))
+        .min()
+        .filter(|&(distance, k)| distance <= 2 && distance < k.len().min(key.len()))
+        .map(|(_, k)| format!(" (did you mean `{k}`?)"))
+        .unwrap_or_default()
 }
 
 /// `"a" or "b"`: the accepted strings, for a message.
