@@ -74,6 +74,11 @@ impl Progress {
         }
     }
 
+    /// Whether it shows anything (not [`Progress::hidden`]).
+    pub fn is_shown(&self) -> bool {
+        self.shown
+    }
+
     /// Starts the clock at `at` (where a resumed run is), with `unit` what
     /// [`Position::done`] counts, for the rate.
     pub fn begin(&mut self, at: Position, unit: &'static str) {

@@ -408,7 +408,8 @@ impl Observer<Lattice> for RunObserver<'_> {
                 return ControlFlow::Break(());
             }
         }
-        if steps.is_multiple_of(4096) {
+        // The estimate reads the whole pile: only for a progress that is shown.
+        if steps.is_multiple_of(4096) && self.progress.is_shown() {
             let at = Position {
                 fraction: lattice.fraction_done(&self.stop),
                 done: steps as f64,
