@@ -109,6 +109,7 @@ pub(super) fn run(
         Start::Resumed {
             state,
             files: saved,
+            ..
         } => {
             let t = state.model.time();
             if t > stop.time() {

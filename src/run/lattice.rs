@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use strata_core::analysis::StepFronts;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason};
 use strata_core::Observer;
-use strata_files::config::{Every, FrameSchedule};
+use strata_files::config::{Every, FrameSchedule, ResolvedStop};
 use strata_files::npy;
 use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
 
@@ -85,14 +85,9 @@ pub(super) fn run(
         Start::Resumed {
             state,
             files: saved,
+            was,
         } => {
-            let steps = state.lattice.steps();
-            if let Some(limit) = stop.steps().filter(|&limit| limit < steps) {
-                anyhow::bail!(
-                    "the checkpoint is at step {steps}, past stop.steps = {limit}: a run can be \
-                     continued or extended, not shortened"
-                );
-            }
+            refuse_shortening(&state.lattice, stop, &was)?;
             let gif = restore_files(dir, saved)?;
             let frames = match (state.frames, gif) {
                 (Some(frames), Some(gif)) => Some(Frames::resume(
@@ -255,6 +250,32 @@ pub(super) fn run(
         headline,
         simulation_time: simulated.as_secs_f64(),
     })
+}
+
+/// Fails unless a run to `stop` would have come to `lattice`, a checkpoint of a run to
+/// `was`, without stopping before: a run is continued or extended, never shortened. Column
+/// 1 only grows, and the stop is checked before each step, so a run to `was` stood below
+/// its own `max_height` until the checkpoint's last step; of a lower `max_height` that
+/// column 1 has reached, it cannot be told whether the run would have stopped earlier.
+fn refuse_shortening(lattice: &Lattice, stop: &LatticeStop, was: &ResolvedStop) -> Result<()> {
+    let steps = lattice.steps();
+    if let Some(limit) = stop.steps().filter(|&limit| limit < steps) {
+        anyhow::bail!(
+            "the checkpoint is at step {steps}, past stop.steps = {limit}: a run can be \
+             continued or extended, not shortened"
+        );
+    }
+    let h1 = lattice.pile().heights()[0];
+    if let Some(limit) = stop.max_height() {
+        let raised = was.max_height.is_some_and(|before| limit >= before);
+        if h1 >= limit && !raised {
+            anyhow::bail!(
+                "the checkpoint is at step {steps}, where column 1 is {h1} high, at or past \
+                 stop.max_height = {limit}: a run can be continued or extended, not shortened"
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Appends the decimal digits of `n`.

@@ -12,7 +12,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use strata_core::analysis::{Findings, FrontSeries, Verdict};
 use strata_files::checkpoint::{self, Header, CHECKPOINT};
-use strata_files::config::{Model, OutputOptions, RunConfig};
+use strata_files::config::{Model, OutputOptions, ResolvedStop, RunConfig};
 use strata_files::summary::{self, ModelRecord, Size, Summary};
 
 use crate::output::OutputDir;
@@ -343,12 +343,14 @@ impl Session<'_> {
     }
 }
 
-/// How a model's run begins: afresh, or from a checkpoint's state and files.
+/// How a model's run begins: afresh, or from a checkpoint's state and files, with the stop
+/// of the run that wrote it.
 enum Start<S> {
     Fresh,
     Resumed {
         state: S,
         files: Vec<(String, Vec<u8>)>,
+        was: ResolvedStop,
     },
 }
 
@@ -372,9 +374,13 @@ impl<S: serde::de::DeserializeOwned + SavedState> Start<S> {
         state
             .check(params)
             .context("the checkpoint cannot be resumed")?;
+        let was = RunConfig::parse("the checkpoint's configuration", &saved.header.config, &[])?
+            .resolved()
+            .stop;
         Ok(Start::Resumed {
             state,
             files: saved.files,
+            was,
         })
     }
 }

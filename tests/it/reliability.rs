@@ -416,3 +416,79 @@ fn unwritable_outputs_are_named_and_leave_nothing() {
     assert_no_staging(&dir);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every file of a folder, by name, with its bytes.
+fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// A resume to a stop the run has already passed is refused for every stop key of both
+/// models, the folder left byte for byte as it was; the same stop, or a later one, goes on.
+#[test]
+fn resume_never_shortens_a_run_and_a_refusal_changes_nothing() {
+    let dir = scratch("shorten");
+    let runs: [(&str, &[&str], &[&str], &[&str]); 2] = [
+        (
+            "lattice",
+            &[
+                "examples/fig3a.toml",
+                "--set",
+                "stop.max_height=1200",
+                "--set",
+                "stop.steps=1000000",
+            ],
+            &[
+                "stop.max_height=500",
+                "stop.max_height=1199",
+                "stop.steps=100",
+            ],
+            &["stop.max_height=1200", "stop.max_height=1300"],
+        ),
+        (
+            "continuum",
+            &[
+                "examples/fig6a.toml",
+                "--set",
+                "continuum.cells=100",
+                "--set",
+                "stop.time=100",
+            ],
+            &["stop.time=50"],
+            &["stop.time=100", "stop.time=120"],
+        ),
+    ];
+    for (name, args, shorter, later) in runs {
+        let out = dir.join(name);
+        let mut args = args.to_vec();
+        args.extend(["--set", "output.pictures=false"]);
+        reference(&args, &out);
+        let before = contents(&out);
+        for set in shorter {
+            let result = strata(&["resume", &path(&out), "--set", set]);
+            let stderr = text(&result.stderr);
+            assert_eq!(result.status.code(), Some(1), "{name} {set}: {stderr}");
+            assert!(stderr.contains("not shortened"), "{name} {set}: {stderr}");
+            assert!(contents(&out) == before, "{name} {set}: the folder changed");
+            assert_no_staging(&dir);
+        }
+        for set in later {
+            let result = strata(&["resume", &path(&out), "--set", set]);
+            assert!(
+                result.status.success(),
+                "{name} {set}: {}",
+                text(&result.stderr)
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
