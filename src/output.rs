@@ -234,7 +234,7 @@ fn clear_leftovers(parent: &Path, prefix: &str, target: &Path) {
         else {
             continue;
         };
-        let alive = pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists();
+        let alive = pid != std::process::id() && is_alive(pid);
         if !alive && fs::remove_dir_all(entry.path()).is_ok() {
             eprintln!(
                 "strata: removed {}, left by a run that was killed (process {pid})",
@@ -243,6 +243,20 @@ fn clear_leftovers(parent: &Path, prefix: &str, target: &Path) {
         }
     }
     clear_half_written(target);
+}
+
+/// Whether process `pid` is running: it exists and is not a zombie (killed, or exited, but
+/// not yet reaped by its parent, as under a PID 1 that reaps nothing) or dead.
+pub fn is_alive(pid: u32) -> bool {
+    let Ok(stat) = fs::read_to_string(format!("/proc/{pid}/stat")) else {
+        return false;
+    };
+    // `PID (NAME) STATE ...`: the name may hold spaces and parentheses, the state follows
+    // the last `)`.
+    let state = stat
+        .rsplit_once(')')
+        .and_then(|(_, rest)| rest.split_whitespace().next());
+    !matches!(state, Some("Z" | "X" | "x"))
 }
 
 /// Removes the checkpoint a killed run was writing in `target`, if any.

@@ -191,7 +191,7 @@ pub fn lock(root: &Path, shard: Option<(usize, usize)>) -> Result<Lock> {
         let pid = fs::read_to_string(entry.path())
             .ok()
             .and_then(|t| t.trim().parse::<u32>().ok());
-        let alive = pid.is_some_and(|p| Path::new(&format!("/proc/{p}")).exists());
+        let alive = pid.is_some_and(crate::output::is_alive);
         if !alive {
             if fs::remove_file(entry.path()).is_ok() {
                 eprintln!(

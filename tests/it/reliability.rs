@@ -492,3 +492,49 @@ fn resume_never_shortens_a_run_and_a_refusal_changes_nothing() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The state letter of process `pid` (`/proc/PID/stat`), if it exists.
+fn process_state(pid: u32) -> Option<char> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    stat.rsplit_once(')')?.1.trim_start().chars().next()
+}
+
+/// A process killed or exited whose parent has not reaped it (a zombie: what a PID 1 that
+/// reaps nothing leaves of `timeout -s KILL`) is gone: its staging folder is cleared by the
+/// next run into the same folder, as a vanished process's is.
+#[test]
+fn the_staging_folder_of_a_zombie_is_cleared() {
+    let dir = scratch("zombie");
+    // Not waited on until the end: it stays a zombie of this test meanwhile.
+    let mut exited = Command::new("true").spawn().unwrap();
+    let pid = exited.id();
+    let begun = Instant::now();
+    while process_state(pid) != Some('Z') {
+        assert!(begun.elapsed() < Duration::from_secs(10), "no zombie");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!strata::output::is_alive(pid));
+    let mut running = Command::new("sleep").arg("30").spawn().unwrap();
+    assert!(strata::output::is_alive(running.id()));
+
+    let out = dir.join("run");
+    let staging = dir.join(format!(".run.partial-{pid}"));
+    std::fs::create_dir_all(&staging).unwrap();
+    std::fs::write(staging.join("pile.npy"), "half").unwrap();
+    let result = strata(&[
+        "run",
+        "examples/fig3b.toml",
+        "--out",
+        &path(&out),
+        "--set",
+        "stop.steps=10",
+    ]);
+    let stderr = text(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(stderr.contains("left by a run that was killed"), "{stderr}");
+    assert_no_staging(&dir);
+    running.kill().unwrap();
+    running.wait().unwrap();
+    exited.wait().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
