@@ -4,6 +4,7 @@
 //! Fig. 3 (layers when s22 > s11, none when s22 < s11).
 
 use proptest::prelude::*;
+use strata_core::analysis;
 use strata_core::flow::{Boundary, Regime};
 use strata_core::lattice::plain::PlainLattice;
 use strata_core::lattice::{
@@ -41,6 +42,87 @@ fn reference_vector_cell_for_cell_against_the_plain_rule() {
     plain.run(&FIG3_STOP);
     assert_eq!(plain.steps, 3694);
     assert_eq!(lattice.pile().to_raster(), plain.to_raster());
+}
+
+/// The most any column stands above both of its neighbours (the edge columns above their one
+/// neighbour).
+fn most_above_both_neighbours(heights: &[u32]) -> i64 {
+    let h = |i: usize| i64::from(heights[i]);
+    (0..heights.len())
+        .map(|i| {
+            let left = if i > 0 { h(i - 1) } else { h(i + 1) };
+            let right = if i + 1 < heights.len() {
+                h(i + 1)
+            } else {
+                h(i - 1)
+            };
+            h(i) - left.max(right)
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// The wall of a silo that fills (docs/model.md, "The wall"): run on far past the height at
+/// which the toe reaches the wall, the pile grows no tower (no column more than a step's
+/// pour above both neighbours, the wall column within `max s_ab + 1` of its neighbour, the
+/// pile no taller than column 1 and a packet), and its wavelength and kink speed stay within
+/// 15% of those of the pile before its toe reached the wall. The rule before this one left
+/// Fig. 3a's wall column 7255 high at 2400, beside a neighbour of 1276.
+#[test]
+fn a_filled_silo_grows_no_tower_and_keeps_its_layers() {
+    let random = super::common::lattice_example("fig3a-random").0;
+    let ternary = super::common::lattice_example("ternary").0;
+    for (name, params, before, after) in [
+        ("fig3a", fig3a(), 900, 2400),
+        ("ternary", ternary, 1100, 1800),
+        ("fig3a-random", random, 900, 2400),
+    ] {
+        let (l, flux) = (params.columns, params.flux() as i64);
+        let (early, pile_before, kink_before) =
+            analysis::run_lattice(params.clone(), &LatticeStop::at_height(before));
+        let (late, pile_after, kink_after) =
+            analysis::run_lattice(params.clone(), &LatticeStop::at_height(after));
+        let (h0, h) = (early.pile().heights(), late.pile().heights());
+        assert_eq!(
+            h0[l - 1],
+            params.substrate,
+            "{name}: the toe reached the wall early"
+        );
+        assert!(
+            h[l - 1] > h[l / 2] / 2,
+            "{name}: the silo did not fill: {h:?}"
+        );
+        let above = most_above_both_neighbours(h);
+        assert!(
+            above <= flux,
+            "{name}: a column {above} above both neighbours"
+        );
+        assert!(
+            i64::from(h[l - 1]) - i64::from(h[l - 2]) <= i64::from(params.max_slope()) + 1,
+            "{name}: the wall column {} beside {}",
+            h[l - 1],
+            h[l - 2]
+        );
+        assert!(
+            u64::from(late.pile().max_height()) <= u64::from(h[0]) + flux as u64,
+            "{name}: the pile is {} high for a column 1 of {}",
+            late.pile().max_height(),
+            h[0]
+        );
+        let (w0, w) = (
+            pile_before.layering.wavelength,
+            pile_after.layering.wavelength,
+        );
+        assert!(
+            (w / w0 - 1.0).abs() < 0.15,
+            "{name}: wavelength {w0} -> {w}"
+        );
+        let (v0, v) = (kink_before.kink_speed, kink_after.kink_speed);
+        assert!(
+            (v / v0 - 1.0).abs() < 0.15,
+            "{name}: kink speed {v0} -> {v}"
+        );
+    }
 }
 
 /// Changes of species up the middle column, substrate excluded.
@@ -234,7 +316,8 @@ proptest! {
     /// poured = static + rolling + outflow for each species after every step, and the fast
     /// lattice is the plain rule, cell for cell and grain for grain, for any number of
     /// species and with the same draws. Runs are long enough for packets to roll past
-    /// column 64 and beyond.
+    /// column 64 and beyond, and for small silos to fill (the wall column then stays within
+    /// `max s_ab + 1` of its neighbour).
     #[test]
     fn grains_are_conserved_and_fast_equals_plain(params in any_params(), steps in 1u64..3000) {
         let k = params.species();
@@ -253,6 +336,12 @@ proptest! {
             let c = fast.census();
             for s in 0..k {
                 prop_assert_eq!(c.poured[s], c.static_[s] + c.rolling[s] + c.outflow[s]);
+            }
+            // A wall column never stands more than max s_ab + 1 above its neighbour.
+            let h = fast.pile().heights();
+            let l = h.len();
+            if params.boundary == Boundary::Wall {
+                prop_assert!(h[l - 1] <= h[l - 2] + params.max_slope() + 1);
             }
         }
         let c = fast.census();

@@ -799,22 +799,18 @@ impl Lattice {
         // 2. Capture, uphill to downhill, at the columns where a grain stops.
         self.capture::<K, NOISY>();
 
-        // The last column: a wall captures what is left of its packet (species 1 first),
-        // an open edge lets it go.
+        // The last column: a wall stops what is left of its packet (species 1 first), an
+        // open edge lets it go.
         let last = self.params.columns - 1;
         if self.packets.at(last).iter().any(|&n| n > 0) {
-            for a in 0..K {
-                let n = std::mem::take(&mut self.packets.at(last)[a]);
-                match self.params.boundary {
-                    Boundary::Wall => {
-                        self.pile.push(last, Cell::Grain(a as u8), n);
-                        self.static_[a] += u64::from(n);
+            match self.params.boundary {
+                Boundary::Wall => self.settle_at_wall(),
+                Boundary::Open => {
+                    for a in 0..K {
+                        let n = std::mem::take(&mut self.packets.at(last)[a]);
+                        self.outflow[a] += u64::from(n);
                     }
-                    Boundary::Open => self.outflow[a] += u64::from(n),
                 }
-            }
-            if self.params.boundary == Boundary::Wall && last > 0 {
-                self.refresh_traps(last - 1);
             }
             self.mark_packet::<K>(last);
         }
@@ -826,6 +822,33 @@ impl Lattice {
         // Species 0 is never screened.
         self.screened.shift_up::<K>(words, 1);
         self.steps += 1;
+    }
+
+    /// The wall column's packet, after every other column has captured (docs/model.md, "The
+    /// wall"): each grain, species 1 first, rests on the wall column unless that stands
+    /// more than its repose slope above its uphill neighbour; then it rolls back uphill,
+    /// down the reversed slope, to the first column that holds it ([`Pile::resting_column`]).
+    /// No screening and no draws: every grain stops.
+    fn settle_at_wall(&mut self) {
+        let last = self.params.columns - 1;
+        let mut lowest = last;
+        for a in 0..self.params.species() {
+            let n = std::mem::take(&mut self.packets.at(last)[a]);
+            let slopes = self.rule.slopes[a];
+            for _ in 0..n {
+                let j = self
+                    .pile
+                    .resting_column(last, |code| slopes[usize::from(code)]);
+                self.pile.push(j, Cell::Grain(a as u8), 1);
+                lowest = lowest.min(j);
+            }
+            self.static_[a] += u64::from(n);
+        }
+        // Columns `lowest..=last` may have grown: their traps and those of the column
+        // above them change.
+        for i in lowest.saturating_sub(1)..last {
+            self.refresh_traps(i);
+        }
     }
 
     /// Step 2 on every column but a wall, for `K` species: visits only the columns whose

@@ -153,6 +153,19 @@ impl Pile {
         self.top_runs[i] = top;
     }
 
+    /// Where a grain stopped at column `last` (a wall) comes to rest: the first column
+    /// `j`, from `last` uphill, that stands at most its repose slope above its uphill
+    /// neighbour, `h_j - h_{j-1} <= slope(top code of j)`; column 1 (index 0) holds
+    /// whatever reaches it.
+    pub(super) fn resting_column(&self, last: usize, slope: impl Fn(u8) -> u32) -> usize {
+        let h = &self.heights;
+        let mut j = last;
+        while j > 0 && h[j] > h[j - 1] + slope(run_code(self.top_runs[j])) {
+            j -= 1;
+        }
+        j
+    }
+
     /// The surface, for the lattice's inner loop: heights and top runs as plain slices.
     pub(super) fn surface(&mut self) -> Surface<'_> {
         Surface {

@@ -87,9 +87,18 @@ impl PlainLattice {
         let start: Vec<i64> = self.cells.iter().map(|c| c.len() as i64).collect();
         for i in 0..l {
             if i == l - 1 && wall {
+                // Each grain rests on the wall column, or rolls back uphill to the first
+                // column no more than its repose slope above its uphill neighbour.
                 for a in 0..k {
                     for _ in 0..self.rolling[a][i] {
-                        self.cells[i].push(Cell::Grain(a as u8));
+                        let mut j = i;
+                        while j > 0
+                            && self.cells[j].len() as i64
+                                > self.cells[j - 1].len() as i64 + self.slope(a, j)
+                        {
+                            j -= 1;
+                        }
+                        self.cells[j].push(Cell::Grain(a as u8));
                     }
                     self.static_[a] += self.rolling[a][i];
                     self.rolling[a][i] = 0;
