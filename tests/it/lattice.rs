@@ -35,6 +35,23 @@ fn reference_vector_of_docs_model_md() {
     assert!(lattice.pile().heights()[0] >= 900);
 }
 
+/// The filled silo of docs/model.md ("The wall"): Fig. 3a run on to 2400, where its toe has
+/// long reached the wall.
+#[test]
+fn reference_vector_of_a_filled_silo() {
+    let (lattice, reason) = run(fig3a(), LatticeStop::at_height(2400));
+    assert_eq!(reason, StopReason::MaxHeight);
+    assert_eq!(lattice.steps(), 18610);
+    let census = lattice.census();
+    assert_eq!(census.static_, [186029, 185833]);
+    assert_eq!(census.rolling, [71, 267]);
+    let h = lattice.pile().heights();
+    assert_eq!((h[198], h[199]), (1323, 1325));
+    let mut plain = PlainLattice::new(fig3a());
+    plain.run(&LatticeStop::at_height(2400));
+    assert_eq!(lattice.pile().to_raster(), plain.to_raster());
+}
+
 #[test]
 fn reference_vector_cell_for_cell_against_the_plain_rule() {
     let (lattice, _) = run(fig3a(), FIG3_STOP);
