@@ -32,6 +32,8 @@ pub struct Progress {
     recent: VecDeque<(f64, f64, f64)>,
     /// What the rate counts ("steps", "time units").
     unit: &'static str,
+    /// Where every update goes instead of the terminal ([`Progress::reporting`]).
+    sink: Option<Box<dyn FnMut(Report) + Send>>,
 }
 
 /// Where a run is, for its progress.
@@ -40,6 +42,21 @@ pub struct Position {
     pub fraction: f64,
     /// Steps (lattice) or simulated time (continuum) done, for the rate.
     pub done: f64,
+}
+
+/// Where a run is, as [`Progress::reporting`] tells it.
+pub struct Report {
+    pub fraction: f64,
+    /// As [`Position::done`].
+    pub done: f64,
+    /// Seconds since the run (or its resumption) started.
+    pub seconds: f64,
+    /// Of `done`, a second, over the later half of the time so far.
+    pub rate: f64,
+    /// Seconds to the stop, where the pace says.
+    pub left: Option<f64>,
+    /// Where the run is in the model's terms (`step 4096, h1 = 37`).
+    pub detail: String,
 }
 
 impl Progress {
@@ -54,6 +71,7 @@ impl Progress {
             last_line: None,
             recent: VecDeque::from([(0.0, 0.0, 0.0)]),
             unit: "steps",
+            sink: None,
         }
     }
 
@@ -70,6 +88,15 @@ impl Progress {
     pub fn hidden() -> Progress {
         Progress {
             shown: false,
+            ..Progress::new("")
+        }
+    }
+
+    /// A progress that draws nothing and hands every update to `sink`, from the start, for
+    /// callers that show progress themselves (the Python module).
+    pub fn reporting(sink: impl FnMut(Report) + Send + 'static) -> Progress {
+        Progress {
+            sink: Some(Box::new(sink)),
             ..Progress::new("")
         }
     }
@@ -96,6 +123,17 @@ impl Progress {
         let fraction = at.fraction.clamp(0.0, 1.0);
         let seconds = elapsed.as_secs_f64();
         let (rate, left) = self.pace(seconds, fraction, at.done);
+        if let Some(sink) = &mut self.sink {
+            sink(Report {
+                fraction,
+                done: at.done,
+                seconds,
+                rate,
+                left,
+                detail: detail(),
+            });
+            return;
+        }
         if elapsed < QUIET_FOR {
             return;
         }

@@ -218,6 +218,17 @@ pub fn run_quietly(settings: &Settings, memory: u64, command: &[String]) -> Resu
     run_with(settings, Progress::hidden(), memory, command, None)
 }
 
+/// As [`run_quietly`], telling `progress` where the run is (a [`Progress::reporting`]:
+/// the Python module's progress display and callback).
+pub fn run_reporting(
+    settings: &Settings,
+    progress: Progress,
+    memory: u64,
+    command: &[String],
+) -> Result<Finished> {
+    run_with(settings, progress, memory, command, None)
+}
+
 fn run_with(
     settings: &Settings,
     progress: Progress,
