@@ -8,10 +8,17 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
-use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
+use numpy::{
+    IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{
+    PyFileExistsError, PyFileNotFoundError, PyKeyboardInterrupt, PyRuntimeError, PyTypeError,
+    PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use strata::progress::{Progress, Report};
 use strata_core::continuum::{Continuum as ContinuumModel, ContinuumStop};
 use strata_core::lattice::{Lattice as LatticeModel, LatticeStop};
 use strata_files::config::{Model, RunConfig};
@@ -25,13 +32,20 @@ pyo3::create_exception!(
      the file (or `<dict>`, `<string>`), the key and what is accepted."
 );
 
-/// A Python value as a TOML value: bool, int, float, str, list or tuple, dict.
-fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+/// A Python value as a TOML value: bool, int, float, str, list or tuple, dict with str
+/// keys. `key` (`lattice.columns`) and `source` (`<dict>`, `set`) name it in messages.
+fn to_toml(value: &Bound<'_, PyAny>, key: &str, source: &str) -> PyResult<toml::Value> {
     if let Ok(b) = value.downcast::<PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
     }
     if value.is_instance_of::<PyInt>() {
-        return Ok(toml::Value::Integer(value.extract()?));
+        return match value.extract() {
+            Ok(i) => Ok(toml::Value::Integer(i)),
+            Err(_) => Err(ConfigError::new_err(format!(
+                "{source}: key `{key}`: {value} is out of range: {}",
+                accepted_integers(key)
+            ))),
+        };
     }
     if value.is_instance_of::<PyFloat>() {
         return Ok(toml::Value::Float(value.extract()?));
@@ -42,12 +56,33 @@ fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if let Ok(d) = value.downcast::<PyDict>() {
         let mut table = toml::Table::new();
         for (k, v) in d.iter() {
-            table.insert(k.extract::<String>()?, to_toml(&v)?);
+            let Ok(name) = k.extract::<String>() else {
+                let within = if key.is_empty() {
+                    String::new()
+                } else {
+                    format!(" in `{key}`")
+                };
+                return Err(PyTypeError::new_err(format!(
+                    "{source}: key {}{within} is of type {}: the keys of a run file are \
+                     strings (`{{\"lattice\": {{\"columns\": 200}}}}`)",
+                    k.repr()?,
+                    k.get_type().name()?
+                )));
+            };
+            let path = if key.is_empty() {
+                name.clone()
+            } else {
+                format!("{key}.{name}")
+            };
+            table.insert(name, to_toml(&v, &path, source)?);
         }
         return Ok(toml::Value::Table(table));
     }
     if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
-        let items: PyResult<Vec<toml::Value>> = value.try_iter()?.map(|v| to_toml(&v?)).collect();
+        let items: PyResult<Vec<toml::Value>> = value
+            .try_iter()?
+            .map(|v| to_toml(&v?, key, source))
+            .collect();
         return Ok(toml::Value::Array(items?));
     }
     // NumPy scalars and the like: as an integer, else as a float.
@@ -58,19 +93,97 @@ fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(x));
     }
     Err(PyTypeError::new_err(format!(
-        "{}: not a value of a run file (bool, int, float, str, list or dict)",
+        "{source}: key `{key}`: {}: not a value of a run file (bool, int, float, str, list \
+         or dict)",
         value.repr()?
     )))
 }
 
-/// The `--set` overrides of a `set=` dict: `{"lattice.N1": 5}` gives `lattice.N1=5`.
-fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
+/// What the integer key `key` (`lattice.columns`, `lattice.N1`) accepts, from the run
+/// file's key registry; the 64-bit integers for a key it does not list.
+fn accepted_integers(key: &str) -> String {
+    use strata_files::keys::{lattice, Key, SECTIONS};
+    let (table, name) = key.rsplit_once('.').unwrap_or(("", key));
+    let digits = |d: &[u8]| d.iter().all(u8::is_ascii_digit);
+    // The keys a pattern entry stands for: `N1 .. NK`, `s11 .. sKK`.
+    let pattern = match name.as_bytes() {
+        [b'N', d @ ..] if d.len() == 1 && digits(d) => Some(lattice::N_A),
+        [b's', d @ ..] if d.len() == 2 && digits(d) => Some(lattice::S_AB),
+        _ => None,
+    };
+    let listed = SECTIONS
+        .iter()
+        .filter(|s| s.table == table)
+        .flat_map(|s| s.keys)
+        .find_map(|k| match k {
+            Key::Int(int) if int.name == name => Some(**int),
+            _ => None,
+        });
+    match listed.or(pattern.filter(|_| table == "lattice")) {
+        Some(int) => int.accepted(),
+        None => format!("an integer from {} to {}", i64::MIN, i64::MAX),
+    }
+}
+
+/// The `--set` overrides of `set=`: a dict (`{"lattice.N1": 5}` gives `lattice.N1=5`), or
+/// `"key=value"` strings as `--set` takes them (one, or a list or tuple of them).
+fn overrides(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
     let Some(set) = set else {
         return Ok(Vec::new());
     };
-    set.iter()
-        .map(|(k, v)| Ok(format!("{}={}", k.extract::<String>()?, to_toml(&v)?)))
+    if let Ok(d) = set.downcast::<PyDict>() {
+        return d
+            .iter()
+            .map(|(k, v)| {
+                let key: String = k.extract().map_err(|_| {
+                    PyTypeError::new_err(format!(
+                        "set: key {}: the keys of set= are strings, dotted paths such as \
+                         \"lattice.N1\"",
+                        k.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+                    ))
+                })?;
+                Ok(format!("{key}={}", to_toml(&v, &key, "set")?))
+            })
+            .collect();
+    }
+    let entries: Vec<Bound<'_, PyAny>> = if set.is_instance_of::<PyString>() {
+        vec![set.clone()]
+    } else if set.is_instance_of::<PyList>() || set.is_instance_of::<PyTuple>() {
+        set.try_iter()?.collect::<PyResult<_>>()?
+    } else {
+        return Err(PyTypeError::new_err(format!(
+            "set: of type {}; set= takes a dict ({{\"lattice.N1\": 5}}) or \"key=value\" strings \
+             as --set does ([\"lattice.N1=5\"])",
+            set.get_type().name()?
+        )));
+    };
+    entries
+        .iter()
+        .map(|entry| {
+            let text = entry.extract::<String>().ok().filter(|t| t.contains('='));
+            text.ok_or_else(|| {
+                let repr = entry.repr().map_or_else(|_| "?".into(), |r| r.to_string());
+                PyTypeError::new_err(format!(
+                    "set: {repr} is not a \"key=value\" string (such as \"lattice.N1=5\"); \
+                     set= also takes a dict, {{\"lattice.N1\": 5}}"
+                ))
+            })
+        })
         .collect()
+}
+
+/// A configuration error in Python's terms: `set` for the command line's `--set`.
+fn config_error(e: strata_files::config::ConfigError) -> PyErr {
+    use strata_files::config::ConfigError as E;
+    let message = match e {
+        E::Override { arg, message } => format!("set {arg:?}: {message}"),
+        E::Key { file, key, message } => {
+            let file = file.replace(" (--set ", " (set ");
+            format!("{file}: key `{key}`: {message}")
+        }
+        other => other.to_string(),
+    };
+    ConfigError::new_err(message)
 }
 
 /// A run configuration from a path (str or os.PathLike), the text of a run file (a str with
@@ -78,17 +191,16 @@ fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
 /// with the name messages give it.
 fn config_of(
     config: &Bound<'_, PyAny>,
-    set: Option<&Bound<'_, PyDict>>,
+    set: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(RunConfig, String)> {
     let overrides = overrides(set)?;
-    let error = |e: strata_files::config::ConfigError| ConfigError::new_err(e.to_string());
     if let Ok(d) = config.downcast::<PyDict>() {
-        let toml::Value::Table(table) = to_toml(d.as_any())? else {
+        let toml::Value::Table(table) = to_toml(d.as_any(), "", "<dict>")? else {
             unreachable!("a dict is a table")
         };
         let name = "<dict>";
         return Ok((
-            RunConfig::from_table(name, table, &overrides).map_err(error)?,
+            RunConfig::from_table(name, table, &overrides).map_err(config_error)?,
             name.into(),
         ));
     }
@@ -98,28 +210,39 @@ fn config_of(
         if text.contains('\n') || text.contains('=') {
             let name = "<string>";
             return Ok((
-                RunConfig::parse(name, text, &overrides).map_err(error)?,
+                RunConfig::parse(name, text, &overrides).map_err(config_error)?,
                 name.into(),
             ));
         }
     }
-    let path: PathBuf = config.extract().map_err(|_| {
-        PyTypeError::new_err("config: a path, the text of a run file, or a dict shaped like one")
-    })?;
+    const ACCEPTED: &str = "a path to a run file, the text of one, or a dict shaped like one";
+    let path: PathBuf = config
+        .extract()
+        .map_err(|_| PyTypeError::new_err(format!("config: {ACCEPTED}")))?;
+    if path.as_os_str().to_string_lossy().trim().is_empty() {
+        return Err(ConfigError::new_err(format!(
+            "config: an empty path; give {ACCEPTED}"
+        )));
+    }
     let name = path.display().to_string();
-    Ok((RunConfig::load(&path, &overrides).map_err(error)?, name))
+    Ok((
+        RunConfig::load(&path, &overrides).map_err(config_error)?,
+        name,
+    ))
 }
 
 /// Runs `work` on a thread of its own while this one waits without the GIL, looking for
-/// Ctrl-C every 50 ms: on `KeyboardInterrupt` the work is asked to stop after its step
-/// (what a first Ctrl-C does on the command line) and the error raised. The interrupted
-/// work is waited for up to `patience` (it writes what it reached); past that it is left to
-/// finish on its own, and `abandoned` runs on its result (removing what nobody will read).
+/// Ctrl-C every 50 ms and calling `tick` (the progress display): on `KeyboardInterrupt`, or
+/// an error from `tick`, the work is asked to stop after its step (what a first Ctrl-C
+/// does on the command line) and the error raised. The interrupted work is waited for up
+/// to `patience` (it writes what it reached); past that it is left to finish on its own,
+/// and `abandoned` runs on its result (removing what nobody will read).
 fn released<T: Send + 'static>(
     py: Python<'_>,
     work: impl FnOnce() -> T + Send + 'static,
     patience: Duration,
     abandoned: impl FnOnce(T) + Send + 'static,
+    tick: &mut dyn FnMut(Python<'_>) -> PyResult<()>,
 ) -> PyResult<T> {
     use std::sync::atomic::AtomicBool;
     use std::sync::{Arc, Mutex};
@@ -156,7 +279,7 @@ fn released<T: Send + 'static>(
                     .ok_or_else(|| PyRuntimeError::new_err("the run stopped without a result"));
             }
             Err(RecvTimeoutError::Timeout) => {
-                let Err(interrupt) = py.check_signals() else {
+                let Err(interrupt) = py.check_signals().and_then(|()| tick(py)) else {
                     continue;
                 };
                 stop.store(true, Ordering::SeqCst);
@@ -202,21 +325,34 @@ fn runtime(e: anyhow::Error) -> PyErr {
 }
 
 /// The columns of a CSV file of numbers (`profile.csv`, `series.csv`) as a dict of NumPy
-/// arrays, by header.
-fn csv_columns(py: Python<'_>, path: &Path) -> PyResult<PyObject> {
+/// arrays, by header: `numpy.int64` for the columns named in `integers` (counts such as
+/// `step`), `numpy.float64` for the others.
+fn csv_columns(py: Python<'_>, path: &Path, integers: &[&str]) -> PyResult<PyObject> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| PyRuntimeError::new_err(format!("cannot read {}: {e}", path.display())))?;
     let mut lines = text.lines();
     let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut columns: Vec<Vec<&str>> = vec![Vec::new(); names.len()];
     for line in lines {
         for (column, field) in columns.iter_mut().zip(line.split(',')) {
-            column.push(field.parse().unwrap_or(f64::NAN));
+            column.push(field);
         }
     }
     let dict = PyDict::new(py);
     for (name, column) in names.into_iter().zip(columns) {
-        dict.set_item(name, column.into_pyarray(py))?;
+        if integers.contains(&name) {
+            let values: Result<Vec<i64>, _> = column.iter().map(|f| f.parse()).collect();
+            let values = values.map_err(|e| {
+                PyRuntimeError::new_err(format!("{}: column {name}: {e}", path.display()))
+            })?;
+            dict.set_item(name, values.into_pyarray(py))?;
+        } else {
+            let values: Vec<f64> = column
+                .iter()
+                .map(|f| f.parse().unwrap_or(f64::NAN))
+                .collect();
+            dict.set_item(name, values.into_pyarray(py))?;
+        }
     }
     Ok(dict.into_any().unbind())
 }
@@ -262,13 +398,14 @@ struct Run {
     /// for a lattice run.
     #[pyo3(get)]
     profile: Option<PyObject>,
-    /// The kink's front against time, as series.csv: a dict of arrays (`step`, `front` for
-    /// the lattice; `t`, `front`, `segregation_front` for the continuum).
+    /// The kink's front against time, as series.csv: a dict of arrays (for the lattice
+    /// `step` and `front`, the column from 1 or 0, as `numpy.int64`; for the continuum `t`,
+    /// `front`, `segregation_front` as `numpy.float64`).
     #[pyo3(get)]
     series: PyObject,
-    /// The run folder, or None for a run that wrote none.
+    /// The run folder, a `pathlib.Path`, or None for a run that wrote none.
     #[pyo3(get)]
-    folder: Option<PathBuf>,
+    folder: Option<PyObject>,
 }
 
 impl Run {
@@ -279,17 +416,28 @@ impl Run {
         })?;
         let summary = py.import("json")?.call_method1("loads", (text,))?.unbind();
         let profile = folder.join("profile.csv");
+        let kept = if keep {
+            Some(py.import("pathlib")?.call_method1("Path", (folder,))?)
+        } else {
+            None
+        };
+        let pile = npy_array(py, &folder.join("pile.npy"))?;
+        // A lattice's series counts steps and columns; a continuum's are times and lengths.
+        let integers: &[&str] = match pile {
+            Some(_) => &["step", "front"],
+            None => &[],
+        };
         Ok(Run {
             summary,
-            pile: npy_array(py, &folder.join("pile.npy"))?,
+            pile,
             deposit: npy_array(py, &folder.join("deposit.npy"))?,
             profile: if profile.is_file() {
-                Some(csv_columns(py, &profile)?)
+                Some(csv_columns(py, &profile, &[])?)
             } else {
                 None
             },
-            series: csv_columns(py, &folder.join("series.csv"))?,
-            folder: keep.then(|| folder.to_path_buf()),
+            series: csv_columns(py, &folder.join("series.csv"), integers)?,
+            folder: kept.map(Bound::unbind),
         })
     }
 }
@@ -300,29 +448,57 @@ impl Run {
         let summary = self.summary.bind(py);
         let verdict = summary.get_item("verdict")?;
         Ok(match &self.folder {
-            Some(folder) => format!("<strata.Run {verdict} in {}>", folder.display()),
+            Some(folder) => format!("<strata.Run {verdict} in {}>", folder.bind(py).str()?),
             None => format!("<strata.Run {verdict}>"),
         })
     }
 }
 
 /// Runs a configuration: a path to a run file, the text of one, or a dict shaped like it
-/// (`{"lattice": {...}, "stop": {...}}`); `set` overrides keys (`{"lattice.N1": 5}`).
-/// With `out`, writes the run folder `strata run` writes there (refusing a non-empty
-/// folder unless `force`); without, leaves nothing behind (the run is written to a private
-/// temporary folder, read back and removed). Returns a `Run`. Raises
-/// `ConfigError` for a bad configuration and `KeyboardInterrupt` on Ctrl-C (the run stops
-/// after its step; with `out`, its folder holds what it reached and a checkpoint).
+/// (`{"lattice": {...}, "stop": {...}}`); `set` overrides keys, as a dict
+/// (`{"lattice.N1": 5}`) or as `--set` takes them (`["lattice.N1=5"]`).
+/// With `out`, writes the run folder `strata run` writes there (a non-empty folder raises
+/// `FileExistsError` unless `force=True`); without, leaves nothing behind (the run is
+/// written to a private temporary folder, read back and removed).
+/// `progress`: by default a progress display for runs that last over a second (a bar in a
+/// notebook, a line on stderr), from the calling thread if it is the main one; `True`
+/// from any thread; `False` none; or a callable, given a `strata.Progress` (`fraction`,
+/// `step` or `time`, `elapsed`, `rate`, `left`, `detail`) every 50 ms or so while the run
+/// goes on and once at its stop (an exception from it stops the run as Ctrl-C does).
+/// Returns a `Run`. Raises `ConfigError` for a bad configuration and `KeyboardInterrupt` on
+/// Ctrl-C (the run stops after its step; with `out`, its folder holds what it reached and
+/// a checkpoint).
 #[pyfunction]
-#[pyo3(signature = (config, set = None, out = None, force = false))]
+#[pyo3(signature = (config, set = None, out = None, force = false, progress = None))]
 fn run(
     py: Python<'_>,
     config: &Bound<'_, PyAny>,
-    set: Option<&Bound<'_, PyDict>>,
+    set: Option<&Bound<'_, PyAny>>,
     out: Option<PathBuf>,
     force: bool,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Run> {
     let (config, name) = config_of(config, set)?;
+    if let Some(out) = &out {
+        strata::output::check_writable(out, force)
+            .map_err(|e| PyFileExistsError::new_err(in_python_terms(&format!("{e:#}"))))?;
+    }
+    let model = match config.model() {
+        Model::Lattice { .. } => "lattice",
+        Model::Continuum { .. } => "continuum",
+    };
+    // The display or callback (None for none), fed from the run's progress reports.
+    let reporter = py
+        .import("strata._progress")?
+        .call_method1("reporter", (progress, model))?;
+    let reporter = (!reporter.is_none()).then_some(reporter);
+    let (sender, reports) = mpsc::channel::<Report>();
+    let shown = match reporter {
+        Some(_) => Progress::reporting(move |report| {
+            let _ = sender.send(report);
+        }),
+        None => Progress::hidden(),
+    };
     let keep = out.is_some();
     let folder = out.unwrap_or_else(scratch_folder);
     let settings = strata::run::Settings {
@@ -336,10 +512,22 @@ fn run(
     // the largest runs); a private one is left to finish and removes its folder itself.
     let patience = Duration::from_secs(if keep { 30 } else { 0 });
     let scratch = (!keep).then(|| folder.clone());
+    // The latest report, to the display, at every look for Ctrl-C.
+    let mut tick = |_: Python<'_>| -> PyResult<()> {
+        match (&reporter, reports.try_iter().last()) {
+            (Some(reporter), Some(r)) => reporter
+                .call_method1(
+                    "update",
+                    (r.fraction, r.done, r.seconds, r.rate, r.left, r.detail),
+                )
+                .map(drop),
+            _ => Ok(()),
+        }
+    };
     let result = released(
         py,
         move || {
-            strata::run::run_quietly(&settings, strata::run::memory_budget(), &command)
+            strata::run::run_reporting(&settings, shown, strata::run::memory_budget(), &command)
                 .map(|finished| finished.interrupted)
         },
         patience,
@@ -348,9 +536,10 @@ fn run(
                 let _ = std::fs::remove_dir_all(folder);
             }
         },
+        &mut tick,
     );
     let outcome = match result {
-        Ok(Ok(false)) => Run::read(py, &folder, keep),
+        Ok(Ok(false)) => tick(py).and_then(|()| Run::read(py, &folder, keep)),
         Ok(Ok(true)) => Err(PyKeyboardInterrupt::new_err("the run was interrupted")),
         Ok(Err(e)) => Err(runtime(e)),
         Err(interrupt) => Err(interrupt),
@@ -358,7 +547,23 @@ fn run(
     if !keep {
         let _ = std::fs::remove_dir_all(&folder);
     }
+    // The display closed: at the stop, with the run's summary; else cleared.
+    if let Some(reporter) = &reporter {
+        let summary = outcome.as_ref().ok().map(|run| run.summary.bind(py));
+        let closed = reporter.call_method1("close", (summary,));
+        if outcome.is_ok() {
+            closed?;
+        }
+    }
     outcome
+}
+
+/// The command line's advice in Python's terms: `force=True` for `--force`, `out=` for
+/// `--out`.
+fn in_python_terms(message: &str) -> String {
+    message
+        .replace("pass --force", "pass force=True")
+        .replace("with --out", "with out=")
 }
 
 /// The `Run` of a run folder that `strata run` (or `strata.run(..., out=...)`) wrote.
@@ -369,39 +574,67 @@ fn load(py: Python<'_>, folder: PathBuf) -> PyResult<Run> {
 
 /// The analysis `strata analyze` prints, as a dict: of a run folder or a .npy file (a
 /// path), or of an array (`numpy.uint8 [height, L]` as pile.npy, `numpy.float32 [rows,
-/// cells]` as deposit.npy).
+/// cells]` as deposit.npy, in any layout: Fortran order, a strided view, big-endian).
+/// Raises `ValueError` for an array or file that holds no pile or deposit to analyse,
+/// `FileNotFoundError` for a path that does not exist.
 #[pyfunction]
 fn analyze(py: Python<'_>, pile: &Bound<'_, PyAny>) -> PyResult<PyObject> {
-    let value = if let Ok(array) = pile.downcast::<numpy::PyArray2<u8>>() {
-        let shape = array.shape().to_vec();
-        let data = array
-            .to_vec()
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let array = npy::Array {
-            dtype: Dtype::U8,
-            shape,
-            data,
-        };
-        strata::analyze::analyze_array(&array).map_err(runtime)?
-    } else if let Ok(array) = pile.downcast::<numpy::PyArray2<f32>>() {
-        let shape = array.shape().to_vec();
-        let values = array
-            .to_vec()
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let array = npy::Array {
-            dtype: Dtype::F32,
-            shape,
-            data: values.iter().flat_map(|v| v.to_le_bytes()).collect(),
-        };
-        strata::analyze::analyze_array(&array).map_err(runtime)?
+    let analysis_error = |e: anyhow::Error| PyValueError::new_err(format!("{e:#}"));
+    let value = if let Ok(array) = pile.downcast::<PyUntypedArray>() {
+        strata::analyze::analyze_array(&c_ordered(py, array)?).map_err(analysis_error)?
     } else if let Ok(path) = pile.extract::<PathBuf>() {
-        strata::analyze::analyze(&path).map_err(runtime)?
+        strata::analyze::analyze(&path).map_err(|e| {
+            if path.exists() {
+                analysis_error(e)
+            } else {
+                PyFileNotFoundError::new_err(format!("{e:#}"))
+            }
+        })?
     } else {
         return Err(PyTypeError::new_err(
             "analyze: a run folder or .npy path, or a 2-D numpy.uint8 or numpy.float32 array",
         ));
     };
     json_to_py(py, &value)
+}
+
+/// A NumPy array of `uint8` or `float32` as an `npy::Array`: its elements in C order,
+/// native byte order, whatever its layout (NumPy copies where it must).
+fn c_ordered(py: Python<'_>, array: &Bound<'_, PyUntypedArray>) -> PyResult<npy::Array> {
+    let dtype = array.dtype();
+    let wanted = match (dtype.kind(), dtype.itemsize()) {
+        (b'u', 1) => "uint8",
+        (b'f', 4) => "float32",
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "analyze: an array of {}; a pile is numpy.uint8 (as pile.npy), a deposit \
+                 numpy.float32 (as deposit.npy)",
+                dtype.str()?
+            )))
+        }
+    };
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", wanted)?;
+    kwargs.set_item("requirements", ["C", "A"])?;
+    let array = py
+        .import("numpy")?
+        .call_method("require", (array,), Some(&kwargs))?;
+    let shape = array.downcast::<PyUntypedArray>()?.shape().to_vec();
+    if let Ok(pile) = array.downcast::<PyArrayDyn<u8>>() {
+        let data = pile.readonly().as_slice()?.to_vec();
+        return Ok(npy::Array {
+            dtype: Dtype::U8,
+            shape,
+            data,
+        });
+    }
+    let deposit = array.downcast::<PyArrayDyn<f32>>()?.readonly();
+    let data = deposit.as_slice()?.iter().flat_map(|v| v.to_le_bytes());
+    Ok(npy::Array {
+        dtype: Dtype::F32,
+        shape,
+        data: data.collect(),
+    })
 }
 
 /// The resolved configuration, every default filled in, as a dict (what config.toml
@@ -411,7 +644,7 @@ fn analyze(py: Python<'_>, pile: &Bound<'_, PyAny>) -> PyResult<PyObject> {
 fn check(
     py: Python<'_>,
     config: &Bound<'_, PyAny>,
-    set: Option<&Bound<'_, PyDict>>,
+    set: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyObject> {
     let (config, _) = config_of(config, set)?;
     let value = serde_json::to_value(config.resolved()).map_err(|e| runtime(e.into()))?;
@@ -426,7 +659,7 @@ fn check(
 fn theory(
     py: Python<'_>,
     config: Option<&Bound<'_, PyAny>>,
-    set: Option<&Bound<'_, PyDict>>,
+    set: Option<&Bound<'_, PyAny>>,
     v_up: Option<f64>,
     theta0: Option<f64>,
 ) -> PyResult<PyObject> {
@@ -435,6 +668,11 @@ fn theory(
     let (value, _) = strata::theory::predictions(config, v_up, theta0)
         .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
     json_to_py(py, &value)
+}
+
+/// The `n` of `step(n)`, refused below 0.
+fn step_count(n: i64) -> PyResult<u64> {
+    u64::try_from(n).map_err(|_| PyValueError::new_err(format!("steps must be >= 0, not {n}")))
 }
 
 /// The lattice model, stepped from Python: `step(n)`, then `heights`, `pile`, `rolling`.
@@ -449,7 +687,7 @@ struct Lattice {
 impl Lattice {
     #[new]
     #[pyo3(signature = (config, set = None))]
-    fn new(config: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(config: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         match config_of(config, set)?.0.into_model() {
             Model::Lattice { params, stop } => Ok(Lattice {
                 model: LatticeModel::new(params),
@@ -461,15 +699,25 @@ impl Lattice {
         }
     }
 
-    /// Pours and rolls `n` steps (the GIL released; Ctrl-C stops between steps). Returns
-    /// the steps taken so far.
+    /// Pours and rolls up to `n` steps (`n >= 0`), none past the configuration's stop:
+    /// as `strata.run` does, the stop is checked before each step, so stepping to `done`
+    /// gives `strata.run`'s pile, and `step` once `done` does nothing. The GIL is released;
+    /// Ctrl-C stops between steps. Returns the steps taken since the start.
     #[pyo3(signature = (n = 1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
-        let mut left = n;
-        while left > 0 {
+    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<u64> {
+        let mut left = step_count(n)?;
+        let stop = self.stop;
+        while left > 0 && !self.done() {
             let chunk = left.min(10_000);
             let model = &mut self.model;
-            py.allow_threads(|| (0..chunk).for_each(|_| model.step()));
+            py.allow_threads(|| {
+                for _ in 0..chunk {
+                    if model.stop_reason(&stop).is_some() {
+                        break;
+                    }
+                    model.step();
+                }
+            });
             left -= chunk;
             py.check_signals()?;
         }
@@ -538,7 +786,7 @@ struct Continuum {
 impl Continuum {
     #[new]
     #[pyo3(signature = (config, set = None))]
-    fn new(config: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(config: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         match config_of(config, set)?.0.into_model() {
             Model::Continuum { params, stop } => Ok(Continuum {
                 model: ContinuumModel::new(params),
@@ -550,12 +798,12 @@ impl Continuum {
         }
     }
 
-    /// Takes `n` time steps, none past the configuration's `stop.time` (the GIL released;
-    /// Ctrl-C stops between steps). Returns the time reached.
+    /// Takes up to `n` time steps (`n >= 0`), none past the configuration's `stop.time`
+    /// (the GIL released; Ctrl-C stops between steps). Returns the time reached.
     #[pyo3(signature = (n = 1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<f64> {
+    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<f64> {
         let end = self.stop.time();
-        let mut left = n;
+        let mut left = step_count(n)?;
         while left > 0 && self.model.time() < end {
             let chunk = left.min(1000);
             let model = &mut self.model;
@@ -579,11 +827,13 @@ impl Continuum {
         self.model.time() >= self.stop.time()
     }
 
+    /// The simulated time reached, in the model's units (`stop.time` at the stop).
     #[getter]
     fn time(&self) -> f64 {
         self.model.time()
     }
 
+    /// Time steps taken (their length adapts to the flow, so the time reached is `time`).
     #[getter]
     fn steps(&self) -> u64 {
         self.model.steps()

@@ -7,8 +7,10 @@ The models of Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408 (1999), on NumPy ar
     run.pile        # numpy.uint8 [height, L], as pile.npy
     run.summary     # dict, as summary.json
 
-- ``run(config, set=None, out=None, force=False)``: one run (a path, the text of a run
-  file, or a dict shaped like one); returns a ``Run``.
+- ``run(config, set=None, out=None, force=False, progress=None)``: one run (a path, the
+  text of a run file, or a dict shaped like one); returns a ``Run``. A progress display
+  shows for runs over a second; ``progress=False`` hides it, a callable is given a
+  ``Progress`` instead.
 - ``load(folder)``: the ``Run`` of a run folder.
 - ``analyze(pile)``: the analysis of a run folder, a .npy file or an array, as a dict.
 - ``check(config, set=None)``: the resolved configuration, as a dict.
@@ -21,6 +23,7 @@ the same arrays and summary, byte for byte. Runs release the GIL (threads run se
 once) and stop on Ctrl-C with ``KeyboardInterrupt``.
 """
 
+from ._progress import Progress
 from ._strata import (
     ConfigError,
     Continuum,
@@ -38,6 +41,7 @@ __all__ = [
     "ConfigError",
     "Continuum",
     "Lattice",
+    "Progress",
     "Run",
     "__version__",
     "analyze",

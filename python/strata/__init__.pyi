@@ -1,3 +1,4 @@
+from ._progress import Progress as Progress
 from ._strata import (
     ConfigError as ConfigError,
     Continuum as Continuum,

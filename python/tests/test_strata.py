@@ -5,6 +5,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -76,9 +77,33 @@ def test_out_writes_the_run_folder_byte_for_byte(tmp_path):
     assert done.returncode == 0, done.stderr
     for name in ["pile.npy", "series.csv", "config.toml"]:
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
-    with pytest.raises(RuntimeError, match="--force"):
-        strata.run(SMALL, out=tmp_path / "py")
     strata.run(SMALL, out=tmp_path / "py", force=True)
+
+
+def test_an_existing_folder_raises_file_exists_error_in_python_terms(tmp_path):
+    strata.run(SMALL, out=tmp_path / "a")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    (tmp_path / "file").write_text("a file")
+    for target in ["a", "other", "file"]:
+        with pytest.raises(FileExistsError) as error:
+            strata.run(SMALL, out=tmp_path / target)
+        message = str(error.value)
+        assert "--force" not in message and "--out" not in message, message
+        if target != "file":
+            assert "force=True" in message, message
+    assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
+
+
+def test_run_folder_is_a_path_and_series_steps_are_integers(tmp_path):
+    run = strata.run(SMALL, out=tmp_path / "a")
+    assert isinstance(run.folder, Path) and run.folder == tmp_path / "a"
+    assert strata.load(tmp_path / "a").folder == tmp_path / "a"
+    assert run.series["step"].dtype == np.int64
+    assert run.series["front"].dtype == np.int64
+    assert run.series["step"].tolist() == list(range(1, 401))
+    continuum = strata.run(EXAMPLES / "fig6a.toml", set={"continuum.cells": 50, "stop.time": 5})
+    assert continuum.series["t"].dtype == np.float64
 
 
 def test_load_gives_the_same_run(tmp_path):
@@ -115,8 +140,43 @@ def test_bad_configurations_raise_config_error_naming_the_key():
         strata.check({**SMALL, "lattice": {**SMALL["lattice"], "colums": 3}})
     with pytest.raises(strata.ConfigError, match="no-such-file.toml"):
         strata.run("no-such-file.toml")
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="lattice.N1"):
         strata.run(SMALL, set={"lattice.N1": object()})
+
+
+def test_python_values_that_no_run_file_holds_are_named():
+    # A key that is not a string: named, with the table and what keys are.
+    with pytest.raises(TypeError, match=r"key 1 in `lattice` is of type int: the keys .* strings"):
+        strata.check({"lattice": {1: 2}, "stop": {"steps": 5}})
+    # An integer beyond 64 bits: the key and its range, from the run file's keys.
+    with pytest.raises(strata.ConfigError,
+                       match=r"key `lattice.columns`: 10{30} is out of range: an integer "
+                             r"from 2 to 100000000"):
+        strata.check({**SMALL, "lattice": {**SMALL["lattice"], "columns": 10**30}})
+    with pytest.raises(strata.ConfigError, match=r"`lattice.N1`.*from 0 to 1000000"):
+        strata.check(SMALL, set={"lattice.N1": -10**30})
+    # An empty path.
+    for empty in ["", " "]:
+        with pytest.raises(strata.ConfigError, match="an empty path; give a path to a run file"):
+            strata.run(empty)
+
+
+def test_set_takes_key_value_strings_as_the_command_line_does():
+    by_dict = strata.check(SMALL, set={"lattice.N1": 2, "stop.steps": 123})
+    assert strata.check(SMALL, set=["lattice.N1=2", "stop.steps=123"]) == by_dict
+    assert strata.check(SMALL, set=("lattice.N1=2", "stop.steps = 123")) == by_dict
+    assert strata.check(SMALL, set="stop.steps=123")["stop"]["steps"] == 123
+    with pytest.raises(TypeError, match=r"'lattice.N1' is not a \"key=value\" string"):
+        strata.check(SMALL, set=["lattice.N1"])
+    with pytest.raises(TypeError, match=r"set: of type int; set= takes a dict"):
+        strata.check(SMALL, set=5)
+    # The library's messages say set=, not --set.
+    with pytest.raises(strata.ConfigError) as error:
+        strata.check(SMALL, set=["lattice.N1=-1"])
+    assert "--set" not in str(error.value) and "(set lattice.N1)" in str(error.value)
+    with pytest.raises(strata.ConfigError) as error:
+        strata.check(SMALL, set=["lattice..N1=1"])
+    assert str(error.value).startswith('set "lattice..N1=1": ')
 
 
 def test_analyze_a_folder_a_file_and_an_array(tmp_path):
@@ -130,8 +190,40 @@ def test_analyze_a_folder_a_file_and_an_array(tmp_path):
     assert by_array["wavelength"] == by_folder["wavelength"]
     deposit = strata.run(EXAMPLES / "fig6b.toml", set={"continuum.cells": 100}).deposit
     assert strata.analyze(deposit)["model"] == "continuum"
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="int64"):
         strata.analyze(np.zeros((3, 3), dtype=np.int64))
+
+
+def same_analysis(a, b):
+    """Whether two analyses agree: the verdict and every number (NaN as NaN)."""
+    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def test_analyze_reads_every_layout_numpy_hands_over():
+    pile = strata.run(EXAMPLES / "fig3a.toml").pile
+    deposit = strata.run(EXAMPLES / "fig6a.toml", set={"continuum.cells": 100}).deposit
+    for array in (pile, deposit):
+        c_ordered = strata.analyze(array)
+        wide = np.zeros((array.shape[0], 2 * array.shape[1]), dtype=array.dtype)
+        wide[:, ::2] = array
+        for other in (np.asfortranarray(array), array.astype(array.dtype.newbyteorder(">")),
+                      wide[:, ::2]):
+            assert same_analysis(strata.analyze(other), c_ordered)
+        for view in (array[::2], array[:, ::-1], array[:, 1::3]):
+            assert same_analysis(strata.analyze(view),
+                                 strata.analyze(np.ascontiguousarray(view)))
+    assert strata.analyze(np.asfortranarray(pile))["verdict"] == "stratified"
+    assert strata.analyze(np.asfortranarray(deposit))["verdict"] == c_ordered["verdict"]
+
+
+def test_analysis_errors_are_value_errors(tmp_path):
+    with pytest.raises(ValueError, match=r"the array: an array of shape \[5\], not \[rows, "):
+        strata.analyze(np.zeros(5, dtype=np.uint8))
+    np.save(tmp_path / "codes.npy", np.zeros((3, 3), dtype=np.int64))
+    with pytest.raises(ValueError, match="codes.npy: not a pile or deposit array"):
+        strata.analyze(tmp_path / "codes.npy")
+    with pytest.raises(FileNotFoundError, match="no such file or folder"):
+        strata.analyze(tmp_path / "absent")
 
 
 def test_theory_is_strata_theory_json():
@@ -160,6 +252,32 @@ def test_a_lattice_stepped_from_python_is_the_run():
         strata.Lattice(EXAMPLES / "fig6a.toml")
 
 
+def test_a_lattice_stepped_from_python_stops_at_its_stop():
+    config = {**SMALL, "stop": {"max_height": 40}}
+    run = strata.run(config)
+    sim = strata.Lattice(config)
+    while not sim.done:
+        sim.step(200)
+    assert int(sim.heights[0]) == run.summary["pile"]["height_at_column_1"] == 40
+    assert sim.steps == run.summary["steps"]
+    assert sim.pile.tobytes() == run.pile.tobytes()
+    assert sim.step(100) == run.summary["steps"] and sim.step() == run.summary["steps"]
+    # A stop by steps, in one call.
+    sim = strata.Lattice(SMALL)
+    assert sim.step(10**6) == 400 and sim.done
+    assert sim.step(0) == 400
+
+
+def test_step_counts_below_zero_are_refused():
+    for sim in (strata.Lattice(SMALL), strata.Continuum(EXAMPLES / "fig6a.toml")):
+        with pytest.raises(ValueError, match="steps must be >= 0, not -1"):
+            sim.step(-1)
+        assert sim.steps == 0
+    assert "time reached" in strata.Continuum.time.__doc__
+    assert "steps taken" in strata.Continuum.steps.__doc__.lower()
+    assert "none past the configuration's stop" in strata.Lattice.step.__doc__
+
+
 def test_three_species_from_python():
     sim = strata.Lattice(EXAMPLES / "ternary.toml", set={"lattice.columns": 40})
     sim.step(300)
@@ -181,6 +299,83 @@ def test_a_continuum_stepped_from_python():
     assert sim.deposit.shape[1] == 50
     run = strata.run(EXAMPLES / "fig6a.toml", set={"continuum.cells": 50, "stop.time": 5})
     assert np.array_equal(sim.h, run.profile["h"])
+
+
+# A continuum run of about 0.3 s, and a longer one (1 s on a 2-core machine).
+BRIEF = {"continuum.cells": 400, "stop.time": 1000, "output.pictures": False}
+LONG = {**BRIEF, "stop.time": 5000}
+
+
+def test_a_progress_callable_is_told_where_the_run_is():
+    seen = []
+    run = strata.run(EXAMPLES / "fig6a.toml", set=BRIEF, progress=seen.append)
+    assert len(seen) >= 3 and all(isinstance(p, strata.Progress) for p in seen)
+    fractions = [p.fraction for p in seen]
+    assert fractions == sorted(fractions) and 0 < fractions[0] < 1 and fractions[-1] == 1
+    assert [p.time for p in seen] == sorted(p.time for p in seen)
+    assert all(p.step is None and p.time == p.fraction * 1000 for p in seen[:-1])
+    assert seen[-1].time == run.summary["time"] == 1000 and seen[-1].left == 0
+    assert seen[0].rate > 0 and seen[0].detail.startswith("t = ")
+    # A lattice: steps, from the run's own estimate of the work done.
+    seen.clear()
+    run = strata.run(SMALL, set={"stop.steps": 200_000}, progress=seen.append)
+    assert all(isinstance(p.step, int) and p.time is None for p in seen)
+    assert [p.step for p in seen] == sorted(p.step for p in seen)
+    assert seen[-1].step == 200_000 and seen[-1].fraction == 1
+    assert seen[-1].detail == f"step 200000, h1 = {run.summary['pile']['height_at_column_1']}"
+
+
+def test_an_exception_from_the_progress_callable_stops_the_run(tmp_path):
+    def enough(progress):
+        raise ArithmeticError(f"enough at {progress.fraction:.2f}")
+    started = time.monotonic()
+    with pytest.raises(ArithmeticError, match="enough at"):
+        strata.run(EXAMPLES / "fig6a.toml", set=LONG, out=tmp_path / "cut", progress=enough)
+    assert time.monotonic() - started < 1.0
+    summary = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    assert summary["stop_reason"] == "interrupted"
+    with pytest.raises(TypeError, match="progress: 'yes'"):
+        strata.run(SMALL, progress="yes")
+
+
+def test_a_run_shows_its_progress_unless_progress_is_false(capsys, monkeypatch):
+    # Runs under a second show nothing.
+    strata.run(EXAMPLES / "fig6a.toml", set=BRIEF)
+    assert capsys.readouterr().err == ""
+    # The others a line on stderr (every few seconds where it is not a terminal).
+    from strata import _progress
+    monkeypatch.setattr(_progress, "QUIET_FOR", 0.0)
+    strata.run(EXAMPLES / "fig6a.toml", set=BRIEF)
+    shown = capsys.readouterr().err.splitlines()
+    assert shown[0].startswith("strata: continuum run: ") and "% after " in shown[0], shown
+    assert "time units/s" in shown[0] and "to the stop" in shown[0], shown
+    assert shown[-1].startswith("strata: continuum run: done in "), shown
+    assert shown[-1].endswith("(t = 1000.0; banded)"), shown
+    strata.run(EXAMPLES / "fig6a.toml", set=BRIEF, progress=False)
+    assert capsys.readouterr().err == ""
+
+
+def test_in_a_notebook_without_ipywidgets_the_progress_is_a_text_updated_in_place(monkeypatch):
+    import types
+    from strata import _progress
+    shown = []
+
+    class Handle:
+        def update(self, text):
+            shown.append(text)
+
+    ipython = types.ModuleType("IPython")
+    ipython.get_ipython = lambda: types.SimpleNamespace(kernel=object())
+    display = types.ModuleType("IPython.display")
+    display.display = lambda obj, display_id=False: Handle()
+    monkeypatch.setitem(sys.modules, "IPython", ipython)
+    monkeypatch.setitem(sys.modules, "IPython.display", display)
+    monkeypatch.setitem(sys.modules, "ipywidgets", None)
+    shower = _progress.reporter(None, "lattice")
+    shower.update(0.5, 1000.0, 2.0, 500.0, 2.0, "step 1000, h1 = 30")
+    shower.close({"steps": 2000, "pile": {"height_at_column_1": 40}, "verdict": "stratified"})
+    assert shown[0].startswith("[" + "#" * 15 + "-" * 15 + "] strata: lattice run:  50%")
+    assert "step 2000, h1 = 40; stratified" in shown[-1]
 
 
 def interrupted_after(seconds, **kwargs):
