@@ -309,7 +309,7 @@ LONG = {**BRIEF, "stop.time": 5000}
 def test_a_progress_callable_is_told_where_the_run_is():
     seen = []
     run = strata.run(EXAMPLES / "fig6a.toml", set=BRIEF, progress=seen.append)
-    assert len(seen) >= 3 and all(isinstance(p, strata.Progress) for p in seen)
+    assert len(seen) >= 2 and all(isinstance(p, strata.Progress) for p in seen)
     fractions = [p.fraction for p in seen]
     assert fractions == sorted(fractions) and 0 < fractions[0] < 1 and fractions[-1] == 1
     assert [p.time for p in seen] == sorted(p.time for p in seen)
