@@ -64,11 +64,36 @@ pub enum Command {
         #[arg(long = "set", value_name = "stop.KEY=VALUE")]
         overrides: Vec<String>,
     },
-    /// Analyses a saved pile (a run folder, or a pile.npy or deposit.npy file) and prints
-    /// the result as JSON: verdict, wavelength, layers, segregation, kink.
+    /// Analyses a saved pile (a run folder, or a pile.npy or deposit.npy file): verdict,
+    /// wavelength, layers, kink speed and layered band in short on a terminal, everything
+    /// as JSON otherwise or with --json.
+    #[command(
+        long_about = "Analyses a saved pile and writes nothing: of a run folder, the run's \
+        own numbers (its summary.json's); of a pile.npy or deposit.npy file, the array \
+        measured, with the run's parameters and front where a summary.json and series.csv \
+        lie beside it. On a terminal it prints the verdict, wavelength, layers, kink speed \
+        and layered band in short; otherwise (a pipe, a file) or with --json the whole \
+        analysis as JSON (docs/analysis.md)."
+    )]
     Analyze {
         /// The run folder or the .npy file.
         path: PathBuf,
+        /// Print the whole analysis as JSON, also on a terminal.
+        #[arg(long)]
+        json: bool,
+        /// The width of a cell of a deposit.npy with no summary.json beside it, in the run's
+        /// units of length (its `length / cells`) [default: 1, lengths in cells].
+        #[arg(long, requires = "dz", value_name = "DX")]
+        dx: Option<f64>,
+        /// The height of a row of that deposit.npy (the run's `deposit_dz`) [default: 1,
+        /// lengths in rows].
+        #[arg(long, requires = "dx", value_name = "DZ")]
+        dz: Option<f64>,
+        /// The thickness of that deposit's inflow, its run's R1_0 + R2_0: the length scale
+        /// below which thin layers are streaks [default: DZ]. With --dx and --dz as the
+        /// run's, the numbers are those of the deposit.npy in its run folder.
+        #[arg(long, requires = "dx", value_name = "R0")]
+        inflow: Option<f64>,
     },
     /// Prints the analytical predictions of paper section V for a run file (steady state,
     /// kink, wavelength), or with --experiment for the experiment of section V.C.

@@ -99,10 +99,15 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
             report(&label, &finished);
             Ok(())
         }
-        Some(Command::Analyze { path }) => {
-            let result = analyze::analyze(&path)?;
-            println!("{}", serde_json::to_string_pretty(&result)?);
-            Ok(())
+        Some(Command::Analyze {
+            path,
+            json,
+            dx,
+            dz,
+            inflow,
+        }) => {
+            let cells = dx.zip(dz).map(|(dx, dz)| analyze::Cells { dx, dz, inflow });
+            analyze::print(&analyze::report(&path, cells)?, json)
         }
         Some(Command::Theory(args)) => theory::run(&theory::Request {
             config: args.config.filter(|_| !args.experiment),

@@ -1,12 +1,17 @@
 //! The measurements of the analysis against the physics the paper states: Fig. 3a is
 //! stratified and Fig. 3b segregated; the lattice turns from segregation to stratification
-//! as s22 - s11 turns positive; the layer-pair thickness is linear in the flux.
+//! as s22 - s11 turns positive; the layer-pair thickness is linear in the flux. And
+//! `strata analyze` of saved piles: piles that do not exist, its short form, lone deposits.
 
+use std::path::PathBuf;
+
+use serde_json::Value;
 use strata_core::analysis::{self, Verdict};
 use strata_core::lattice::{Lattice, LatticeParams, LatticeSpec, LatticeStop};
 use strata_files::config::{Model, RunConfig};
+use strata_files::npy::{self, Dtype};
 
-use super::common::{fig3a, fig3b};
+use super::common::{fig3a, fig3b, scratch, strata, text};
 
 fn lattice(params: LatticeParams, max_height: u32) -> analysis::Analysis {
     let mut model = Lattice::new(params);
@@ -242,4 +247,276 @@ fn ternary_lays_triplets_and_its_findings_read_back() {
     // Two species write none of the three.
     let fig3a = lattice(fig3a(), 900);
     assert!(fig3a.layering.order.is_none() && fig3a.layering.species_thickness.is_none());
+}
+
+/// A `.npy` file of `dtype` (`|u1` or `<f4`) and `shape` holding `data`, in `dir`.
+fn npy_file(
+    dir: &std::path::Path,
+    name: &str,
+    dtype: Dtype,
+    shape: [usize; 2],
+    data: &[u8],
+) -> PathBuf {
+    let path = dir.join(name);
+    let mut bytes = npy::header(dtype, &shape);
+    bytes.extend_from_slice(data);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+/// Piles that do not exist (no cell, no grain, no deposit, codes no cell has) are refused
+/// with what is wrong, by the core (an error type the Python module can map) and by
+/// `strata analyze`, which exits 1 without a verdict; they used to read "mixed".
+#[test]
+fn piles_that_do_not_exist_are_refused_not_read_as_mixed() {
+    use analysis::RasterError;
+    let pile = |rows, columns, cells: &[u8], species| {
+        analysis::pile_of_raster(rows, columns, cells, species).map(|_| ())
+    };
+    assert_eq!(pile(0, 0, &[], None), Err(RasterError::NoGrains));
+    assert_eq!(pile(4, 3, &[0; 12], None), Err(RasterError::NoGrains));
+    // Substrate alone holds no grain either.
+    assert_eq!(pile(1, 3, &[3; 3], Some(2)), Err(RasterError::NoGrains));
+    let codes = pile(1, 3, &[7, 9, 8], Some(2)).unwrap_err();
+    assert_eq!(
+        codes.to_string(),
+        "codes 7..9 lie outside the 2 species (0 empty, 1..K species, K+1 substrate)"
+    );
+    // Alone, a raster has as many species as its largest code says, up to 9.
+    assert_eq!(pile(1, 3, &[7, 9, 8], None), Ok(()));
+    let alone = pile(1, 2, &[1, 200], None).unwrap_err();
+    assert_eq!(
+        alone.to_string(),
+        "code 200 lies outside the 9 species a pile may hold (0 empty, 1..K species, K+1 \
+         substrate)"
+    );
+    // Grains above an empty bottom row: each column is read up to its first empty cell.
+    let floating = pile(2, 2, &[0, 0, 1, 2], None).unwrap_err();
+    assert!(floating.to_string().contains("upside down"), "{floating}");
+
+    let deposit = |rows, cells, phi1: &[f32]| {
+        analysis::deposit_of_raster(rows, cells, phi1, 1.0, 0.01).map(|_| ())
+    };
+    let none = deposit(2, 2, &[f32::NAN; 4]).unwrap_err();
+    assert_eq!(none.to_string(), "the deposit holds no finite value");
+    assert_eq!(deposit(0, 0, &[]), Err(RasterError::NoDeposit));
+    assert!(matches!(
+        deposit(2, 1, &[f32::NAN, 0.5]),
+        Err(RasterError::Floating { .. })
+    ));
+    assert_eq!(deposit(2, 1, &[0.5, f32::NAN]), Ok(()));
+
+    // The command line: the message, exit status 1, no panic; the library's error is the
+    // core's type, for the Python module to map.
+    let dir = scratch("no-pile");
+    let nan: Vec<u8> = [f32::NAN; 6].iter().flat_map(|x| x.to_le_bytes()).collect();
+    let cases = [
+        (
+            npy_file(&dir, "empty.npy", Dtype::U8, [0, 0], &[]),
+            "empty.npy: the pile is empty: no grains",
+        ),
+        (
+            npy_file(&dir, "zeros.npy", Dtype::U8, [2, 3], &[0; 6]),
+            "zeros.npy: the pile is empty: no grains",
+        ),
+        (
+            npy_file(&dir, "nan.npy", Dtype::F32, [2, 3], &nan),
+            "nan.npy: the deposit holds no finite value",
+        ),
+        (
+            npy_file(&dir, "codes.npy", Dtype::U8, [1, 3], &[20, 30, 40]),
+            "codes 20..40 lie outside the 9 species a pile may hold",
+        ),
+    ];
+    for (path, message) in &cases {
+        let result = strata(&["analyze", path.to_str().unwrap()]);
+        let stderr = text(&result.stderr);
+        assert_eq!(result.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.starts_with("strata: error: ") && stderr.contains(message),
+            "expected {message:?} in {stderr}"
+        );
+        assert!(result.stdout.is_empty() && !stderr.contains("panicked"));
+        let error = strata::analyze::analyze(path).unwrap_err();
+        assert!(error.downcast_ref::<RasterError>().is_some(), "{error:#}");
+    }
+    let array = npy::Array {
+        dtype: Dtype::U8,
+        shape: vec![0, 0],
+        data: Vec::new(),
+    };
+    let error = strata::analyze::analyze_array(&array).unwrap_err();
+    assert_eq!(
+        error.downcast_ref::<RasterError>(),
+        Some(&RasterError::NoGrains)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Runs `examples/NAME.toml` without pictures into `dir/NAME`, with `--set` overrides.
+fn run_example(dir: &std::path::Path, name: &str, set: &[&str]) -> PathBuf {
+    let out = dir.join(name);
+    let config = format!("examples/{name}.toml");
+    let mut args = vec!["run", &config, "--out", out.to_str().unwrap()];
+    args.extend(["--set", "output.pictures=false"]);
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let result = strata(&args);
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    out
+}
+
+/// `strata analyze` in short for a reader: the verdict, the wavelength, the layers, the
+/// kink speed and the band, each on its line, with units; to a pipe, and with `--json`,
+/// the JSON as before.
+#[test]
+fn analyze_reads_in_short_for_a_reader_and_as_json_for_scripts() {
+    let dir = scratch("analyze-short");
+    let run = run_example(&dir, "fig3a", &[]);
+    let short = strata::analyze::report(&run, None).unwrap().human();
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let lines: Vec<&str> = short.lines().collect();
+    assert_eq!(lines.len(), 6, "{short}");
+    assert!(
+        lines[0].ends_with(&format!(
+            "summary.json (the run's own analysis): {} (lattice)",
+            summary["verdict"].as_str().unwrap()
+        )),
+        "{short}"
+    );
+    let wavelength = summary["wavelength"].as_f64().unwrap();
+    assert_eq!(
+        lines[1],
+        format!("  wavelength   {wavelength:.2} grains, vertically"),
+        "{short}"
+    );
+    let pairs = summary["layer_pairs"].as_f64().unwrap();
+    assert_eq!(
+        lines[2],
+        format!("  layers       {pairs:.3} layer pairs per vertical")
+    );
+    let speed = summary["kink_speed"].as_f64().unwrap();
+    assert_eq!(
+        lines[3],
+        format!("  kink speed   {speed:.4} columns a step")
+    );
+    let band = &summary["analysis"]["layered_band"];
+    assert_eq!(
+        lines[4],
+        format!(
+            "  band         layered from {} to {} of L",
+            band["from"].as_f64().unwrap(),
+            band["to"].as_f64().unwrap()
+        )
+    );
+
+    // A pipe gets the JSON, as it always did, and so does --json.
+    for args in [vec!["analyze"], vec!["analyze", "--json"]] {
+        let result = strata(&[&args[..], &[run.to_str().unwrap()]].concat());
+        assert!(result.status.success(), "{}", text(&result.stderr));
+        let json: Value = serde_json::from_slice(&result.stdout).unwrap();
+        assert_eq!(json["verdict"], summary["verdict"]);
+        assert_eq!(json["analysis"], summary["analysis"]);
+    }
+
+    // A segregated pile: no wavelength, no band; a pile alone: no kink measured.
+    let run = run_example(&dir, "fig3b", &[]);
+    let alone = dir.join("alone");
+    std::fs::create_dir(&alone).unwrap();
+    std::fs::copy(run.join("pile.npy"), alone.join("pile.npy")).unwrap();
+    let short = strata::analyze::report(&alone.join("pile.npy"), None)
+        .unwrap()
+        .human();
+    assert!(short.contains(": segregated (lattice)\n"), "{short}");
+    assert!(
+        short.contains("  wavelength   none (no complete layer pairs)\n"),
+        "{short}"
+    );
+    assert!(short.contains("  kink speed   not measured"), "{short}");
+    assert!(short.contains("  band         none\n"), "{short}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A lone copy of a deposit.npy, given its run's cells (`--dx`, `--dz`) and inflow
+/// (`--inflow`), reads as the deposit.npy in its run folder reads; without them it is
+/// measured in cells and rows, and says so.
+#[test]
+fn a_lone_deposit_given_its_cells_reads_as_in_its_run_folder() {
+    let dir = scratch("lone-deposit");
+    let run = run_example(&dir, "fig6a", &[]);
+    let alone = dir.join("alone");
+    std::fs::create_dir(&alone).unwrap();
+    std::fs::copy(run.join("deposit.npy"), alone.join("deposit.npy")).unwrap();
+    let analyze = |args: &[&str]| -> Value {
+        let result = strata(&[&["analyze"], args].concat());
+        assert!(result.status.success(), "{}", text(&result.stderr));
+        serde_json::from_slice(&result.stdout).unwrap()
+    };
+    let deposit = alone.join("deposit.npy");
+    let deposit = deposit.to_str().unwrap();
+    let in_folder = analyze(&[run.join("deposit.npy").to_str().unwrap()]);
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    let config: toml::Table = toml::from_str(&config).unwrap();
+    let c = &config["continuum"];
+    let dx = c["length"].as_float().unwrap() / c["cells"].as_integer().unwrap() as f64;
+    let dz = c["deposit_dz"].as_float().unwrap();
+    let inflow = c["R1_0"].as_float().unwrap() + c["R2_0"].as_float().unwrap();
+    let (dx, dz, inflow) = (dx.to_string(), dz.to_string(), inflow.to_string());
+    let given = analyze(&["--dx", &dx, "--dz", &dz, "--inflow", &inflow, deposit]);
+    assert_eq!(given["resolution"]["source"], "--dx and --dz");
+    assert_eq!(given["resolution"]["dx"], in_folder["resolution"]["dx"]);
+    for key in ["verdict", "wavelength", "layer_pairs"] {
+        assert_eq!(given[key], in_folder[key], "{key}");
+    }
+    let pile = |report: &Value| {
+        let mut analysis = report["analysis"].clone();
+        analysis.as_object_mut().unwrap().remove("kink");
+        analysis
+    };
+    assert_eq!(pile(&given), pile(&in_folder));
+
+    let assumed = analyze(&[deposit]);
+    assert!(assumed["resolution"]["source"]
+        .as_str()
+        .unwrap()
+        .starts_with("assumed"));
+    let cells_only = analyze(&["--dx", &dx, "--dz", &dz, deposit]);
+    // The numbers docs/analysis.md quotes.
+    let read = |r: &Value| {
+        (
+            r["wavelength"].as_f64().unwrap(),
+            r["layer_pairs"].as_f64().unwrap(),
+        )
+    };
+    let (assumed, cells_only, given) = (read(&assumed), read(&cells_only), read(&given));
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/analysis.md"),
+    )
+    .unwrap();
+    let doc = doc.split_whitespace().collect::<Vec<_>>().join(" ");
+    let says = format!(
+        "Fig. 6a's deposit alone reads a wavelength of {:.1} (rows) and {:.2} pairs; at its \
+         cells (`--dx {dx} --dz {dz}`) {:.2} and {:.2}, its thin layers still counted; with \
+         its inflow too (`--inflow {inflow}`) {:.2} and {:.2}, the numbers of",
+        assumed.0, assumed.1, cells_only.0, cells_only.1, given.0, given.1
+    );
+    assert!(doc.contains(&says), "docs/analysis.md should say: {says}");
+
+    // Beside a summary, a lattice pile, a length that is none: refused.
+    for (args, message) in [
+        (
+            vec!["--dx", "1", "--dz", "1", run.to_str().unwrap()],
+            "the run's summary.json gives its cells",
+        ),
+        (vec!["--dx", "0", "--dz", "1", deposit], "positive lengths"),
+        (vec!["--dx", "1", deposit], "--dz"),
+    ] {
+        let result = strata(&[&["analyze"], &args[..]].concat());
+        let stderr = text(&result.stderr);
+        assert_ne!(result.status.code(), Some(0), "{stderr}");
+        assert!(stderr.contains(message), "{message:?}: {stderr}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
