@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 /// Stratification and segregation of a poured granular mixture in a two-dimensional silo
-/// (Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408, 1999). With no command, runs the demo.
+/// (Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408, 1999). With no command, runs the demo,
+/// or once it has run, says where it is and prints this help.
 #[derive(Debug, Parser)]
 #[command(name = "strata", version, about, max_term_width = 100)]
 pub struct Args {

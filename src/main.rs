@@ -37,10 +37,20 @@ fn main() -> ExitCode {
             eprintln!("strata: warning: Ctrl-C will not stop runs cleanly: {error}");
         }
     }
-    let result = dispatch(args, &command);
+    let mut complete = false;
+    let result = dispatch(args, &command, &mut complete);
     if interrupt::requested() {
-        if let Err(error) = result {
-            eprintln!("strata: error: {error:#}");
+        match result {
+            // The signal came while the outputs were written: nothing was cut short.
+            Ok(()) if complete => {
+                eprintln!(
+                    "strata: the interrupt came after the run had reached its stop: its \
+                     outputs are all written, the run is complete"
+                );
+                return ExitCode::SUCCESS;
+            }
+            Ok(()) => {}
+            Err(error) => eprintln!("strata: error: {error:#}"),
         }
         return ExitCode::from(interrupt::EXIT_STATUS);
     }
@@ -54,10 +64,15 @@ fn main() -> ExitCode {
 }
 
 /// The second stage of the command line: each command's raw arguments into its request.
-fn dispatch(args: Args, command: &[String]) -> Result<()> {
+/// `complete` is set when every run the command started reached its stop and wrote all its
+/// outputs.
+fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
     match args.command {
-        None => demo(Path::new("runs/demo"), false, command),
-        Some(Command::Demo { out, force }) => demo(&out, force, command),
+        None => first_steps(Path::new("runs/demo"), command, complete),
+        Some(Command::Demo { out, force }) => {
+            *complete = demo(&out, force, command)?;
+            Ok(())
+        }
         Some(Command::Run {
             configs,
             out,
@@ -69,6 +84,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
                 let label = output::label_for(config)?;
                 let finished = run::run(&settings, &label, command)?;
                 report(&label, &finished);
+                *complete = !finished.interrupted;
                 return Ok(());
             }
             // Every file is read and checked before any runs.
@@ -89,7 +105,8 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
                 let settings = run::Settings::new(config, Some(folder), force, &overrides)?;
                 runs.push((settings, label));
             }
-            run_all(&runs, command)
+            *complete = run_all(&runs, command)?;
+            Ok(())
         }
         Some(Command::Resume { dir, overrides }) => {
             let finished = run::resume(&dir, &overrides, command)?;
@@ -97,6 +114,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
                 .file_name()
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
             report(&label, &finished);
+            *complete = !finished.interrupted;
             Ok(())
         }
         Some(Command::Analyze {
@@ -152,12 +170,34 @@ fn dispatch(args: Args, command: &[String]) -> Result<()> {
     }
 }
 
-/// Runs the demo's configurations side by side, one output folder each under `out`.
-fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
+/// `strata` alone: the demo into `out`, or, where it has run already, where it is and the
+/// commands.
+fn first_steps(out: &Path, command: &[String], complete: &mut bool) -> Result<()> {
+    let folders: Vec<_> = DEMO.iter().map(|(name, _)| out.join(name)).collect();
+    if !folders.iter().all(|f| f.join(output::SUMMARY).is_file()) {
+        *complete = demo(out, false, command)?;
+        return Ok(());
+    }
+    let shown: Vec<String> = folders
+        .iter()
+        .map(|f| format!("{}/", f.display()))
+        .collect();
+    println!(
+        "The demo has run: its results are in {} (`strata demo --force` runs it again).\n",
+        shown.join(" and ")
+    );
+    <Args as clap::CommandFactory>::command().print_help()?;
+    Ok(())
+}
+
+/// Runs the demo's configurations side by side, one output folder each under `out`;
+/// returns whether both reached their stops.
+fn demo(out: &Path, force: bool, command: &[String]) -> Result<bool> {
     let runs = DEMO
         .iter()
         .map(|(name, text)| {
-            let file = format!("examples/{name}.toml");
+            // Built in: the file of that name need not be there, nor be the same.
+            let file = format!("examples/{name}.toml (built into strata)");
             let config = RunConfig::parse(&file, text, &[])?;
             let settings = run::Settings {
                 config,
@@ -172,13 +212,16 @@ fn demo(out: &Path, force: bool, command: &[String]) -> Result<()> {
 }
 
 /// Runs several configurations side by side and reports each; an error of one does not
-/// stop the others, and is said after them.
-fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<()> {
+/// stop the others, and is said after them. Returns whether every run reached its stop.
+fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<bool> {
     let results = run::run_several(runs, command)?;
-    let mut failed = 0;
+    let (mut failed, mut complete) = (0, true);
     for ((_, label), result) in runs.iter().zip(results) {
         match result {
-            Ok(finished) => report(label, &finished),
+            Ok(finished) => {
+                report(label, &finished);
+                complete &= !finished.interrupted;
+            }
             Err(error) => {
                 eprintln!("strata: error: {label}: {error:#}");
                 failed += 1;
@@ -188,7 +231,7 @@ fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<()> {
     if failed > 0 {
         bail!("{failed} of {} runs failed", runs.len());
     }
-    Ok(())
+    Ok(complete)
 }
 
 fn report(label: &str, finished: &run::Finished) {

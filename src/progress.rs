@@ -197,9 +197,10 @@ impl Progress {
         ((done - first_done) / window, left)
     }
 
-    /// Ends the display at the run's stop (the bar disappears), saying, if it showed
-    /// anything, that the outputs are being written (those of a large pile take seconds).
-    pub fn finish(&mut self) {
+    /// Ends the display when the run stops, at its stop (`reached`) or interrupted (the bar
+    /// disappears), saying, if it showed anything, that the outputs are being written (those
+    /// of a large pile take seconds).
+    pub fn finish(&mut self, reached: bool) {
         let shown = self.bar.is_some() || self.last_line.is_some();
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
@@ -208,11 +209,18 @@ impl Progress {
             }
         }
         if shown {
-            let line = format!(
-                "strata: {}: stopped after {}; writing its outputs",
-                self.label,
-                duration(self.start.elapsed().as_secs_f64())
-            );
+            let took = duration(self.start.elapsed().as_secs_f64());
+            let line = if reached {
+                format!(
+                    "strata: {}: finished the run in {took}; writing its outputs",
+                    self.label
+                )
+            } else {
+                format!(
+                    "strata: {}: interrupted after {took}; writing what it reached",
+                    self.label
+                )
+            };
             // Above the bars of the runs still going, where there are some.
             match (&self.group, self.terminal) {
                 (Some(group), true) => {

@@ -2,7 +2,7 @@
 //! `deposit.npy`, `deposit.png` and `profile.csv`.
 
 use std::io::{self, Write};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -159,7 +159,9 @@ pub(super) fn run(
         },
         "time units",
     );
-    let start = Instant::now();
+    // The steps and the fronts recorded after each: not the frames, profiles, checkpoints
+    // and progress recorded between them.
+    let mut simulated = Duration::ZERO;
     // Frames, profiles and checkpoints are taken after the first step at or past each of
     // their times (k * interval, so they do not drift), without shortening any step: what a
     // run computes does not depend on what it records. Only the last step lands on the
@@ -178,9 +180,11 @@ pub(super) fn run(
             before_landing = Some(snapshot(&state, &mut frames, &mut profiles)?);
         }
         let model = &mut state.model;
+        let begun = Instant::now();
         model.step_towards(stop.time());
         let _ = state.record.after_step(model);
         let _ = state.segregation.after_step(model);
+        simulated += begun.elapsed();
         if model.steps() % 256 == 0 {
             let t = model.time();
             let at = Position {
@@ -214,8 +218,7 @@ pub(super) fn run(
                 .context("cannot write the checkpoint")?;
         }
     }
-    let simulated = start.elapsed();
-    progress.finish();
+    progress.finish(!interrupted);
     // The final checkpoint: where the run was interrupted, or the state before the step
     // that landed on the stop.
     let final_snapshot = match before_landing {

@@ -1,7 +1,7 @@
 //! A lattice run: the automaton with progress and frames, then `pile.npy`, `pile.png`.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use std::io::Write;
 
@@ -132,11 +132,14 @@ pub(super) fn run(
         fronts,
         session,
         checkpoint_every,
+        recording: Duration::ZERO,
     };
     let start = Instant::now();
     let reason = lattice.run(stop, &mut observer);
-    let simulated = start.elapsed();
-    observer.progress.finish();
+    // The steps and the front recorded after each: not the frames, checkpoints and
+    // progress recorded between them.
+    let simulated = start.elapsed().saturating_sub(observer.recording);
+    observer.progress.finish(reason != StopReason::Interrupted);
     if let Some(error) = observer.error.take() {
         return Err(error);
     }
@@ -369,6 +372,8 @@ struct RunObserver<'a> {
     fronts: Vec<u32>,
     session: &'a Session<'a>,
     checkpoint_every: Option<u64>,
+    /// Time spent recording (frames, checkpoints, progress), not simulating.
+    recording: Duration,
 }
 
 impl RunObserver<'_> {
@@ -411,8 +416,11 @@ impl Observer<Lattice> for RunObserver<'_> {
         let steps = lattice.steps();
         self.fronts
             .push(lattice.front().map_or(0, |i| i as u32 + 1));
-        if let Some(frames) = &mut self.frames {
-            if let Err(e) = frames.after_step(lattice) {
+        if let Some(frames) = self.frames.as_mut().filter(|f| f.due(steps)) {
+            let begun = Instant::now();
+            let added = frames.add(lattice);
+            self.recording += begun.elapsed();
+            if let Err(e) = added {
                 self.error = Some(e);
                 return ControlFlow::Break(());
             }
@@ -424,13 +432,17 @@ impl Observer<Lattice> for RunObserver<'_> {
             .checkpoint_every
             .is_some_and(|k| steps.is_multiple_of(k))
         {
-            if let Err(e) = self.checkpoint(lattice) {
+            let begun = Instant::now();
+            let written = self.checkpoint(lattice);
+            self.recording += begun.elapsed();
+            if let Err(e) = written {
                 self.error = Some(e);
                 return ControlFlow::Break(());
             }
         }
         // The estimate reads the whole pile: only for a progress that is shown.
         if steps.is_multiple_of(4096) && self.progress.is_shown() {
+            let begun = Instant::now();
             let at = Position {
                 fraction: lattice.fraction_done(&self.stop),
                 done: steps as f64,
@@ -438,6 +450,7 @@ impl Observer<Lattice> for RunObserver<'_> {
             let h1 = lattice.pile().heights()[0];
             self.progress
                 .update(at, || format!("step {steps}, h1 = {h1}"));
+            self.recording += begun.elapsed();
         }
         ControlFlow::Continue(())
     }
@@ -452,10 +465,13 @@ struct FrameRecorder {
 }
 
 impl FrameRecorder {
-    fn after_step(&mut self, lattice: &Lattice) -> Result<()> {
-        if !lattice.steps().is_multiple_of(self.every) || !self.frames.open() {
-            return Ok(());
-        }
+    /// Whether a frame is to be recorded after step `steps`.
+    fn due(&self, steps: u64) -> bool {
+        steps.is_multiple_of(self.every) && self.frames.open()
+    }
+
+    /// Records the frame of the pile now.
+    fn add(&mut self, lattice: &Lattice) -> Result<()> {
         let frame = render::render_pile(
             lattice.pile(),
             Some(lattice.rolling()),

@@ -133,6 +133,35 @@ fn reference_vector_through_the_command_line() {
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     assert!(series.starts_with("step,front\n"));
     assert_eq!(series.lines().count(), 3694 + 1);
+    // The simulation alone: its 3694 steps take milliseconds, the animation's frames most
+    // of the second the run takes.
+    let (simulated, wall) = (s["simulation_time"].as_f64(), s["wall_time"].as_f64());
+    assert!(
+        simulated.unwrap() < wall.unwrap() / 4.0,
+        "{simulated:?} of {wall:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `summary.json` holds no `-0.0` (a mean of zeros, signed by rounding): the far half of
+/// Fig. 3b's slope holds no small grains.
+#[test]
+fn summaries_hold_no_negative_zero() {
+    fn negative_zero(value: &Value) -> bool {
+        match value {
+            Value::Number(n) => n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()),
+            Value::Array(items) => items.iter().any(negative_zero),
+            Value::Object(entries) => entries.values().any(negative_zero),
+            _ => false,
+        }
+    }
+    let dir = scratch("negative-zero");
+    let out = dir.join("fig3b");
+    let result = strata(&["run", &example("fig3b"), "--out", &out.to_string_lossy()]);
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    let summary = raw_summary(&out);
+    assert_eq!(summary["phi1_by_tenth"][5], 0.0);
+    assert!(!negative_zero(&summary), "{summary}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -412,3 +412,32 @@ fn example_names_say_their_model() {
         assert!(!stem.starts_with("thin-"), "{stem}: name its model");
     }
 }
+
+/// `strata` alone, from a folder of one's own: the demo, recording that its settings are
+/// built in (no examples/ there); again, where its results are and the commands, the
+/// results untouched.
+#[test]
+fn strata_alone_runs_the_demo_then_says_where_it_is() {
+    let dir = scratch("alone");
+    let first = strata_in(&dir, &[]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let summary = dir.join("runs/demo/fig3a/summary.json");
+    assert_eq!(
+        json(&summary)["config_file"],
+        "examples/fig3a.toml (built into strata)"
+    );
+    let before = std::fs::read(&summary).unwrap();
+    let again = strata_in(&dir, &[]);
+    let stdout = text(&again.stdout);
+    assert!(again.status.success(), "{}", text(&again.stderr));
+    for words in [
+        "runs/demo/fig3a/",
+        "strata demo --force",
+        "Commands:",
+        "resume",
+    ] {
+        assert!(stdout.contains(words), "{words}: {stdout}");
+    }
+    assert_eq!(std::fs::read(&summary).unwrap(), before);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

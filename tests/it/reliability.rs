@@ -152,17 +152,14 @@ fn interrupted_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
             assert!(!stderr.contains("panicked"), "{stderr}");
             assert_no_staging(&dir);
             // A signal that comes once the stop is reached (while the outputs are written)
-            // ends nothing early: the run is complete, and says it stopped on time.
+            // ends nothing early: the run is complete, says it stopped on time and exits 0.
             if done.status.code() == Some(130) && stop_reason(&out) == "interrupted" {
                 interrupted += 1;
                 assert!(out.join("checkpoint.strata").is_file());
                 let resumed = resume(&out);
                 assert!(resumed.status.success(), "{}", text(&resumed.stderr));
             } else {
-                assert!(
-                    matches!(done.status.code(), Some(0 | 130)),
-                    "{name}: {stderr}"
-                );
+                assert_eq!(done.status.code(), Some(0), "{name}: {stderr}");
             }
             assert_same_outputs(&whole, &out);
         }
@@ -437,37 +434,7 @@ fn contents(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 #[test]
 fn resume_never_shortens_a_run_and_a_refusal_changes_nothing() {
     let dir = scratch("shorten");
-    let runs: [(&str, &[&str], &[&str], &[&str]); 2] = [
-        (
-            "lattice",
-            &[
-                "examples/fig3a.toml",
-                "--set",
-                "stop.max_height=1200",
-                "--set",
-                "stop.steps=1000000",
-            ],
-            &[
-                "stop.max_height=500",
-                "stop.max_height=1199",
-                "stop.steps=100",
-            ],
-            &["stop.max_height=1200", "stop.max_height=1300"],
-        ),
-        (
-            "continuum",
-            &[
-                "examples/fig6a.toml",
-                "--set",
-                "continuum.cells=100",
-                "--set",
-                "stop.time=100",
-            ],
-            &["stop.time=50"],
-            &["stop.time=100", "stop.time=120"],
-        ),
-    ];
-    for (name, args, shorter, later) in runs {
+    let check = |name: &str, args: &[&str], shorter: &[&str], later: &[&str]| {
         let out = dir.join(name);
         let mut args = args.to_vec();
         args.extend(["--set", "output.pictures=false"]);
@@ -483,13 +450,38 @@ fn resume_never_shortens_a_run_and_a_refusal_changes_nothing() {
         }
         for set in later {
             let result = strata(&["resume", &path(&out), "--set", set]);
-            assert!(
-                result.status.success(),
-                "{name} {set}: {}",
-                text(&result.stderr)
-            );
+            let stderr = text(&result.stderr);
+            assert!(result.status.success(), "{name} {set}: {stderr}");
         }
-    }
+    };
+    check(
+        "lattice",
+        &[
+            "examples/fig3a.toml",
+            "--set",
+            "stop.max_height=1200",
+            "--set",
+            "stop.steps=1000000",
+        ],
+        &[
+            "stop.max_height=500",
+            "stop.max_height=1199",
+            "stop.steps=100",
+        ],
+        &["stop.max_height=1200", "stop.max_height=1300"],
+    );
+    check(
+        "continuum",
+        &[
+            "examples/fig6a.toml",
+            "--set",
+            "continuum.cells=100",
+            "--set",
+            "stop.time=100",
+        ],
+        &["stop.time=50"],
+        &["stop.time=100", "stop.time=120"],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -536,5 +528,64 @@ fn the_staging_folder_of_a_zombie_is_cleared() {
     running.kill().unwrap();
     running.wait().unwrap();
     exited.wait().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A signal that comes once the run has reached its stop, while its outputs are written,
+/// cuts nothing short: the run is complete (`stop_reason = "max_height"`), it exits 0 and
+/// says so, as its summary does.
+#[test]
+fn an_interrupt_while_the_outputs_are_written_leaves_a_finished_run() {
+    use std::io::{BufRead, BufReader, Read};
+    let dir = scratch("late-interrupt");
+    let out = dir.join("run");
+    // About two seconds of frames, then a large picture to draw.
+    let args = [
+        "examples/fig3b.toml",
+        "--set",
+        "lattice.columns=1000",
+        "--set",
+        "stop.max_height=4000",
+        "--set",
+        "output.frames_every=200",
+        "--set",
+        "output.max_frames=100000",
+        "--set",
+        "output.picture_pixels=8000",
+    ];
+    // The signal is sent on the line that says the outputs are being written; should the
+    // run be done before it lands, it is tried again.
+    for attempt in 0.. {
+        assert!(attempt < 3, "the run was always done before the signal");
+        let _ = std::fs::remove_dir_all(&out);
+        let mut child = start(&args, &out);
+        let mut stderr = BufReader::new(child.stderr.take().unwrap());
+        let mut said = String::new();
+        let mut line = String::new();
+        while stderr.read_line(&mut line).unwrap() > 0 {
+            said.push_str(&line);
+            if line.contains("finished the run in") {
+                break;
+            }
+            line.clear();
+        }
+        assert!(said.contains("writing its outputs"), "{said}");
+        let sent = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        stderr.read_to_string(&mut said).unwrap();
+        let status = child.wait().unwrap();
+        if !said.contains("strata: interrupted") {
+            assert!(status.success(), "{said}");
+            continue;
+        }
+        assert!(sent.success());
+        assert_eq!(status.code(), Some(0), "{said}");
+        assert!(said.contains("the run is complete"), "{said}");
+        assert_eq!(stop_reason(&out), "max_height");
+        assert_no_staging(&dir);
+        break;
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

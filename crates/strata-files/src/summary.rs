@@ -78,7 +78,8 @@ pub struct Summary {
     /// When the run ended, in UTC (RFC 3339, to the second).
     #[serde(default)]
     pub date: String,
-    /// Seconds of the simulation alone, and of the whole run with its outputs.
+    /// Seconds of the model's steps alone (with the front recorded after each; not the
+    /// frames, checkpoints and outputs), and of the whole run with its outputs.
     pub simulation_time: f64,
     pub wall_time: f64,
 }
@@ -281,6 +282,20 @@ pub struct Frames {
     pub count: u32,
 }
 
+/// Replaces every `-0.0` in `value` with `0.0`: a mean of nothing but zeros, or a
+/// difference of equal numbers, signed by rounding, says nothing negative.
+pub fn positive_zeros(value: &mut serde_json::Value) {
+    use serde_json::Value;
+    match value {
+        Value::Number(n) if n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()) => {
+            *value = Value::from(0.0);
+        }
+        Value::Array(items) => items.iter_mut().for_each(positive_zeros),
+        Value::Object(entries) => entries.values_mut().for_each(positive_zeros),
+        _ => {}
+    }
+}
+
 /// A summary that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum SummaryError {
@@ -305,10 +320,13 @@ impl Summary {
         }
     }
 
-    /// The text of `summary.json`: pretty JSON, keys in alphabetical order, a final newline.
+    /// The text of `summary.json`: pretty JSON, keys in alphabetical order, no negative
+    /// zero (`-0.0` reads as 0.0), a final newline.
     pub fn to_json_string(&self) -> Result<String, serde_json::Error> {
         // Through a `Value`, whose objects keep their keys sorted.
-        let mut text = serde_json::to_string_pretty(&serde_json::to_value(self)?)?;
+        let mut value = serde_json::to_value(self)?;
+        positive_zeros(&mut value);
+        let mut text = serde_json::to_string_pretty(&value)?;
         text.push('\n');
         Ok(text)
     }
