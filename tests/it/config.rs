@@ -152,6 +152,7 @@ fn warnings_for_the_papers_inequalities() {
     let overrides = [
         "lattice.s21=6".to_string(),
         "lattice.regime=thin".to_string(),
+        "lattice.epsilon=2".to_string(),
     ];
     let config = RunConfig::load(&fig3a(), &overrides).unwrap();
     assert!(
@@ -163,6 +164,67 @@ fn warnings_for_the_papers_inequalities() {
         .warnings()
         .iter()
         .any(|w| w.contains("epsilon is ignored")));
+}
+
+/// A thin-flow run's own resolved file, which writes `epsilon` at its default, reruns
+/// without the warning that `epsilon` is ignored; another value given is warned of.
+#[test]
+fn a_resolved_thin_flow_file_is_not_warned_of_its_epsilon() {
+    for (name, other) in [
+        ("lattice-thin-segregated", "lattice.epsilon=3"),
+        ("continuum-thin-stratified", "continuum.epsilon=0.5"),
+    ] {
+        let config = super::common::example(name);
+        let text = config.to_toml_string();
+        let again = RunConfig::parse("config.toml", &text, &[]).unwrap();
+        assert_eq!(again.warnings(), &[] as &[String], "{name}");
+        let given = RunConfig::parse("config.toml", &text, &[other.to_string()]).unwrap();
+        assert!(
+            given
+                .warnings()
+                .iter()
+                .any(|w| w.contains("epsilon is ignored")),
+            "{name}: {:?}",
+            given.warnings()
+        );
+    }
+}
+
+/// A `--set` of the other model's key names the --set, not the file.
+#[test]
+fn a_set_of_the_other_models_key_names_the_set() {
+    let error = RunConfig::load(&fig3a(), &["continuum.theta11=0.5".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.starts_with("--set continuum.theta11=0.5: ")
+            && error.contains("describes a lattice run, which has no [continuum] keys"),
+        "{error}"
+    );
+}
+
+/// The memory refusal says what to lower: what makes the run large.
+#[test]
+fn a_run_too_large_is_told_what_to_lower() {
+    for (set, lower) in [
+        (
+            &["lattice.columns=10000000", "stop.max_height=30"][..],
+            "lower lattice.columns (10000000 columns",
+        ),
+        (&[][..], "lower stop.max_height"),
+        (
+            &["stop.max_height=200000000", "stop.steps=200"][..],
+            "lower stop.steps",
+        ),
+    ] {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let refusal = RunConfig::load(&fig3a(), &set)
+            .unwrap()
+            .memory_need()
+            .refusal(1 << 10)
+            .unwrap();
+        assert!(refusal.contains(lower), "{set:?}: {refusal}");
+    }
 }
 
 #[test]

@@ -233,8 +233,25 @@ impl RunConfig {
         overrides: &[String],
     ) -> Result<RunConfig, ConfigError> {
         let mut overridden = BTreeSet::new();
+        let models = |t: &toml::Table| MODELS.map(|m| t.contains_key(m));
         for arg in overrides {
+            let before = models(&table);
             overridden.insert(apply_override(&mut table, arg)?);
+            // A key of the other model's table: the --set is at fault, not the file.
+            if before != [true; 2] && models(&table) == [true; 2] {
+                let (had, added) = if before[0] {
+                    (MODELS[0], MODELS[1])
+                } else {
+                    (MODELS[1], MODELS[0])
+                };
+                return Err(ConfigError::Override {
+                    arg: arg.clone(),
+                    message: format!(
+                        "{file} describes a {had} run, which has no [{added}] keys (a run \
+                         describes one model)"
+                    ),
+                });
+            }
         }
         let source = Source {
             file,
@@ -325,7 +342,7 @@ impl RunConfig {
                         params.columns,
                         grain_bound(params, stop)
                     ),
-                    advice: "make it smaller",
+                    advice: fewer_grains(params, stop),
                 }
             }
             Model::Continuum { params, stop } => {
@@ -342,7 +359,7 @@ impl RunConfig {
                         "{} cells, a deposit of about {rows:.0} rows of continuum.deposit_dz = {}",
                         params.cells, params.deposit_dz
                     ),
-                    advice: "use fewer cells or a larger deposit_dz",
+                    advice: "use fewer cells or a larger deposit_dz".into(),
                 }
             }
         }
@@ -356,7 +373,7 @@ pub struct MemoryNeed {
     /// What makes it that large, for the message.
     pub what: String,
     /// What to do if it does not fit.
-    pub advice: &'static str,
+    pub advice: String,
 }
 
 impl MemoryNeed {
@@ -373,6 +390,9 @@ impl MemoryNeed {
         })
     }
 }
+
+/// The tables of the two models, of which a run file holds one.
+const MODELS: [&str; 2] = ["lattice", "continuum"];
 
 /// Applies one `key.path=value` override to the raw table; returns the dotted key.
 pub(crate) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<String, ConfigError> {
@@ -741,6 +761,13 @@ pub fn syntax_message(error: &toml::de::Error) -> String {
 /// The second stage: a raw table into a typed run.
 fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigError> {
     const TABLES: [&str; 4] = ["lattice", "continuum", "stop", "output"];
+    const SWEEP: [&str; 4] = ["sweep", "base", "axis", "point"];
+    if let Some(table) = root.keys().find(|k| SWEEP.contains(&k.as_str())) {
+        return Err(source.file_error(format!(
+            "is a sweep file (it has [{table}]), not a run file: `strata sweep {}` runs it",
+            source.file
+        )));
+    }
     for (key, value) in root {
         if !TABLES.contains(&key.as_str()) {
             return Err(source.key_error(
@@ -799,8 +826,17 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
     })
 }
 
+/// Whether a key was given another value than its default (a resolved file writes every
+/// default: the default given is as good as none).
+fn not_default<T: PartialEq>(given: Option<T>, default: Fallback<T>) -> bool {
+    match (given, default) {
+        (Some(x), Fallback::Value(d)) => x != d,
+        (given, _) => given.is_some(),
+    }
+}
+
 /// Warnings for valid runs outside the paper's assumptions: `epsilon` given in thin flow
-/// (`thin_epsilon`), and each of the paper's inequalities (`where` it states them) that
+/// other than its default (`thin_epsilon`), and each of the paper's inequalities (`where` it states them) that
 /// does not hold.
 fn warn_unmet_assumptions(
     warnings: &mut Vec<String>,
@@ -835,8 +871,8 @@ fn validate_lattice(
     warnings: &mut Vec<String>,
 ) -> Result<(LatticeParams, LatticeStop), ConfigError> {
     let mut t = Section::new(source, "lattice", table);
-    let columns = t.int_value(&lk::COLUMNS)? as usize;
-    let regime = t.regime()?;
+    // The species first, which name the keys accepted: a misspelt `colums` is then named
+    // as unknown, not taken for a missing `columns`.
     let species = t.int_value(&lk::SPECIES)? as usize;
     t.beyond_species(species)?;
     // The keys in the registry's order, `N1 .. NK` and `s11 .. sKK` spelt out.
@@ -851,6 +887,8 @@ fn validate_lattice(
         }
     }
     t.refuse_unknown(&accepted)?;
+    let columns = t.int_value(&lk::COLUMNS)? as usize;
+    let regime = t.regime()?;
     let pour = lk::POUR[..species]
         .iter()
         .map(|name| t.count_named(&lk::N_A, name))
@@ -929,7 +967,7 @@ fn validate_lattice(
     warn_unmet_assumptions(
         warnings,
         "lattice",
-        regime == Regime::Thin && epsilon_given.is_some(),
+        regime == Regime::Thin && not_default(epsilon_given, lk::EPSILON.default),
         inequalities,
         if species == 2 {
             "eqs. t2, t3"
@@ -967,9 +1005,10 @@ fn validate_lattice(
     if grain_bound(&params, &stop) > u64::from(u32::MAX) {
         return Err(source.file_error(format!(
             "this run could pour up to {} grains, more than the {} a column's height can \
-             count; lower stop.steps or stop.max_height",
+             count; {}",
             grain_bound(&params, &stop),
-            u32::MAX
+            u32::MAX,
+            fewer_grains(&params, &stop)
         )));
     }
     Ok((params, stop))
@@ -977,16 +1016,50 @@ fn validate_lattice(
 
 /// An upper estimate of the grains a run can leave in the pile.
 fn grain_bound(params: &LatticeParams, stop: &LatticeStop) -> u64 {
-    let per_step = params.flux();
-    let by_steps = stop.steps().map(|s| s.saturating_mul(per_step));
-    // Stopped by height, columns stay below about max_height plus one pour.
-    let by_height = stop
-        .max_height()
-        .map(|h| (params.columns as u64).saturating_mul(u64::from(h) + per_step + 2));
+    let (by_steps, by_height) = grain_bounds(params, stop);
     match (by_steps, by_height) {
         (Some(a), Some(b)) => a.min(b),
         (Some(a), None) | (None, Some(a)) => a,
         (None, None) => 0,
+    }
+}
+
+/// The grains a run can pour by its steps, and hold by its height: stopped by height,
+/// columns stay below about max_height plus one pour ([`tallest_column`]).
+fn grain_bounds(params: &LatticeParams, stop: &LatticeStop) -> (Option<u64>, Option<u64>) {
+    let by_steps = stop.steps().map(|s| s.saturating_mul(params.flux()));
+    let by_height = stop
+        .max_height()
+        .map(|h| (params.columns as u64).saturating_mul(tallest_column(params, h)));
+    (by_steps, by_height)
+}
+
+/// About the tallest a column gets in a run stopped at `max_height`.
+fn tallest_column(params: &LatticeParams, max_height: u32) -> u64 {
+    u64::from(max_height) + params.flux() + 2
+}
+
+/// What to lower for a run to pour fewer grains: the stop that bounds them, or where its
+/// height does, the larger of the pile's width and height.
+fn fewer_grains(params: &LatticeParams, stop: &LatticeStop) -> String {
+    let (by_steps, by_height) = grain_bounds(params, stop);
+    let columns = params.columns as u64;
+    match (stop.steps(), stop.max_height()) {
+        (Some(steps), _) if by_height.is_none_or(|b| by_steps.is_some_and(|a| a <= b)) => {
+            format!(
+                "lower stop.steps ({steps} steps of {} grains)",
+                params.flux()
+            )
+        }
+        (_, Some(h)) if columns >= tallest_column(params, h) => format!(
+            "lower lattice.columns ({columns} columns, each up to about {} grains high)",
+            tallest_column(params, h)
+        ),
+        _ => format!(
+            "lower stop.max_height or set stop.steps ({columns} columns up to about {} \
+             grains high)",
+            stop.max_height().map_or(0, |h| tallest_column(params, h))
+        ),
     }
 }
 
@@ -1116,7 +1189,7 @@ fn validate_continuum(
     warn_unmet_assumptions(
         warnings,
         "continuum",
-        regime == Regime::Thin && epsilon_given.is_some(),
+        regime == Regime::Thin && not_default(epsilon_given, ck::EPSILON.default),
         [
             (
                 theta21 < theta11,

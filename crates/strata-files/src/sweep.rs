@@ -294,6 +294,13 @@ impl Sweep {
                 message: crate::config::syntax_message(&e),
             })?;
         let ctx = Context { file };
+        const RUN: [&str; 3] = ["lattice", "continuum", "stop"];
+        if let Some(table) = root.keys().find(|k| RUN.contains(&k.as_str())) {
+            return Err(ctx.file_error(format!(
+                "is a run file (it has [{table}]), not a sweep file: `strata run {file}` runs \
+                 it (a sweep file names it as its base: sweep.base = \"...\")"
+            )));
+        }
         const TABLES: [&str; 6] = ["sweep", "base", "axis", "point", "output", "plot"];
         if let Some(key) = root.keys().find(|k| !TABLES.contains(&k.as_str())) {
             return Err(ctx.key(
