@@ -96,18 +96,26 @@ fn lattice_wavelength_is_linear_in_the_flux() {
     let syy: f64 = points.iter().map(|p| (p.1 - my).powi(2)).sum();
     let r2 = sxy * sxy / (sxx * syy);
     let slope = sxy / sxx;
-    println!(
-        "lambda = {slope:.2} N + {:.1}, R^2 = {r2:.4}",
-        my - slope * mx
-    );
     assert!(r2 >= 0.99, "R^2 = {r2} for {points:?}");
     assert!(sxy / sxx > 0.0);
+    let says = format!(
+        "`lambda = {slope:.2} N + {:.1}`, R^2 = {r2:.4}",
+        my - slope * mx
+    );
+    assert!(
+        super::common::doc_says("docs/analysis.md", &says),
+        "docs/analysis.md should say {says}"
+    );
 }
 
 fn continuum(example: &str, cells: usize) -> analysis::Analysis {
+    continuum_set(example, &[format!("continuum.cells={cells}")])
+}
+
+/// The analysis of a continuum example run with `--set` overrides.
+fn continuum_set(example: &str, overrides: &[String]) -> analysis::Analysis {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(example);
-    let overrides = [format!("continuum.cells={cells}")];
-    let config = RunConfig::load(&path, &overrides).unwrap();
+    let config = RunConfig::load(&path, overrides).unwrap();
     let Model::Continuum { params, stop } = config.into_model() else {
         panic!("{example} is not a continuum run");
     };
@@ -142,6 +150,21 @@ fn fig6a_and_fig6b_read_the_same_on_two_grids() {
     let [coarse, fine] = [200, 400].map(|cells| continuum("examples/fig6a.toml", cells));
     let (a, b) = (coarse.layering.wavelength, fine.layering.wavelength);
     assert!((a - b).abs() / b < 0.15, "200 cells {a}, 400 cells {b}");
+
+    // The bands the README gives, on the examples' 400 cells; without cross-amplification
+    // Fig. 6b segregates.
+    let fig6b = continuum("examples/fig6b.toml", 400);
+    for (a, figure) in [(&fine, "Fig. 6a"), (&fig6b, "Fig. 6b")] {
+        let band = a.profile.layered_band.unwrap();
+        let says = format!("({} to {} of `L`)", band.from, band.to);
+        assert!(
+            super::common::doc_says("README.md", &says),
+            "README.md should give {figure}'s band as {says}"
+        );
+    }
+    let plain = ["continuum.g12=0", "continuum.g21=0"].map(String::from);
+    let plain = continuum_set("examples/fig6b.toml", &plain);
+    assert_eq!(plain.verdict, Verdict::Segregated, "{plain:?}");
 }
 
 #[test]
@@ -491,18 +514,16 @@ fn a_lone_deposit_given_its_cells_reads_as_in_its_run_folder() {
         )
     };
     let (assumed, cells_only, given) = (read(&assumed), read(&cells_only), read(&given));
-    let doc = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/analysis.md"),
-    )
-    .unwrap();
-    let doc = doc.split_whitespace().collect::<Vec<_>>().join(" ");
     let says = format!(
         "Fig. 6a's deposit alone reads a wavelength of {:.1} (rows) and {:.2} pairs; at its \
          cells (`--dx {dx} --dz {dz}`) {:.2} and {:.2}, its thin layers still counted; with \
          its inflow too (`--inflow {inflow}`) {:.2} and {:.2}, the numbers of",
         assumed.0, assumed.1, cells_only.0, cells_only.1, given.0, given.1
     );
-    assert!(doc.contains(&says), "docs/analysis.md should say: {says}");
+    assert!(
+        super::common::doc_says("docs/analysis.md", &says),
+        "docs/analysis.md should say: {says}"
+    );
 
     // Beside a summary, a lattice pile, a length that is none: refused.
     for (args, message) in [

@@ -105,3 +105,12 @@ pub fn fig6a() -> strata_core::continuum::ContinuumParams {
 pub fn fig6b() -> strata_core::continuum::ContinuumParams {
     continuum_example("fig6b").0
 }
+
+/// Whether the document `doc` (a path from the repository root) says `text`, line breaks
+/// and runs of spaces read as one space: the check that keeps a number a doc quotes equal
+/// to what the command it names gives.
+pub fn doc_says(doc: &str, text: &str) -> bool {
+    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(doc)).unwrap();
+    let words = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+    words(&doc).contains(&words(text))
+}
