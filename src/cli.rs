@@ -91,7 +91,7 @@ pub enum Command {
         #[arg(long, requires = "dx", value_name = "DZ")]
         dz: Option<f64>,
         /// The thickness of that deposit's inflow, its run's R1_0 + R2_0: the length scale
-        /// below which thin layers are streaks [default: DZ]. With --dx and --dz as the
+        /// below which thin layers are streaks [default: DZ]. With it, --dx and --dz as the
         /// run's, the numbers are those of the deposit.npy in its run folder.
         #[arg(long, requires = "dx", value_name = "R0")]
         inflow: Option<f64>,
