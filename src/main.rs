@@ -37,25 +37,24 @@ fn main() -> ExitCode {
             eprintln!("strata: warning: Ctrl-C will not stop runs cleanly: {error}");
         }
     }
-    let mut complete = false;
-    let result = dispatch(args, &command, &mut complete);
+    let result = dispatch(args, &command);
     if interrupt::requested() {
         match result {
             // The signal came while the outputs were written: nothing was cut short.
-            Ok(()) if complete => {
+            Ok(true) => {
                 eprintln!(
                     "strata: the interrupt came after the run had reached its stop: its \
                      outputs are all written, the run is complete"
                 );
                 return ExitCode::SUCCESS;
             }
-            Ok(()) => {}
+            Ok(false) => {}
             Err(error) => eprintln!("strata: error: {error:#}"),
         }
         return ExitCode::from(interrupt::EXIT_STATUS);
     }
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(_) => ExitCode::SUCCESS,
         Err(error) => {
             eprintln!("strata: error: {error:#}");
             ExitCode::FAILURE
@@ -64,15 +63,12 @@ fn main() -> ExitCode {
 }
 
 /// The second stage of the command line: each command's raw arguments into its request.
-/// `complete` is set when every run the command started reached its stop and wrote all its
-/// outputs.
-fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
+/// Returns whether the command started runs and every one of them reached its stop and wrote
+/// all its outputs.
+fn dispatch(args: Args, command: &[String]) -> Result<bool> {
     match args.command {
-        None => first_steps(Path::new("runs/demo"), command, complete),
-        Some(Command::Demo { out, force }) => {
-            *complete = demo(&out, force, command)?;
-            Ok(())
-        }
+        None => first_steps(Path::new("runs/demo"), command),
+        Some(Command::Demo { out, force }) => demo(&out, force, command),
         Some(Command::Run {
             configs,
             out,
@@ -84,8 +80,7 @@ fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
                 let label = output::label_for(config)?;
                 let finished = run::run(&settings, &label, command)?;
                 report(&label, &finished);
-                *complete = !finished.interrupted;
-                return Ok(());
+                return Ok(!finished.interrupted);
             }
             // Every file is read and checked before any runs.
             let parent = out.unwrap_or_else(|| "runs".into());
@@ -105,8 +100,7 @@ fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
                 let settings = run::Settings::new(config, Some(folder), force, &overrides)?;
                 runs.push((settings, label));
             }
-            *complete = run_all(&runs, command)?;
-            Ok(())
+            run_all(&runs, command)
         }
         Some(Command::Resume { dir, overrides }) => {
             let finished = run::resume(&dir, &overrides, command)?;
@@ -114,8 +108,7 @@ fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
                 .file_name()
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
             report(&label, &finished);
-            *complete = !finished.interrupted;
-            Ok(())
+            Ok(!finished.interrupted)
         }
         Some(Command::Analyze {
             path,
@@ -125,39 +118,46 @@ fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
             inflow,
         }) => {
             let cells = dx.zip(dz).map(|(dx, dz)| analyze::Cells { dx, dz, inflow });
-            analyze::print(&analyze::report(&path, cells)?, json)
+            analyze::print(&analyze::report(&path, cells)?, json)?;
+            Ok(false)
         }
-        Some(Command::Theory(args)) => theory::run(&theory::Request {
-            config: args.config.filter(|_| !args.experiment),
-            overrides: args.overrides,
-            v_up: args.v_up,
-            theta0: args.theta0,
-            json: args.json,
-        }),
+        Some(Command::Theory(args)) => {
+            theory::run(&theory::Request {
+                config: args.config.filter(|_| !args.experiment),
+                overrides: args.overrides,
+                v_up: args.v_up,
+                theta0: args.theta0,
+                json: args.json,
+            })?;
+            Ok(false)
+        }
         Some(Command::Validate { out, only }) => {
             let (passed, checks) = validate::validate(&out, &only, command)?;
             println!(
                 "validation: {passed} of {checks} checks pass -> {}",
                 out.join("validation.md").display()
             );
-            Ok(())
+            Ok(false)
         }
-        Some(Command::Sweep(args)) => match (args.command, args.file) {
-            (Some(SweepCommand::Merge { dirs, out }), _) => sweep::merge(&dirs, out),
-            (None, Some(file)) => sweep::main(
-                sweep::Request {
-                    file,
-                    out: args.out,
-                    force: args.force,
-                    threads: args.threads,
-                    shard: args.shard,
-                    overrides: args.overrides,
-                },
-                command,
-            ),
-            // clap requires the file when there is no subcommand.
-            (None, None) => anyhow::bail!("give a sweep file, or `merge` and sweep folders"),
-        },
+        Some(Command::Sweep(args)) => {
+            match (args.command, args.file) {
+                (Some(SweepCommand::Merge { dirs, out }), _) => sweep::merge(&dirs, out),
+                (None, Some(file)) => sweep::main(
+                    sweep::Request {
+                        file,
+                        out: args.out,
+                        force: args.force,
+                        threads: args.threads,
+                        shard: args.shard,
+                        overrides: args.overrides,
+                    },
+                    command,
+                ),
+                // clap requires the file when there is no subcommand.
+                (None, None) => anyhow::bail!("give a sweep file, or `merge` and sweep folders"),
+            }?;
+            Ok(false)
+        }
         Some(Command::Check { config, overrides }) => {
             let checked = RunConfig::load(&config, &overrides)?;
             for warning in checked.warnings() {
@@ -165,18 +165,17 @@ fn dispatch(args: Args, command: &[String], complete: &mut bool) -> Result<()> {
             }
             println!("{}: valid; resolved configuration:", config.display());
             print!("{}", checked.to_toml_string());
-            Ok(())
+            Ok(false)
         }
     }
 }
 
-/// `strata` alone: the demo into `out`, or, where it has run already, where it is and the
-/// commands.
-fn first_steps(out: &Path, command: &[String], complete: &mut bool) -> Result<()> {
+/// `strata` alone: the demo into `out` (returning whether both runs reached their stops), or,
+/// where it has run already, where it is and the commands.
+fn first_steps(out: &Path, command: &[String]) -> Result<bool> {
     let folders: Vec<_> = DEMO.iter().map(|(name, _)| out.join(name)).collect();
     if !folders.iter().all(|f| f.join(output::SUMMARY).is_file()) {
-        *complete = demo(out, false, command)?;
-        return Ok(());
+        return demo(out, false, command);
     }
     let shown: Vec<String> = folders
         .iter()
@@ -187,7 +186,7 @@ fn first_steps(out: &Path, command: &[String], complete: &mut bool) -> Result<()
         shown.join(" and ")
     );
     <Args as clap::CommandFactory>::command().print_help()?;
-    Ok(())
+    Ok(false)
 }
 
 /// Runs the demo's configurations side by side, one output folder each under `out`;
