@@ -389,7 +389,7 @@ struct Fields {
     phi1: Vec<f64>,
 }
 
-/// The state of a continuum run. The whole state serializes (a checkpoint, issue 12);
+/// The state of a continuum run. The whole state serializes (a checkpoint: docs/reliability.md);
 /// [`Continuum::check`] tells whether a state read back fits its parameters.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Continuum {

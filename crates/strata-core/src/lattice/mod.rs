@@ -509,7 +509,7 @@ impl ColumnSets {
 /// every grain that meets the surface takes a draw, so every column where one does is
 /// visited.
 ///
-/// The whole state serializes (a checkpoint, issue 12); [`Lattice::check`] tells whether a
+/// The whole state serializes (a checkpoint: docs/reliability.md); [`Lattice::check`] tells whether a
 /// state read back fits its parameters.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Lattice {
