@@ -313,7 +313,7 @@ def test_a_progress_callable_is_told_where_the_run_is():
     fractions = [p.fraction for p in seen]
     assert fractions == sorted(fractions) and 0 < fractions[0] < 1 and fractions[-1] == 1
     assert [p.time for p in seen] == sorted(p.time for p in seen)
-    assert all(p.step is None and p.time == p.fraction * 1000 for p in seen[:-1])
+    assert all(p.step is None and p.time == pytest.approx(p.fraction * 1000) for p in seen[:-1])
     assert seen[-1].time == run.summary["time"] == 1000 and seen[-1].left == 0
     assert seen[0].rate > 0 and seen[0].detail.startswith("t = ")
     # A lattice: steps, from the run's own estimate of the work done.
