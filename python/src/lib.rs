@@ -102,24 +102,8 @@ fn to_toml(value: &Bound<'_, PyAny>, key: &str, source: &str) -> PyResult<toml::
 /// What the integer key `key` (`lattice.columns`, `lattice.N1`) accepts, from the run
 /// file's key registry; the 64-bit integers for a key it does not list.
 fn accepted_integers(key: &str) -> String {
-    use strata_files::keys::{lattice, Key, SECTIONS};
     let (table, name) = key.rsplit_once('.').unwrap_or(("", key));
-    let digits = |d: &[u8]| d.iter().all(u8::is_ascii_digit);
-    // The keys a pattern entry stands for: `N1 .. NK`, `s11 .. sKK`.
-    let pattern = match name.as_bytes() {
-        [b'N', d @ ..] if d.len() == 1 && digits(d) => Some(lattice::N_A),
-        [b's', d @ ..] if d.len() == 2 && digits(d) => Some(lattice::S_AB),
-        _ => None,
-    };
-    let listed = SECTIONS
-        .iter()
-        .filter(|s| s.table == table)
-        .flat_map(|s| s.keys)
-        .find_map(|k| match k {
-            Key::Int(int) if int.name == name => Some(**int),
-            _ => None,
-        });
-    match listed.or(pattern.filter(|_| table == "lattice")) {
+    match strata_files::keys::int_key(table, name) {
         Some(int) => int.accepted(),
         None => format!("an integer from {} to {}", i64::MIN, i64::MAX),
     }

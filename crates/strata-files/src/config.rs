@@ -836,8 +836,8 @@ fn not_default<T: PartialEq>(given: Option<T>, default: Fallback<T>) -> bool {
 }
 
 /// Warnings for valid runs outside the paper's assumptions: `epsilon` given in thin flow
-/// other than its default (`thin_epsilon`), and each of the paper's inequalities (`where` it states them) that
-/// does not hold.
+/// other than its default (`thin_epsilon`), and each of the paper's inequalities (`where`
+/// it states them) that does not hold.
 fn warn_unmet_assumptions(
     warnings: &mut Vec<String>,
     table: &str,

@@ -712,6 +712,28 @@ pub const SECTIONS: [Section; 6] = [
     output::CONTINUUM,
 ];
 
+/// The entry of the integer key `name` of the run-file table `table` (`"lattice"`,
+/// `"columns"`); for a species' key, `N1 .. N9` or `s11 .. s99`, the entry that stands for
+/// them all. `None` where the table has no integer key of that name.
+pub fn int_key(table: &str, name: &str) -> Option<Int> {
+    if table == "lattice" {
+        if lattice::POUR.contains(&name) {
+            return Some(lattice::N_A);
+        }
+        if lattice::SLOPES.iter().flatten().any(|&s| s == name) {
+            return Some(lattice::S_AB);
+        }
+    }
+    SECTIONS
+        .iter()
+        .filter(|s| s.table == table)
+        .flat_map(|s| s.keys)
+        .find_map(|k| match k {
+            Key::Int(int) if int.name == name => Some(**int),
+            _ => None,
+        })
+}
+
 /// The reference table of one run-file table (`lattice`, `continuum`, `stop` or
 /// `output`), in Markdown: a row per key, with what each model accepts where they differ.
 pub fn reference_table(table: &str) -> String {
