@@ -3,8 +3,12 @@ crates/strata-core/src/continuum/, model of docs/model.md section 2).
 
 The paper's Fig. 6a on 400 cells to t = 800, deposit recorded: the case of
 benches/continuum-fig6a.toml. The field updates are vectorized over all cells
-(no skipping of idle cells beyond the rolling front). The deposit is recorded
-in one of two ways:
+(no skipping of idle cells beyond the rolling front). A cell in thin flow
+(R1 <= epsilon) whose rates do not lay down its surface composition, and the
+last cell (with the wall's capture), take the rates at the surface solved for
+within the step, the map phi1 <- laid(Gamma(phi1)) iterated to its limit as
+Rust's ContinuumParams::surface_exchange does it, and that limit as their phi1
+after the step. The deposit is recorded in one of two ways:
 
 - `--record layers` (default): the record of the Rust solver, a list of layers
   per cell, merged within DEPOSIT_TOLERANCE, kept by a per-cell Python loop over
@@ -73,6 +77,141 @@ def exchange(theta, phi1, r1, r2):
         rate = np.where(thick, 2.0 * np.abs(m), rate)
         coupling = np.where(thick, G11 * rsum, coupling)
     return gamma1, gamma2, rate, coupling
+
+
+def laid_composition(c1, c2, phi1):
+    """The composition laid down by captures c1, c2 (eq. phi): the captured fractions where
+    both species are captured, pure where one is, phi1 where neither is. (Call it under
+    np.errstate(invalid="ignore", divide="ignore"): the mixture is computed everywhere.)"""
+    return np.where(c1 > 0.0, np.where(c2 > 0.0, c1 / (c1 + c2), 1.0),
+                    np.where(c2 > 0.0, 0.0, phi1))
+
+
+def matrix_exchange(theta, phi1, r1, r2, rates=True):
+    """The thin-flow part of exchange(), the operations of Rust's matrix_exchange in its
+    order (the factors f_ab multiplied in, zero included): Gamma1, Gamma2, and with `rates`
+    the collision rate and slope coupling."""
+    phi2 = 1.0 - phi1
+    d1 = theta - (THETA11 * phi1 + THETA12 * phi2)
+    d2 = theta - (THETA21 * phi1 + THETA22 * phi2)
+    f11 = np.where(d1 < 0.0, 1.0, phi1)
+    f22 = np.where(d2 < 0.0, 1.0, phi2)
+    f12 = np.where(d2 > 0.0, phi1, 0.0)
+    f21 = np.where(d1 > 0.0, phi2, 0.0)
+    m11, m22 = G11 * d1 * f11, G22 * d2 * f22
+    m12, m21 = G12 * d2 * f12, G21 * d1 * f21
+    gamma1, gamma2 = m11 * r1 + m12 * r2, m21 * r1 + m22 * r2
+    if not rates:
+        return gamma1, gamma2
+    c11, c22, c12, c21 = G11 * f11, G22 * f22, G12 * f12, G21 * f21
+    return (gamma1, gamma2, np.abs(m11) + np.abs(m12) + np.abs(m21) + np.abs(m22),
+            (c11 + c21) * r1 + (c12 + c22) * r2)
+
+
+def scalar_gamma(theta, phi1, r1, r2):
+    """Gamma1, Gamma2 of matrix_exchange() for one cell, in Python floats."""
+    phi2 = 1.0 - phi1
+    d1 = theta - (THETA11 * phi1 + THETA12 * phi2)
+    d2 = theta - (THETA21 * phi1 + THETA22 * phi2)
+    f11 = 1.0 if d1 < 0.0 else phi1
+    f22 = 1.0 if d2 < 0.0 else phi2
+    f12 = phi1 if d2 > 0.0 else 0.0
+    f21 = phi2 if d1 > 0.0 else 0.0
+    m11, m22 = G11 * d1 * f11, G22 * d2 * f22
+    m12, m21 = G12 * d2 * f12, G21 * d1 * f21
+    return m11 * r1 + m12 * r2, m21 * r1 + m22 * r2
+
+
+def scalar_laid(c1, c2, phi1):
+    """laid_composition() of one cell, in Python floats."""
+    if c1 > 0.0:
+        return c1 / (c1 + c2) if c2 > 0.0 else 1.0
+    return 0.0 if c2 > 0.0 else phi1
+
+
+SURFACE_TOLERANCE = 1e-12
+SURFACE_ITERATIONS = 100
+# solve_surface iterates over arrays while more cells than this iterate, then cell by cell.
+SCALAR_TAIL = 24
+
+
+def solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling):
+    """The surface within a step of the cells given (in thin flow), as Rust's
+    solve_surface does it per cell: the map phi <- laid(wall - Gamma(phi), phi) iterated
+    from phi_old until it moves phi by at most SURFACE_TOLERANCE (SURFACE_ITERATIONS at
+    most), three iterates on the branch where both species are captured extrapolated
+    (Aitken's delta-squared) where that lands in [0, 1]. The rates (g1, g2, rate, coupling,
+    at phi_old on entry) are replaced in place by those at the limit; returns the limit.
+
+    Each cell does Rust's operations in their order: the iteration goes over arrays of the
+    cells not yet converged while there are more than SCALAR_TAIL of them, then over the
+    rest one by one in Python floats (a few cells need many iterations)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return _solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling)
+
+
+def _solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling):
+    phi = phi_old.copy()
+    capture1, capture2 = wall1 - g1, wall2 - g2
+    nxt = laid_composition(capture1, capture2, phi)
+    both = (capture1 > 0.0) & (capture2 > 0.0)
+    moving = np.abs(nxt - phi) > SURFACE_TOLERANCE
+    # The cells still iterating, compacted: their index, and the rows of `live`: slope,
+    # R1, R2, wall captures, the next iterate, the last two iterates on the branch of both
+    # captures (oldest first), whether the next iterate is on it.
+    at = np.flatnonzero(moving)
+    live = np.stack([theta[at], r1[at], r2[at], wall1[at], wall2[at], nxt[at],
+                     np.full(at.size, np.nan), np.full(at.size, np.nan),
+                     both[at].astype(float)])
+    iterations = 0
+    while at.size > SCALAR_TAIL and iterations < SURFACE_ITERATIONS:
+        iterations += 1
+        th, ra, rb, wa, wb, x, p0, p1, bo = live
+        bo = bo > 0.0
+        d0, d1 = p1 - p0, x - p1
+        extrapolated = x - d1 * d1 / (d1 - d0)
+        jump = bo & (extrapolated >= 0.0) & (extrapolated <= 1.0)
+        keep = bo & ~jump
+        live[6] = np.where(keep, p1, np.nan)
+        live[7] = np.where(keep, x, np.nan)
+        x = np.where(jump, extrapolated, x)
+        phi[at] = x
+        e1, e2 = matrix_exchange(th, x, ra, rb, rates=False)
+        capture1, capture2 = wa - e1, wb - e2
+        nx = laid_composition(capture1, capture2, x)
+        live[5] = nx
+        live[8] = (capture1 > 0.0) & (capture2 > 0.0)
+        go = np.abs(nx - x) > SURFACE_TOLERANCE
+        if not go.all():
+            at, live = at[go], live[:, go]
+    nan = float("nan")
+    for k, i in enumerate(at.tolist()):
+        theta_i, r1_i, r2_i, w1, w2, n, q0, q1, b = live[:, k].tolist()
+        x0, done = float(phi[i]), iterations
+        while abs(n - x0) > SURFACE_TOLERANCE and done < SURFACE_ITERATIONS:
+            done += 1
+            x = n
+            if b:
+                d0, d1 = q1 - q0, x - q1
+                den = d1 - d0
+                # Rust's division by zero gives an infinity or NaN, out of [0, 1].
+                extrapolated = x - d1 * d1 / den if den != 0.0 else nan
+                q0, q1 = q1, x
+                if 0.0 <= extrapolated <= 1.0:
+                    x = extrapolated
+                    q0 = q1 = nan
+            else:
+                q0 = q1 = nan
+            x0 = x
+            e1, e2 = scalar_gamma(theta_i, x, r1_i, r2_i)
+            c1, c2 = w1 - e1, w2 - e2
+            n, b = scalar_laid(c1, c2, x), (c1 > 0.0) and (c2 > 0.0)
+        phi[i] = x0
+    # The rates at the limit, where the map moved.
+    if moving.any():
+        g1[moving], g2[moving], rate[moving], coupling[moving] = matrix_exchange(
+            theta[moving], phi[moving], r1[moving], r2[moving])
+    return phi
 
 
 def lay(column, dz, phi):
@@ -178,7 +317,28 @@ def run(record="layers"):
         theta[-1] = theta[-2]
         # 2. Exchange rates.
         g1, g2, rate, coupling = exchange(theta, phi1, r1, r2)
-        # 3. Time step.
+        # 2b. In thin flow the rates depend on the surface, which becomes at once what the
+        # rates lay down: the cells whose rates do not lay down their surface (and the
+        # last, with the wall's capture) take the rates at the surface solved for.
+        thin = ~(r1 > EPSILON) if THICK else np.ones(N, dtype=bool)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            solve = thin & (laid_composition(-g1, -g2, phi1) != phi1)
+        solve[-1] = thin[-1]
+        cells = np.flatnonzero(solve)
+        if cells.size:
+            wall1 = np.zeros(cells.size)
+            wall2 = np.zeros(cells.size)
+            if WALL and cells[-1] == N - 1:
+                wall1[-1] = V * r1[-1] * inv_dx
+                wall2[-1] = V * r2[-1] * inv_dx
+            sg1, sg2, srate, scoupling = g1[cells], g2[cells], rate[cells], coupling[cells]
+            sphi = solve_surface(theta[cells], phi1[cells], r1[cells], r2[cells],
+                                 wall1, wall2, sg1, sg2, srate, scoupling)
+            g1[cells], g2[cells], rate[cells], coupling[cells] = sg1, sg2, srate, scoupling
+            # Where the limit is the old surface, the cell takes what its rates lay down.
+            moved = sphi != phi1[cells]
+            surface_cells, surface = cells[moved], sphi[moved]
+        # 3. Time step (the solved cells at their rates at the solved surface).
         stable = COURANT / max(advection, (advection + rate).max(), (coupling * inv_dx).max())
         if t + stable >= T_END:
             dt, landing = T_END - t, True
@@ -218,6 +378,8 @@ def run(record="layers"):
             both = g1 / (g1 + g2)
         phi1 = np.where(cap1 & cap2, both,
                         np.where(cap1, 1.0, np.where(cap2, 0.0, phi1)))
+        if cells.size:
+            phi1[surface_cells] = surface
         h = np.maximum(h + dh, 0.0)
         # 6. Deposit record.
         if record == "raster":

@@ -8,6 +8,7 @@ mod front;
 mod lattice;
 mod species;
 mod theory;
+mod timestep;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -113,11 +114,12 @@ const REPORT: &str = "validation.md";
 
 /// The functions that make the cases, in the order of the report, each with the name
 /// `--only` selects it by.
-const CASES: [(&str, CaseFn); 12] = [
+const CASES: [(&str, CaseFn); 13] = [
     ("fig3", lattice::fig3_and_fig4),
     ("fig6", continuum::fig5_and_fig6),
     ("thin-transition", continuum::thin_flow_transition),
     ("thick-transition", continuum::thick_flow_transition),
+    ("time-step", timestep::time_step),
     ("steady-state", theory::steady_state),
     ("stability", theory::stability),
     ("front", front::front),

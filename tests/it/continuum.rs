@@ -266,6 +266,62 @@ fn composition_rule_of_eq_phi() {
     assert_eq!(laid_composition([0.0, 0.0], 0.7), 0.7);
 }
 
+/// Eq. (phi) with rates that depend on the surface: a uniform rolling layer of both species
+/// on a uniform slope `theta0` below every repose angle, over a surface of large grains. Both
+/// species are captured, so the surface is the captured mixture, `phi1 = c1 / (c1 + c2)`, and
+/// the captures `c_a = -g_aa d_a(phi1) R_a` depend on that surface through the repose angles:
+/// `phi1` is the root in `[0, 1]` of `(b1 + b2) phi^2 + (a1 + a2 - b1) phi - a1 = 0`, with
+/// `c_a = a_a + b_a phi`. The first step lays that surface down whatever its length (a step
+/// that took the rates of the old surface would lay down `a1 / (a1 + a2)`, 0.615 here).
+#[test]
+fn the_surface_is_what_it_lays_down_at_any_time_step() {
+    let (theta0, r) = (0.1, 0.5);
+    let spec = ContinuumSpec {
+        regime: Regime::Thin,
+        r1_0: r,
+        r2_0: r,
+        g12: 0.0,
+        g21: 0.0,
+        boundary: Boundary::Open,
+        ..fig6a().to_spec()
+    };
+    let a1 = spec.g11 * r * (spec.theta12 - theta0);
+    let b1 = spec.g11 * r * (spec.theta11 - spec.theta12);
+    let a2 = spec.g22 * r * (spec.theta22 - theta0);
+    let b2 = spec.g22 * r * (spec.theta21 - spec.theta22);
+    let (qa, qb, qc) = (b1 + b2, a1 + a2 - b1, -a1);
+    let root = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
+    let exact = if (0.0..=1.0).contains(&root) {
+        root
+    } else {
+        (-qb - (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa)
+    };
+    assert!((exact - 0.7035).abs() < 1e-3, "{exact}");
+    for courant in [0.9, 0.45, 0.05] {
+        let params = ContinuumParams::new(ContinuumSpec {
+            courant,
+            ..spec.clone()
+        })
+        .unwrap();
+        let n = params.cells;
+        let dx = params.dx();
+        let state = InitialState {
+            h: (0..n).map(|i| 50.0 - theta0 * i as f64 * dx).collect(),
+            phi1: vec![0.0; n],
+            r1: vec![r; n],
+            r2: vec![r; n],
+        };
+        let mut model = Continuum::with_state(params, state);
+        model.step_towards(f64::INFINITY);
+        for (i, phi1) in model.phi1()[..n - 1].iter().enumerate() {
+            assert!(
+                (phi1 - exact).abs() < 1e-9,
+                "courant {courant}, cell {i}: phi1 = {phi1}, exact {exact}"
+            );
+        }
+    }
+}
+
 #[test]
 fn single_species_pile_converges_at_first_order() {
     // Only large grains: the Bouchaud-de Gennes pile of one species.
@@ -566,101 +622,6 @@ fn numerics_tables() {
     );
 }
 
-/// The statistics of docs/numerics.md's "What settles" table: for Fig. 6a, Fig. 6b and the
-/// swinging thin-flow silo, on 200, 400, 800 and 1600 cells at courant 0.9 and 0.45, the
-/// verdict, the layered band, the wavelength, the layer pairs, phi1 by tenth and the
-/// segregation front, each read off the run's summary.json. Printed by
-/// `cargo test --release --test it -- --ignored --nocapture settled_statistics`.
-#[test]
-#[ignore]
-fn settled_statistics() {
-    use super::common::{scratch, strata, text};
-    use strata_files::summary::{ModelRecord, Summary};
-    let silo = [
-        "continuum.theta11=0.7",
-        "continuum.theta21=0.3",
-        "continuum.theta22=0.5",
-        "continuum.g12=0.1",
-        "continuum.g21=0.1",
-        "stop.time=3000",
-    ];
-    let cases: [(&str, &str, &[&str]); 3] = [
-        ("Fig. 6a", "examples/fig6a.toml", &[]),
-        ("Fig. 6b", "examples/fig6b.toml", &[]),
-        (
-            "swinging silo",
-            "examples/continuum-thin-segregated.toml",
-            &silo,
-        ),
-    ];
-    let dir = scratch("settled");
-    for (name, file, extra) in cases {
-        println!("{name} ({file} {})", extra.join(" "));
-        for courant in ["0.9", "0.45"] {
-            let rows: Vec<String> = std::thread::scope(|s| {
-                let runs: Vec<_> = [200, 400, 800, 1600]
-                    .map(|cells| {
-                        let out = dir.join(format!("{}-{cells}-{courant}", name.replace(' ', "")));
-                        s.spawn(move || {
-                            let mut args = vec![
-                                "run".to_string(),
-                                file.to_string(),
-                                "--out".into(),
-                                out.display().to_string(),
-                                "--force".into(),
-                                "--set".into(),
-                                format!("continuum.cells={cells}"),
-                                "--set".into(),
-                                format!("continuum.courant={courant}"),
-                                "--set".into(),
-                                "output.pictures=false".into(),
-                            ];
-                            for e in extra {
-                                args.extend(["--set".to_string(), e.to_string()]);
-                            }
-                            let args: Vec<&str> = args.iter().map(String::as_str).collect();
-                            let result = strata(&args);
-                            assert!(result.status.success(), "{}", text(&result.stderr));
-                            let s = Summary::read(&out).unwrap();
-                            let ModelRecord::Continuum(record) = &s.run else {
-                                panic!("not a continuum run")
-                            };
-                            let band = s
-                                .layered_band
-                                .map_or("none".into(), |b| format!("{:.1}-{:.1}", b.from, b.to));
-                            let tenths: Vec<String> =
-                                s.phi1_by_tenth.iter().map(|p| format!("{p:.2}")).collect();
-                            let front = record.front.as_ref().map_or("-".into(), |f| {
-                                format!(
-                                    "{} {:.1}-{:.1} period {}",
-                                    if f.settled { "settled" } else { "swings" },
-                                    f.min,
-                                    f.max,
-                                    f.period.map_or("none".into(), |p| format!("{p:.1}"))
-                                )
-                            });
-                            format!(
-                                "  {cells:>5} cells, courant {courant:<4}: {:<10} band {band:<7} \
-                                 wavelength {:>5.2} pairs {:>4.1} | phi1 {} | front {front}",
-                                s.verdict.name(),
-                                s.wavelength,
-                                s.layer_pairs,
-                                tenths.join(" ")
-                            )
-                        })
-                    })
-                    .into_iter()
-                    .collect();
-                runs.into_iter().map(|r| r.join().unwrap()).collect()
-            });
-            for row in rows {
-                println!("{row}");
-            }
-        }
-    }
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
 /// The scheme of docs/numerics.md written plainly, one cell at a time (the solver as it was
 /// before it was split into vectorized passes): the oracle of
 /// `the_solver_matches_the_plain_scheme_bit_for_bit`.
@@ -718,11 +679,20 @@ impl PlainContinuum {
         let active = (self.front + 1).min(n);
         // The exchange rates and the stable step.
         let mut gammas = vec![[0.0; 2]; active];
+        let mut surfaces = vec![None; active];
         let mut rate = p.v * inv_dx;
-        for (i, gamma) in gammas.iter_mut().enumerate() {
+        for (i, (gamma, surface)) in gammas.iter_mut().zip(&mut surfaces).enumerate() {
             let j = i.min(n - 2);
             let theta = (self.h[j] - self.h[j + 1]) * inv_dx;
-            let e = p.exchange(theta, self.phi1[i], self.r[SMALL][i], self.r[LARGE][i]);
+            let r = [self.r[SMALL][i], self.r[LARGE][i]];
+            // The wall captures all that reaches it: part of what the last cell lays down.
+            let wall = if i + 1 == n && p.boundary == Boundary::Wall {
+                [p.v * r[SMALL] * inv_dx, p.v * r[LARGE] * inv_dx]
+            } else {
+                [0.0; 2]
+            };
+            let e;
+            (e, *surface) = p.surface_exchange(theta, self.phi1[i], r[SMALL], r[LARGE], wall);
             *gamma = e.gamma;
             rate = rate.max((p.v * inv_dx + e.collision_rate).max(e.slope_coupling * inv_dx));
         }
@@ -736,7 +706,7 @@ impl PlainContinuum {
         let mut inflow = [v * p.r1_0, v * p.r2_0];
         let mut captured = [0.0; 2];
         let mut front = 0;
-        for (i, mut gamma) in gammas.into_iter().enumerate() {
+        for (i, (mut gamma, surface)) in gammas.into_iter().zip(surfaces).enumerate() {
             let r = [self.r[SMALL][i], self.r[LARGE][i]];
             let out = [v * r[SMALL], v * r[LARGE]];
             let mut flux_out = out;
@@ -776,7 +746,8 @@ impl PlainContinuum {
             }
             inflow = out;
             let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
-            let phi = laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1[i]);
+            let phi = surface
+                .unwrap_or_else(|| laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1[i]));
             self.phi1[i] = phi;
             self.h[i] = (height + dh).max(0.0);
             if dh > 0.0 {

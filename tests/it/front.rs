@@ -39,14 +39,18 @@ fn silo(cells: usize, g: f64) -> (ContinuumParams, FrontSeries) {
 }
 
 #[test]
-fn the_weakly_cross_amplified_silo_settles() {
+fn the_weakly_cross_amplified_silo_swings_over_a_narrow_range() {
+    // With the surface iterated within each step the front of this silo no longer settles:
+    // it swings over a few units, fast, where the strongly cross-amplified one swings over
+    // 17 units with a period of about 46 (docs/numerics.md, "What moved"; at courant 0.9
+    // the explicit scheme of 0.2.0 settled it, at small steps it swung too).
     let (params, series) = silo(200, 0.02);
     let s = series.summary(params.length);
-    assert!(s.settled, "{s:?}");
-    assert_eq!(s.period, None);
-    // Where it settles: downhill of the paper's x_m = 22.5 (phi1 = 1/2 of the paper's
-    // profile at 24.2), well uphill of the swing's lower end.
-    assert!(s.min > 24.0 && s.max < 29.0, "{s:?}");
+    assert!(!s.settled, "{s:?}");
+    assert!(s.min > 21.0 && s.max < 31.0, "{s:?}");
+    assert!(s.max - s.min < 10.0, "{s:?}");
+    let period = s.period.unwrap_or_else(|| panic!("no period: {s:?}"));
+    assert!(period > 8.0 && period < 25.0, "{period}");
     let mean = series.mean();
     assert!(mean > s.min && mean < s.max, "{mean}");
 }
@@ -60,7 +64,7 @@ fn the_strongly_cross_amplified_silo_swings_between_20_and_38() {
         // The issue: "swings between x = 20 and x = 38".
         assert!(s.min > 19.0 && s.min < 24.0, "{cells}: {s:?}");
         assert!(s.max > 34.0 && s.max < 39.0, "{cells}: {s:?}");
-        // About 50 time units a cycle (docs/validation.md: 51.6 and 50.2).
+        // About 46 time units a cycle (docs/validation.md: 46.2 and 46.5).
         let period = s
             .period
             .unwrap_or_else(|| panic!("{cells}: no period: {s:?}"));

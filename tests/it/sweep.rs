@@ -1005,7 +1005,11 @@ fn what_the_examples_show(dir: &Path) -> String {
         let k = points.iter().position(|p| p.2).unwrap();
         assert!(points[k..].iter().all(|p| p.2), "g = {g}: {points:?}");
         first_layered.push((points[k].0.to_string(), g));
-        let s = points.iter().position(|p| p.1 == "stratified").unwrap();
+        // At a rate where no point of the scan is stratified, the layers stay banded.
+        let Some(s) = points.iter().position(|p| p.1 == "stratified") else {
+            first_stratified.push(("none of the scan (banded only)".to_string(), g));
+            continue;
+        };
         first_stratified.push((points[s].0.to_string(), g));
         for p in points[s..].iter().filter(|p| p.1 != "stratified") {
             exceptions.push(format!("g = {g}, delta = {}, which is {}", p.0, p.1));

@@ -55,6 +55,7 @@ macro_rules! sweep_kernel {
 
 pub mod deposit;
 mod simd;
+mod surface;
 mod sweep;
 
 use serde::{Deserialize, Serialize};
@@ -408,6 +409,10 @@ pub struct Continuum {
     flux: [Vec<f64>; 2],
     /// Scratch of one step, per cell: the largest rate of the cell (`1 / dt` of its bound).
     rate: Vec<f64>,
+    /// Scratch of one step, per cell: the surface solved for where the rates depend on it
+    /// ([`ContinuumParams::surface_exchange`]), NaN where the surface after the step is
+    /// what the rates lay down.
+    surface: Vec<f64>,
     /// Scratch of one step, a bit per cell: its record is more than a change of its top
     /// layer ([`Deposit::record_step`]).
     rest: Vec<u32>,
@@ -479,6 +484,7 @@ impl Continuum {
             gamma: [vec![0.0; n], vec![0.0; n]],
             flux: [vec![0.0; n + 1], vec![0.0; n + 1]],
             rate: vec![0.0; n],
+            surface: vec![f64::NAN; n],
             rest: vec![0; n.div_ceil(32)],
             deposit,
             front,
@@ -503,7 +509,10 @@ impl Continuum {
         };
         require(fields(&self.fields) && fields(&self.next), "the fields")?;
         require(
-            self.gamma.iter().chain([&self.rate]).all(|v| v.len() == n)
+            self.gamma
+                .iter()
+                .chain([&self.rate, &self.surface])
+                .all(|v| v.len() == n)
                 && self.flux.iter().all(|v| v.len() == n + 1)
                 && self.rest.len() == n.div_ceil(32),
             "the scratch of a step",
@@ -697,6 +706,7 @@ impl Continuum {
             &mut g1[..m],
             &mut g2[..m],
             &mut self.rate[..m],
+            &mut self.surface[..m],
             &mut f1[1..=m],
             &mut f2[1..=m],
         );
@@ -704,7 +714,15 @@ impl Continuum {
         if active == n {
             let i = n - 1;
             let theta = (h[n - 2] - h[n - 1]) * inv_dx;
-            let e = self.params.exchange(theta, phi1[i], r1[i], r2[i]);
+            let wall = if self.params.boundary == Boundary::Wall {
+                [v * r1[i] * inv_dx, v * r2[i] * inv_dx]
+            } else {
+                [0.0; 2]
+            };
+            let (e, surface) = self
+                .params
+                .surface_exchange(theta, phi1[i], r1[i], r2[i], wall);
+            self.surface[i] = surface.unwrap_or(f64::NAN);
             (g1[i], g2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
             self.rate[i] = sweep::cell_rate(&self.params, inv_dx, &e);
             (f1[n], f2[n]) = (v * r1[i], v * r2[i]);
@@ -762,6 +780,7 @@ impl Continuum {
                 gamma,
                 h: h[i],
                 phi1: phi1[i],
+                surface: self.surface[i],
             };
             let c = cell.update(dt, inv_dx);
             (r1[i], r2[i], g1[i], g2[i]) = (c.r[SMALL], c.r[LARGE], c.gamma[SMALL], c.gamma[LARGE]);
@@ -811,11 +830,13 @@ impl Continuum {
             h: &h[..m],
             phi1: &phi1[..m],
         };
+        let surface = &self.surface[..m];
         let unlimited = sweep::unlimited_sweep(
             dt,
             inv_dx,
             [&f1[..=m], &f2[..=m]],
             [&g1[..m], &g2[..m]],
+            surface,
             now,
             &mut next_r1[..m],
             &mut next_r2[..m],
@@ -838,7 +859,7 @@ impl Continuum {
                 dt,
                 inv_dx,
                 [&f1[..=m], &f2[..=m]],
-                [&mut g1[..m], &mut g2[..m]],
+                ([&mut g1[..m], &mut g2[..m]], surface),
                 [&mut r1[..m], &mut r2[..m]],
                 &mut h[..m],
                 &mut phi1[..m],

@@ -33,6 +33,7 @@ struct Rates<'a> {
     gamma1: &'a mut [f64],
     gamma2: &'a mut [f64],
     rate: &'a mut [f64],
+    surface: &'a mut [f64],
     flux1: &'a mut [f64],
     flux2: &'a mut [f64],
 }
@@ -55,6 +56,7 @@ sweep_kernel! {
         gamma1: &mut [f64],
         gamma2: &mut [f64],
         rate: &mut [f64],
+        surface: &mut [f64],
         flux1: &mut [f64],
         flux2: &mut [f64],
     ) -> [f64; 2] {
@@ -74,6 +76,7 @@ sweep_kernel! {
                 gamma1: &mut gamma1[start..end],
                 gamma2: &mut gamma2[start..end],
                 rate: &mut rate[start..end],
+                surface: &mut surface[start..end],
                 flux1: &mut flux1[start..end],
                 flux2: &mut flux2[start..end],
             };
@@ -90,6 +93,22 @@ sweep_kernel! {
                 block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
                     params.exchange(theta, phi1, r1, r2)
                 });
+            }
+            if thick < end - start {
+                let block = Rates {
+                    h: &h[start..end],
+                    h_below: &h[start + 1..=end],
+                    phi1: &phi1[start..end],
+                    r1: &r1[start..end],
+                    r2: &r2[start..end],
+                    gamma1: &mut gamma1[start..end],
+                    gamma2: &mut gamma2[start..end],
+                    rate: &mut rate[start..end],
+                    surface: &mut surface[start..end],
+                    flux1: &mut flux1[start..end],
+                    flux2: &mut flux2[start..end],
+                };
+                solve_surfaces(params, inv_dx, percolation, block);
             }
             for (g1, g2) in gamma1[start..end].iter().zip(&gamma2[start..end]) {
                 captured[SMALL] -= g1;
@@ -112,13 +131,33 @@ fn block_rates(
     let n = b.h.len();
     let (h_below, phi1, r1, r2) = (&b.h_below[..n], &b.phi1[..n], &b.r1[..n], &b.r2[..n]);
     let (gamma1, gamma2, rate) = (&mut b.gamma1[..n], &mut b.gamma2[..n], &mut b.rate[..n]);
-    let (flux1, flux2) = (&mut b.flux1[..n], &mut b.flux2[..n]);
+    let (surface, flux1, flux2) = (&mut b.surface[..n], &mut b.flux1[..n], &mut b.flux2[..n]);
     for i in 0..n {
         let theta = (b.h[i] - h_below[i]) * inv_dx;
         let e = form(theta, phi1[i], r1[i], r2[i]);
         (gamma1[i], gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
         rate[i] = cell_rate(params, inv_dx, &e);
+        surface[i] = f64::NAN;
         (flux1[i], flux2[i]) = (params.v * r1[i], params.v * r2[i]);
+    }
+}
+
+/// The cells of a block whose surface is not what their rates lay down (thin flow, where
+/// the rates depend on it): their rates again, at the surface that [`ContinuumParams::
+/// surface_exchange`] solves for. Most cells lay down what their surface is made of, or
+/// nothing, and are passed with one test.
+fn solve_surfaces(params: &ContinuumParams, inv_dx: f64, percolation: f64, b: Rates<'_>) {
+    for i in 0..b.h.len() {
+        let (phi1, r1) = (b.phi1[i], b.r1[i]);
+        let laid = laid_composition([-b.gamma1[i], -b.gamma2[i]], phi1);
+        if r1 > percolation || laid == phi1 {
+            continue;
+        }
+        let theta = (b.h[i] - b.h_below[i]) * inv_dx;
+        let (e, surface) = params.surface_exchange(theta, phi1, r1, b.r2[i], [0.0; 2]);
+        (b.gamma1[i], b.gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
+        b.rate[i] = cell_rate(params, inv_dx, &e);
+        b.surface[i] = surface.unwrap_or(f64::NAN);
     }
 }
 
@@ -159,6 +198,9 @@ pub(super) struct Cell {
     pub gamma: [f64; 2],
     pub h: f64,
     pub phi1: f64,
+    /// The surface solved for ([`ContinuumParams::surface_exchange`]), which the cell
+    /// takes; NaN: the cell takes what its rates lay down.
+    pub surface: f64,
 }
 
 /// What one cell's explicit step gives: the new `R_a`, the exchange rates it applied, the new
@@ -198,7 +240,11 @@ impl Cell {
             r: self.left(dt, inv_dx, gamma).map(|r| r.max(0.0)),
             gamma,
             h: (self.h + dh).max(0.0),
-            phi1: laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1),
+            phi1: if self.surface.is_nan() {
+                laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1)
+            } else {
+                self.surface
+            },
         }
     }
 
@@ -248,6 +294,7 @@ sweep_kernel! {
         inv_dx: f64,
         flux: [&[f64]; 2],
         gamma: [&[f64]; 2],
+        surface: &[f64],
         now: State<'_>,
         next_r1: &mut [f64],
         next_r2: &mut [f64],
@@ -256,7 +303,7 @@ sweep_kernel! {
     ) -> bool {
         let ([flux1, flux2], [gamma1, gamma2]) = (flux, gamma);
         let m = now.h.len();
-        let (gamma1, gamma2) = (&gamma1[..m], &gamma2[..m]);
+        let (gamma1, gamma2, surface) = (&gamma1[..m], &gamma2[..m], &surface[..m]);
         let (r1, r2, h, phi1) = (&now.r[SMALL][..m], &now.r[LARGE][..m], now.h, &now.phi1[..m]);
         let (next_r1, next_r2) = (&mut next_r1[..m], &mut next_r2[..m]);
         let (next_h, next_phi1) = (&mut next_h[..m], &mut next_phi1[..m]);
@@ -270,6 +317,7 @@ sweep_kernel! {
                 gamma: [gamma1[i], gamma2[i]],
                 h: h[i],
                 phi1: phi1[i],
+                surface: surface[i],
             };
             let (c, limit) = cell.update_unlimited(dt, inv_dx);
             (next_r1[i], next_r2[i]) = (c.r[SMALL], c.r[LARGE]);
@@ -282,12 +330,13 @@ sweep_kernel! {
 
 /// The step of the cells `0..m` with a downhill neighbour, in place, limits included (the
 /// rare step that meets one): `flux` holds the fluxes through their `m + 1` faces, `gamma`
-/// their exchange rates on entry and the rates applied on return.
+/// their exchange rates on entry and the rates applied on return, beside the surfaces
+/// solved for.
 pub(super) fn update_sweep(
     dt: f64,
     inv_dx: f64,
     [flux1, flux2]: [&[f64]; 2],
-    [gamma1, gamma2]: [&mut [f64]; 2],
+    ([gamma1, gamma2], surface): ([&mut [f64]; 2], &[f64]),
     [r1, r2]: [&mut [f64]; 2],
     h: &mut [f64],
     phi1: &mut [f64],
@@ -300,6 +349,7 @@ pub(super) fn update_sweep(
             gamma: [gamma1[i], gamma2[i]],
             h: h[i],
             phi1: phi1[i],
+            surface: surface[i],
         };
         let c = cell.update(dt, inv_dx);
         (r1[i], r2[i]) = (c.r[SMALL], c.r[LARGE]);
