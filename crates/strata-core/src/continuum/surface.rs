@@ -37,38 +37,41 @@ impl ContinuumParams {
         if r1 > self.percolation() {
             return (e, None);
         }
-        self.solve_surface(theta, phi_old, r1, r2, wall, e)
+        self.surface_limit(theta, phi_old, r1, r2, wall, e.gamma)
+            .unwrap_or((e, None))
     }
 
-    /// [`ContinuumParams::surface_exchange`] in the thin-flow form, from its exchange `e` at
-    /// `phi_old`: the map iterated until it moves `phi1` by at most [`SURFACE_TOLERANCE`].
+    /// [`ContinuumParams::surface_exchange`] in the thin-flow form, from the rates `gamma`
+    /// at `phi_old`: the map iterated until it moves `phi1` by at most
+    /// [`SURFACE_TOLERANCE`]. `None` where `phi_old` already is its limit, so that the
+    /// rates at `phi_old`, which a sweep has computed, stand.
     #[inline]
-    fn solve_surface(
+    pub(super) fn surface_limit(
         &self,
         theta: f64,
         phi_old: f64,
         r1: f64,
         r2: f64,
         wall: [f64; 2],
-        e: Exchange,
-    ) -> (Exchange, Option<f64>) {
+        gamma: [f64; 2],
+    ) -> Option<(Exchange, Option<f64>)> {
         // The surface map `phi <- laid(Gamma(phi))`, where nothing laid down leaves the
         // surface as it is: its limit is the surface of the step. On the branch where both
         // species are captured the map is smooth, and three iterates there are extrapolated
         // (Aitken's delta-squared: Steffensen's method, which also finds a root the plain
         // map would circle).
-        let laid = |e: &Exchange, phi: f64| {
-            let capture = [wall[SMALL] - e.gamma[SMALL], wall[LARGE] - e.gamma[LARGE]];
+        let laid = |gamma: [f64; 2], phi: f64| {
+            let capture = [wall[SMALL] - gamma[SMALL], wall[LARGE] - gamma[LARGE]];
             let both = (capture[SMALL] > 0.0) & (capture[LARGE] > 0.0);
             (laid_composition(capture, phi), both)
         };
-        let (mut phi, mut e) = (phi_old, e);
-        let (mut next, mut both) = laid(&e, phi);
+        let (mut next, mut both) = laid(gamma, phi_old);
+        if (next - phi_old).abs() <= SURFACE_TOLERANCE {
+            return None;
+        }
         // The last two iterates on the smooth branch, oldest first.
         let mut branch: [f64; 2] = [f64::NAN; 2];
-        let mut iterations = 0;
-        while (next - phi).abs() > SURFACE_TOLERANCE && iterations < SURFACE_ITERATIONS {
-            iterations += 1;
+        for iterations in 1..=SURFACE_ITERATIONS {
             let mut x = next;
             if both {
                 let [p0, p1] = branch;
@@ -82,10 +85,13 @@ impl ContinuumParams {
             } else {
                 branch = [f64::NAN; 2];
             }
-            phi = x;
-            e = self.matrix_exchange(theta, phi, r1, r2);
-            (next, both) = laid(&e, phi);
+            let phi = x;
+            let e = self.matrix_exchange(theta, phi, r1, r2);
+            (next, both) = laid(e.gamma, phi);
+            if (next - phi).abs() <= SURFACE_TOLERANCE || iterations == SURFACE_ITERATIONS {
+                return Some((e, (phi != phi_old).then_some(phi)));
+            }
         }
-        (e, (phi != phi_old).then_some(phi))
+        unreachable!("the last iteration returns")
     }
 }

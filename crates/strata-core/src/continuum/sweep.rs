@@ -67,7 +67,7 @@ sweep_kernel! {
         let mut start = 0;
         while start < m {
             let end = (start + BLOCK).min(m);
-            let block = Rates {
+            let mut block = Rates {
                 h: &h[start..end],
                 h_below: &h[start + 1..=end],
                 phi1: &phi1[start..end],
@@ -82,33 +82,20 @@ sweep_kernel! {
             };
             let thick = block.r1.iter().filter(|&&r1| r1 > percolation).count();
             if thick == end - start {
-                block_rates(params, inv_dx, block, |theta, _, r1, r2| {
+                block_rates(params, inv_dx, &mut block, |theta, _, r1, r2| {
                     params.percolating_exchange(theta, r1, r2)
                 });
             } else if thick == 0 {
-                block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
+                block_rates(params, inv_dx, &mut block, |theta, phi1, r1, r2| {
                     params.matrix_exchange(theta, phi1, r1, r2)
                 });
             } else {
-                block_rates(params, inv_dx, block, |theta, phi1, r1, r2| {
+                block_rates(params, inv_dx, &mut block, |theta, phi1, r1, r2| {
                     params.exchange(theta, phi1, r1, r2)
                 });
             }
             if thick < end - start {
-                let block = Rates {
-                    h: &h[start..end],
-                    h_below: &h[start + 1..=end],
-                    phi1: &phi1[start..end],
-                    r1: &r1[start..end],
-                    r2: &r2[start..end],
-                    gamma1: &mut gamma1[start..end],
-                    gamma2: &mut gamma2[start..end],
-                    rate: &mut rate[start..end],
-                    surface: &mut surface[start..end],
-                    flux1: &mut flux1[start..end],
-                    flux2: &mut flux2[start..end],
-                };
-                solve_surfaces(params, inv_dx, percolation, block);
+                solve_surfaces(params, inv_dx, percolation, &mut block);
             }
             for (g1, g2) in gamma1[start..end].iter().zip(&gamma2[start..end]) {
                 captured[SMALL] -= g1;
@@ -125,7 +112,7 @@ sweep_kernel! {
 fn block_rates(
     params: &ContinuumParams,
     inv_dx: f64,
-    b: Rates<'_>,
+    b: &mut Rates<'_>,
     form: impl Fn(f64, f64, f64, f64) -> Exchange,
 ) {
     let n = b.h.len();
@@ -144,9 +131,9 @@ fn block_rates(
 
 /// The cells of a block whose surface is not what their rates lay down (thin flow, where
 /// the rates depend on it): their rates again, at the surface that [`ContinuumParams::
-/// surface_exchange`] solves for. Most cells lay down what their surface is made of, or
+/// surface_exchange`] solves for, from the rates the block has at the old surface. Most cells lay down what their surface is made of, or
 /// nothing, and are passed with one test.
-fn solve_surfaces(params: &ContinuumParams, inv_dx: f64, percolation: f64, b: Rates<'_>) {
+fn solve_surfaces(params: &ContinuumParams, inv_dx: f64, percolation: f64, b: &mut Rates<'_>) {
     for i in 0..b.h.len() {
         let (phi1, r1) = (b.phi1[i], b.r1[i]);
         let laid = laid_composition([-b.gamma1[i], -b.gamma2[i]], phi1);
@@ -154,10 +141,13 @@ fn solve_surfaces(params: &ContinuumParams, inv_dx: f64, percolation: f64, b: Ra
             continue;
         }
         let theta = (b.h[i] - b.h_below[i]) * inv_dx;
-        let (e, surface) = params.surface_exchange(theta, phi1, r1, b.r2[i], [0.0; 2]);
-        (b.gamma1[i], b.gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
-        b.rate[i] = cell_rate(params, inv_dx, &e);
-        b.surface[i] = surface.unwrap_or(f64::NAN);
+        let gamma = [b.gamma1[i], b.gamma2[i]];
+        if let Some((e, surface)) = params.surface_limit(theta, phi1, r1, b.r2[i], [0.0; 2], gamma)
+        {
+            (b.gamma1[i], b.gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
+            b.rate[i] = cell_rate(params, inv_dx, &e);
+            b.surface[i] = surface.unwrap_or(f64::NAN);
+        }
     }
 }
 
