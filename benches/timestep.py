@@ -8,10 +8,14 @@ tenth of the slope, the verdict and the band. Below each table, the small-step l
 the mean over the limit runs (courant 0.05625, 0.028, 0.014 on 400 and 800 cells), a
 Richardson estimate of first order from the two smallest steps of each grid, and each
 default run's deviation from the limit against the tolerances (period 3%, wavelength
-10%, pairs 15%, phi1 0.03).
+10%, pairs 15%, phi1 0.03), and from the smallest step run on its own grid (the time
+step's share alone, where the grid's own limit differs from that of 400 and 800 cells).
+`--save` keeps the runs' numbers in a JSON file, and `--load` prints the tables from one
+without running again (to hold other Courant numbers against the limit).
 
     python3 benches/timestep.py [--strata BINARY] [--jobs N] [--cases fig6a,...]
-        [--courants 0.9,...] [--cells 200,...] [--default C]
+        [--courants 0.9,...] [--cells 200,...] [--default C,...]
+        [--save FILE.json | --load FILE.json]
 """
 
 import argparse
@@ -85,9 +89,12 @@ def main():
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--courants", default="0.9,0.45,0.225,0.1125")
     ap.add_argument("--cells", default="200,400,800,1600")
-    ap.add_argument("--default", type=float, default=None,
-                    help="the default Courant number, held against the limit")
+    ap.add_argument("--default", default=None,
+                    help="Courant numbers held against the limit (the default first)")
+    ap.add_argument("--save", help="write the runs' numbers to this JSON file")
+    ap.add_argument("--load", help="read the runs' numbers from this JSON file, run nothing")
     args = ap.parse_args()
+    defaults = [float(c) for c in args.default.split(",")] if args.default else []
     cases = args.cases.split(",")
     courants = [float(c) for c in args.courants.split(",")]
     cells = [int(n) for n in args.cells.split(",")]
@@ -100,8 +107,16 @@ def main():
             for c in LIMIT_COURANTS:
                 jobs.add((case, n, c))
     jobs = sorted(jobs, key=lambda j: -(j[1] ** 2) / j[2])  # longest first
-    with ThreadPoolExecutor(args.jobs) as pool:
-        results = dict(zip(jobs, pool.map(lambda j: run(args.strata, *j), jobs)))
+    if args.load:
+        with open(args.load) as f:
+            results = {(r["case"], r["cells"], r["courant"]): r for r in json.load(f)}
+    else:
+        with ThreadPoolExecutor(args.jobs) as pool:
+            results = dict(zip(jobs, pool.map(lambda j: run(args.strata, *j), jobs)))
+    if args.save:
+        with open(args.save, "w") as f:
+            json.dump([dict(r, case=k, cells=n, courant=c)
+                       for (k, n, c), r in sorted(results.items())], f, indent=1)
     for case in cases:
         print(f"\n### {case}\n")
         print("| cells | courant | steps | period | wavelength | pairs | verdict | band | phi1 by tenth | imbalance |")
@@ -129,22 +144,26 @@ def main():
               f"{sorted({band(r['band']) for r in lim})}")
         if rich:
             print("Richardson (period, first order, from 0.028 and 0.014): " + "; ".join(rich))
-        if args.default is not None:
-            print(f"\ncourant {args.default} against the limit:")
+        for default in defaults:
+            print(f"\ncourant {default} against the limit, and against the smallest step of "
+                  "its own grid:")
             for n in cells:
-                r = results.get((case, n, args.default))
+                r = results.get((case, n, default))
                 if r is None:
                     continue
+                smallest = min(c for (k, m, c) in results if k == case and m == n)
+                own = results[(case, n, smallest)]
                 dev = []
                 for q, tol in (("period", 0.03), ("wavelength", 0.10), ("pairs", 0.15)):
                     if r[q] is not None and limit[q]:
                         d = r[q] / limit[q] - 1
-                        dev.append(f"{q} {d:+.1%}{'' if abs(d) <= tol else ' (out)'}")
+                        o = f", {r[q] / own[q] - 1:+.1%}" if own[q] else ""
+                        dev.append(f"{q} {d:+.1%}{'' if abs(d) <= tol else ' (out)'}{o}")
                 if phi_lim and r["phi1"]:
                     d = max(abs(a - b) for a, b in zip(r["phi1"], phi_lim))
                     dev.append(f"phi1 {d:.3f}{'' if d <= 0.03 else ' (out)'}")
-                print(f"- {n} cells: " + ", ".join(dev) + f"; {r['verdict']} {band(r['band'])}")
-
+                print(f"- {n} cells (own grid at {smallest}): " + ", ".join(dev)
+                      + f"; {r['verdict']} {band(r['band'])}")
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -39,7 +39,7 @@ V = 1.0
 THETA11, THETA12, THETA21, THETA22 = 0.5, 0.9, 0.2, 0.6
 G11, G22, G12, G21 = 1.0, 1.0, 0.1, 0.1
 WALL = True
-COURANT = 0.9
+COURANT = 0.45
 T_END = 800.0
 DEPOSIT_TOLERANCE = 0.01
 DEPOSIT_DZ = L / N  # the default deposit_dz of a run file
@@ -131,21 +131,44 @@ def scalar_laid(c1, c2, phi1):
 
 SURFACE_TOLERANCE = 1e-12
 SURFACE_ITERATIONS = 100
-# solve_surface iterates over arrays while more cells than this iterate, then cell by cell.
-SCALAR_TAIL = 24
+
+
+def captured_surface(theta, r1, r2, wall1, wall2):
+    """Rust's captured_surface over arrays: the fixed point of the surface map on the
+    branch where both species are captured (d1 < 0, d2 < 0), where the captures are linear
+    in phi1 and phi1 = C1 / (C1 + C2) is a root of a quadratic; of two roots in [0, 1] on
+    the branch, the stable one (where the quadratic rises). Returns the root, whether it is a fixed point (both
+    captured there, laying down itself within SURFACE_TOLERANCE), and the rates there."""
+    a1, b1 = theta - THETA12, THETA11 - THETA12
+    a2, b2 = theta - THETA22, THETA21 - THETA22
+    k1, k2 = G11 * r1, G22 * r2
+    p1, q1 = wall1 - k1 * a1, k1 * b1
+    p2, q2 = wall2 - k2 * a2, k2 * b2
+    a, b, c = q1 + q2, p1 + p2 - q1, -p1
+    t = -0.5 * (b + np.copysign(np.sqrt(b * b - 4.0 * a * c), b))
+    roots = (t / a, c / t)
+    first, second = [(x >= 0.0) & (x <= 1.0) & (a1 - b1 * x < 0.0) & (a2 - b2 * x < 0.0)
+                      for x in roots]
+    stable = 2.0 * a * roots[0] + b > 0.0
+    root = np.where(first & (~second | stable), roots[0], roots[1])
+    rates = matrix_exchange(theta, root, r1, r2)
+    capture1, capture2 = wall1 - rates[0], wall2 - rates[1]
+    both = (capture1 > 0.0) & (capture2 > 0.0)
+    lays = np.abs(laid_composition(capture1, capture2, root) - root) <= SURFACE_TOLERANCE
+    return root, (first | second) & both & lays, rates
 
 
 def solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling):
     """The surface within a step of the cells given (in thin flow), as Rust's
-    solve_surface does it per cell: the map phi <- laid(wall - Gamma(phi), phi) iterated
+    surface_limit gives it per cell: the map phi <- laid(wall - Gamma(phi), phi) iterated
     from phi_old until it moves phi by at most SURFACE_TOLERANCE (SURFACE_ITERATIONS at
-    most), three iterates on the branch where both species are captured extrapolated
-    (Aitken's delta-squared) where that lands in [0, 1]. The rates (g1, g2, rate, coupling,
-    at phi_old on entry) are replaced in place by those at the limit; returns the limit.
+    most), where an iterate on the branch where both species are captured goes at once to
+    that branch's fixed point (captured_surface) if it has one. The rates (g1, g2, rate,
+    coupling, at phi_old on entry) are replaced in place by those at the limit; returns
+    the limit.
 
-    Each cell does Rust's operations in their order: the iteration goes over arrays of the
-    cells not yet converged while there are more than SCALAR_TAIL of them, then over the
-    rest one by one in Python floats (a few cells need many iterations)."""
+    Most cells are on that branch from the start and take its fixed point in the array
+    pass; the rest iterate one by one in Python floats."""
     with np.errstate(invalid="ignore", divide="ignore"):
         return _solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling)
 
@@ -156,61 +179,30 @@ def _solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling)
     nxt = laid_composition(capture1, capture2, phi)
     both = (capture1 > 0.0) & (capture2 > 0.0)
     moving = np.abs(nxt - phi) > SURFACE_TOLERANCE
-    # The cells still iterating, compacted: their index, and the rows of `live`: slope,
-    # R1, R2, wall captures, the next iterate, the last two iterates on the branch of both
-    # captures (oldest first), whether the next iterate is on it.
-    at = np.flatnonzero(moving)
-    live = np.stack([theta[at], r1[at], r2[at], wall1[at], wall2[at], nxt[at],
-                     np.full(at.size, np.nan), np.full(at.size, np.nan),
-                     both[at].astype(float)])
-    iterations = 0
-    while at.size > SCALAR_TAIL and iterations < SURFACE_ITERATIONS:
-        iterations += 1
-        th, ra, rb, wa, wb, x, p0, p1, bo = live
-        bo = bo > 0.0
-        d0, d1 = p1 - p0, x - p1
-        extrapolated = x - d1 * d1 / (d1 - d0)
-        jump = bo & (extrapolated >= 0.0) & (extrapolated <= 1.0)
-        keep = bo & ~jump
-        live[6] = np.where(keep, p1, np.nan)
-        live[7] = np.where(keep, x, np.nan)
-        x = np.where(jump, extrapolated, x)
-        phi[at] = x
-        e1, e2 = matrix_exchange(th, x, ra, rb, rates=False)
-        capture1, capture2 = wa - e1, wb - e2
-        nx = laid_composition(capture1, capture2, x)
-        live[5] = nx
-        live[8] = (capture1 > 0.0) & (capture2 > 0.0)
-        go = np.abs(nx - x) > SURFACE_TOLERANCE
-        if not go.all():
-            at, live = at[go], live[:, go]
-    nan = float("nan")
-    for k, i in enumerate(at.tolist()):
-        theta_i, r1_i, r2_i, w1, w2, n, q0, q1, b = live[:, k].tolist()
-        x0, done = float(phi[i]), iterations
-        while abs(n - x0) > SURFACE_TOLERANCE and done < SURFACE_ITERATIONS:
-            done += 1
+    root, solved, at_root = captured_surface(theta, r1, r2, wall1, wall2)
+    take = moving & both & solved
+    phi[take] = root[take]
+    g1[take], g2[take], rate[take], coupling[take] = (x[take] for x in at_root)
+    rest = np.flatnonzero(moving & ~take)
+    for i in rest.tolist():
+        th, ra, rb, wa, wb = (float(x[i]) for x in (theta, r1, r2, wall1, wall2))
+        fixed, x_root = bool(solved[i]), float(root[i])
+        b, n = bool(both[i]), float(nxt[i])
+        for _ in range(SURFACE_ITERATIONS):
+            if b and fixed:
+                x = x_root
+                break
             x = n
-            if b:
-                d0, d1 = q1 - q0, x - q1
-                den = d1 - d0
-                # Rust's division by zero gives an infinity or NaN, out of [0, 1].
-                extrapolated = x - d1 * d1 / den if den != 0.0 else nan
-                q0, q1 = q1, x
-                if 0.0 <= extrapolated <= 1.0:
-                    x = extrapolated
-                    q0 = q1 = nan
-            else:
-                q0 = q1 = nan
-            x0 = x
-            e1, e2 = scalar_gamma(theta_i, x, r1_i, r2_i)
-            c1, c2 = w1 - e1, w2 - e2
+            e1, e2 = scalar_gamma(th, x, ra, rb)
+            c1, c2 = wa - e1, wb - e2
             n, b = scalar_laid(c1, c2, x), (c1 > 0.0) and (c2 > 0.0)
-        phi[i] = x0
-    # The rates at the limit, where the map moved.
-    if moving.any():
-        g1[moving], g2[moving], rate[moving], coupling[moving] = matrix_exchange(
-            theta[moving], phi[moving], r1[moving], r2[moving])
+            if abs(n - x) <= SURFACE_TOLERANCE:
+                break
+        phi[i] = x
+    # The rates at the limit, where the map iterated.
+    if rest.size:
+        g1[rest], g2[rest], rate[rest], coupling[rest] = matrix_exchange(
+            theta[rest], phi[rest], r1[rest], r2[rest])
     return phi
 
 

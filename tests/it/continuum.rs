@@ -323,6 +323,55 @@ fn the_surface_is_what_it_lays_down_at_any_time_step() {
 }
 
 #[test]
+fn a_surface_with_two_fixed_points_takes_the_stable_one() {
+    // Fig. 6a's angles, a slope and rolling layer where both species are captured over the
+    // surfaces below 0.55, and two surfaces there lay down themselves: the roots of
+    // phi1 (C1 + C2) = C1 with C_a = -g_aa R_a d_a(phi1), found here by bisection. At the
+    // lower one a surface a little off lays down one nearer to it (the map goes there); at
+    // the upper one, one farther away.
+    let params = ContinuumParams::new(ContinuumSpec {
+        regime: Regime::Thin,
+        ..fig6a().to_spec()
+    })
+    .unwrap();
+    let spec = fig6a().to_spec();
+    let (theta, r1, r2) = (0.382, 0.0104, 0.29);
+    let laid = |phi: f64| {
+        let d = |t1: f64, t2: f64| theta - (t1 * phi + t2 * (1.0 - phi));
+        let c1 = -spec.g11 * r1 * d(spec.theta11, spec.theta12);
+        let c2 = -spec.g22 * r2 * d(spec.theta21, spec.theta22);
+        c1 / (c1 + c2)
+    };
+    let bisect = |mut lo: f64, mut hi: f64| {
+        let gap = |phi: f64| laid(phi) - phi;
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if (gap(mid) > 0.0) == (gap(hi) > 0.0) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let (stable, unstable) = (bisect(0.0, 0.3), bisect(0.3, 0.545));
+    assert!((stable - 0.087).abs() < 2e-3 && (unstable - 0.518).abs() < 2e-3);
+    let off = 1e-3;
+    assert!(laid(stable + off) < stable + off && laid(stable - off) > stable - off);
+    assert!(laid(unstable + off) > unstable + off && laid(unstable - off) < unstable - off);
+    for phi_old in [0.05, 0.15, 0.45, 0.5] {
+        let (e, surface) = params.surface_exchange(theta, phi_old, r1, r2, [0.0; 2]);
+        let surface = surface.expect("the surface moves");
+        assert!(
+            (surface - stable).abs() < 1e-9,
+            "from {phi_old}: {surface}, not {stable}"
+        );
+        let lays = laid_composition([-e.gamma[SMALL], -e.gamma[LARGE]], surface);
+        assert!((lays - surface).abs() < 1e-12, "{lays} {surface}");
+    }
+}
+
+#[test]
 fn single_species_pile_converges_at_first_order() {
     // Only large grains: the Bouchaud-de Gennes pile of one species.
     let params = ContinuumParams::new(ContinuumSpec {

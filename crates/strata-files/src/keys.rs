@@ -512,8 +512,8 @@ pub mod continuum {
         "courant",
         0.01,
         1.0,
-        Value(0.9),
-        "fraction of the largest stable time step taken: at 0.9 the kink's period is within 3.5% of the small-step limit (docs/numerics.md, \"The time step\")"
+        Value(0.45),
+        "fraction of the largest stable time step taken: at 0.45 the kink's period is within 3% of the small-step limit and the layer pairs within 10%; at 0.9, half the steps, the period within 3% too but the pairs up to 35% off (docs/numerics.md, \"The time step\")"
     );
     pub const DEPOSIT_DZ: Num = num!("deposit_dz", above 0.0, MAX_TIME, Otherwise("`length / cells`"), "height of a row of `deposit.npy` and of the pictures");
     pub const DEPOSIT_TOLERANCE: Num = num!(

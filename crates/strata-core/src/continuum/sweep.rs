@@ -8,6 +8,7 @@
 //! order, whatever the sweep, so the results do not depend on how the cells are grouped:
 //! `tests/it/continuum.rs` checks them bit for bit against the plain scheme.
 
+use super::surface::{captures, lays_itself};
 use super::{laid_composition, ContinuumParams, Exchange, LARGE, SMALL};
 
 /// Cells per block of [`exchange_sweep`]: a block where the flow percolates in every cell, or
@@ -81,21 +82,21 @@ sweep_kernel! {
                 flux2: &mut flux2[start..end],
             };
             let thick = block.r1.iter().filter(|&&r1| r1 > percolation).count();
-            if thick == end - start {
-                block_rates(params, inv_dx, &mut block, |theta, _, r1, r2| {
+            let unsolved = if thick == end - start {
+                block_rates(params, inv_dx, &mut block, false, |theta, _, r1, r2| {
                     params.percolating_exchange(theta, r1, r2)
-                });
+                })
             } else if thick == 0 {
-                block_rates(params, inv_dx, &mut block, |theta, phi1, r1, r2| {
+                block_rates(params, inv_dx, &mut block, true, |theta, phi1, r1, r2| {
                     params.matrix_exchange(theta, phi1, r1, r2)
-                });
+                })
             } else {
-                block_rates(params, inv_dx, &mut block, |theta, phi1, r1, r2| {
+                block_rates(params, inv_dx, &mut block, true, |theta, phi1, r1, r2| {
                     params.exchange(theta, phi1, r1, r2)
-                });
-            }
-            if thick < end - start {
-                solve_surfaces(params, inv_dx, percolation, &mut block);
+                })
+            };
+            if unsolved > 0 {
+                solve_surfaces(params, inv_dx, &mut block);
             }
             for (g1, g2) in gamma1[start..end].iter().zip(&gamma2[start..end]) {
                 captured[SMALL] -= g1;
@@ -107,43 +108,91 @@ sweep_kernel! {
     }
 }
 
-/// [`exchange_sweep`] over one block, with the exchange `form(theta, phi1, r1, r2)`.
+/// [`exchange_sweep`] over one block, with the exchange `form(theta, phi1, r1, r2)`; with
+/// `thin`, where some cells may be in thin flow, their surfaces too ([`block_surface`]).
+/// Returns how many surfaces are left to [`solve_surfaces`].
 #[inline(always)]
 fn block_rates(
     params: &ContinuumParams,
     inv_dx: f64,
     b: &mut Rates<'_>,
+    thin: bool,
     form: impl Fn(f64, f64, f64, f64) -> Exchange,
-) {
+) -> usize {
     let n = b.h.len();
     let (h_below, phi1, r1, r2) = (&b.h_below[..n], &b.phi1[..n], &b.r1[..n], &b.r2[..n]);
     let (gamma1, gamma2, rate) = (&mut b.gamma1[..n], &mut b.gamma2[..n], &mut b.rate[..n]);
     let (surface, flux1, flux2) = (&mut b.surface[..n], &mut b.flux1[..n], &mut b.flux2[..n]);
+    let percolation = params.percolation();
+    let mut unsolved = 0;
     for i in 0..n {
         let theta = (b.h[i] - h_below[i]) * inv_dx;
         let e = form(theta, phi1[i], r1[i], r2[i]);
+        let (e, s) = if thin {
+            block_surface(params, theta, phi1[i], r1[i], r2[i], percolation, e)
+        } else {
+            (e, f64::NAN)
+        };
         (gamma1[i], gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
         rate[i] = cell_rate(params, inv_dx, &e);
-        surface[i] = f64::NAN;
+        surface[i] = s;
+        unsolved += usize::from(s == UNSOLVED);
         (flux1[i], flux2[i]) = (params.v * r1[i], params.v * r2[i]);
     }
+    unsolved
 }
 
-/// The cells of a block whose surface is not what their rates lay down (thin flow, where
-/// the rates depend on it): their rates again, at the surface that [`ContinuumParams::
-/// surface_exchange`] solves for, from the rates the block has at the old surface. Most cells lay down what their surface is made of, or
-/// nothing, and are passed with one test.
-fn solve_surfaces(params: &ContinuumParams, inv_dx: f64, percolation: f64, b: &mut Rates<'_>) {
+/// Marks, in a block's surfaces, a cell whose surface the vectors leave to
+/// [`solve_surfaces`].
+const UNSOLVED: f64 = f64::INFINITY;
+
+/// A cell's rates and surface in a block's vectors, from its rates `e` at the old surface
+/// `phi1`: a cell whose surface is not what it lays down (thin flow) and that captures both
+/// species takes the closed form of [`ContinuumParams::captured_surface`], as the first
+/// iterate of [`ContinuumParams::surface_limit`] does; where that is no fixed point the
+/// surface is [`UNSOLVED`], else NaN (the cell takes what its rates lay down).
+#[inline(always)]
+fn block_surface(
+    params: &ContinuumParams,
+    theta: f64,
+    phi1: f64,
+    r1: f64,
+    r2: f64,
+    percolation: f64,
+    e: Exchange,
+) -> (Exchange, f64) {
+    let (capture, both) = captures(e.gamma, [0.0; 2]);
+    let moves = (r1 <= percolation) & !lays_itself(capture, phi1);
+    let (root, at_root, solved) = params.captured_surface(theta, r1, r2, [0.0; 2]);
+    let take = moves & both & solved;
+    let pick = |a: f64, b: f64| if take { a } else { b };
+    let e = Exchange {
+        gamma: [
+            pick(at_root.gamma[SMALL], e.gamma[SMALL]),
+            pick(at_root.gamma[LARGE], e.gamma[LARGE]),
+        ],
+        collision_rate: pick(at_root.collision_rate, e.collision_rate),
+        slope_coupling: pick(at_root.slope_coupling, e.slope_coupling),
+    };
+    let unsolved = if moves { UNSOLVED } else { f64::NAN };
+    let taken = if root != phi1 { root } else { f64::NAN };
+    (e, pick(taken, unsolved))
+}
+
+/// The cells of a block whose surface [`block_surface`] left [`UNSOLVED`]: their rates
+/// again, at the surface that [`ContinuumParams::surface_limit`] iterates to. They are few:
+/// where only one species is captured, or the map leaves the branch on which both are.
+fn solve_surfaces(params: &ContinuumParams, inv_dx: f64, b: &mut Rates<'_>) {
     for i in 0..b.h.len() {
-        let (phi1, r1) = (b.phi1[i], b.r1[i]);
-        let laid = laid_composition([-b.gamma1[i], -b.gamma2[i]], phi1);
-        if r1 > percolation || laid == phi1 {
+        if b.surface[i] != UNSOLVED {
             continue;
         }
         let theta = (b.h[i] - b.h_below[i]) * inv_dx;
         let gamma = [b.gamma1[i], b.gamma2[i]];
-        if let Some((e, surface)) = params.surface_limit(theta, phi1, r1, b.r2[i], [0.0; 2], gamma)
-        {
+        b.surface[i] = f64::NAN;
+        // A cell marked moves, so that the map has a limit to give.
+        let limit = params.surface_limit(theta, b.phi1[i], b.r1[i], b.r2[i], [0.0; 2], gamma);
+        if let Some((e, surface)) = limit {
             (b.gamma1[i], b.gamma2[i]) = (e.gamma[SMALL], e.gamma[LARGE]);
             b.rate[i] = cell_rate(params, inv_dx, &e);
             b.surface[i] = surface.unwrap_or(f64::NAN);
