@@ -113,10 +113,10 @@ impl ContinuumParams {
     /// of `(q_1 + q_2) phi1^2 + (p_1 + p_2 - q_1) phi1 - p_1 = 0` with `C_a = p_a + q_a
     /// phi1`: of two roots in `[0, 1]` on the branch, the stable one, at which the map's
     /// slope is below 1 (a surface a little richer in small grains lays down a poorer one,
-    /// and the reverse), the one that the map, iterated, goes to. It is a fixed point where
-    /// the branch holds there (`d_a < 0`, both species captured) and it lays down itself
-    /// ([`lays_itself`]). Free of
-    /// branches, so that a sweep computes it for every cell of a block in vectors.
+    /// and the reverse), the one that the map, iterated, goes to from its side of the other
+    /// root. It is a fixed point where the branch holds there (`d_a < 0`, both species
+    /// captured) and it lays down itself ([`lays_itself`]). Free of branches, so that a
+    /// sweep computes it for every cell of a block in vectors.
     #[inline(always)]
     pub(super) fn captured_surface(
         &self,
