@@ -142,26 +142,35 @@ fn interrupted_runs_resume_to_the_outputs_of_an_uninterrupted_run() {
         let took = reference(args, &whole);
         let mut interrupted = 0;
         for (k, fraction) in [0.25, 0.5, 0.75].into_iter().enumerate() {
-            let out = dir.join(format!("cut{k}"));
-            let child = start(args, &out);
-            std::thread::sleep(took.mul_f64(fraction));
-            // A cluster's time limit sends SIGTERM; Ctrl-C, SIGINT.
-            signal(&child, if k == 1 { "TERM" } else { "INT" });
-            let done = child.wait_with_output().unwrap();
-            let stderr = text(&done.stderr);
-            assert!(!stderr.contains("panicked"), "{stderr}");
-            assert_no_staging(&dir);
-            // A signal that comes once the stop is reached (while the outputs are written)
-            // ends nothing early: the run is complete, says it stopped on time and exits 0.
-            if done.status.code() == Some(130) && stop_reason(&out) == "interrupted" {
-                interrupted += 1;
-                assert!(out.join("checkpoint.strata").is_file());
-                let resumed = resume(&out);
-                assert!(resumed.status.success(), "{}", text(&resumed.stderr));
-            } else {
-                assert_eq!(done.status.code(), Some(0), "{name}: {stderr}");
+            // On a loaded machine a run can take less than its reference did and end before
+            // the signal: then again, sooner, up to four times.
+            for attempt in 0..4 {
+                let out = dir.join(format!("cut{k}-{attempt}"));
+                let child = start(args, &out);
+                std::thread::sleep(took.mul_f64(fraction / f64::from(1 << attempt)));
+                // A cluster's time limit sends SIGTERM; Ctrl-C, SIGINT.
+                signal(&child, if k == 1 { "TERM" } else { "INT" });
+                let done = child.wait_with_output().unwrap();
+                let stderr = text(&done.stderr);
+                assert!(!stderr.contains("panicked"), "{stderr}");
+                assert_no_staging(&dir);
+                // A signal that comes once the stop is reached (while the outputs are
+                // written) ends nothing early: the run is complete, says it stopped on
+                // time and exits 0.
+                let cut = done.status.code() == Some(130) && stop_reason(&out) == "interrupted";
+                if cut {
+                    interrupted += 1;
+                    assert!(out.join("checkpoint.strata").is_file());
+                    let resumed = resume(&out);
+                    assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+                } else {
+                    assert_eq!(done.status.code(), Some(0), "{name}: {stderr}");
+                }
+                assert_same_outputs(&whole, &out);
+                if cut {
+                    break;
+                }
             }
-            assert_same_outputs(&whole, &out);
         }
         assert!(
             interrupted >= 2,
