@@ -10,6 +10,7 @@ mod front;
 mod fuzzed;
 mod lattice;
 mod reliability;
+mod surface;
 mod sweep;
 mod theory;
 mod validate;
