@@ -66,14 +66,14 @@ fn any_params() -> impl Strategy<Value = ContinuumParams> {
     (
         (2usize..40, 1.0f64..40.0),
         prop_oneof![Just(Regime::Thin), Just(Regime::Thick)],
-        (0.0f64..2.0, 0.01f64..2.0, 0.0f64..1.0),
+        (0.0f64..2.0, 0.01f64..2.0, 0.0f64..1.0, 0.2f64..3.0),
         (0.0f64..1.5, 0.0f64..1.5, 0.0f64..1.5, 0.0f64..1.5),
         (0.0f64..3.0, 0.0f64..3.0, 0.0f64..1.0, 0.0f64..1.0),
         prop_oneof![Just(Boundary::Wall), Just(Boundary::Open)],
         0.1f64..1.0,
     )
         .prop_map(
-            |((cells, length), regime, (r1_0, r2_0, epsilon), thetas, rates, boundary, c)| {
+            |((cells, length), regime, (r1_0, r2_0, epsilon, v), thetas, rates, boundary, c)| {
                 ContinuumParams::new(ContinuumSpec {
                     length,
                     cells,
@@ -81,7 +81,7 @@ fn any_params() -> impl Strategy<Value = ContinuumParams> {
                     r1_0,
                     r2_0,
                     epsilon,
-                    v: 1.0,
+                    v,
                     theta11: thetas.0,
                     theta12: thetas.1,
                     theta21: thetas.2,
@@ -134,8 +134,9 @@ proptest! {
 }
 
 /// No collisions: the rolling layer is carried downhill at speed `v`, nothing else moves.
-fn advection_only(cells: usize, courant: f64) -> ContinuumParams {
+fn advection_only(cells: usize, courant: f64, v: f64) -> ContinuumParams {
     ContinuumParams::new(ContinuumSpec {
+        v,
         length: 10.0,
         cells,
         regime: Regime::Thin,
@@ -157,8 +158,8 @@ fn pulse(x: f64) -> f64 {
     (-((x - 2.5) / 0.5).powi(2)).exp()
 }
 
-fn advected_pulse_error(cells: usize, courant: f64, time: f64) -> f64 {
-    let params = advection_only(cells, courant);
+fn advected_pulse_error(cells: usize, courant: f64, time: f64, v: f64) -> f64 {
+    let params = advection_only(cells, courant, v);
     let start = Continuum::new(params.clone());
     let r1: Vec<f64> = (0..cells).map(|i| pulse(start.x(i))).collect();
     let state = InitialState {
@@ -171,19 +172,25 @@ fn advected_pulse_error(cells: usize, courant: f64, time: f64) -> f64 {
     assert!(model.run(&ContinuumStop::new(time).unwrap(), &mut ()));
     assert!(model.h().iter().all(|&h| h == 0.0));
     (0..cells)
-        .map(|i| (model.r1()[i] - pulse(model.x(i) - time)).abs())
+        .map(|i| (model.r1()[i] - pulse(model.x(i) - v * time)).abs())
         .sum::<f64>()
         * model.dx()
 }
 
 #[test]
 fn advection_moves_a_pulse_at_speed_v() {
-    // At Courant number 1 first-order upwinding is the exact shift by one cell a step.
-    assert!(advected_pulse_error(200, 1.0, 4.0) < 1e-12);
+    // At Courant number 1 first-order upwinding is the exact shift by one cell a step, at
+    // any speed.
+    for v in [1.0, 2.5] {
+        assert!(
+            advected_pulse_error(200, 1.0, 4.0 / v, v) < 1e-12,
+            "v = {v}"
+        );
+    }
     // Below it, the error falls with the grid at the first order of the scheme.
     let errors: Vec<f64> = [200, 400, 800, 1600]
         .iter()
-        .map(|&n| advected_pulse_error(n, 0.5, 4.0))
+        .map(|&n| advected_pulse_error(n, 0.5, 4.0, 1.0))
         .collect();
     let orders: Vec<f64> = errors.windows(2).map(|p| (p[0] / p[1]).log2()).collect();
     // Numerical diffusion: the order approaches 1 from below as the pulse gets resolved.
