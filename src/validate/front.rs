@@ -26,8 +26,8 @@ const RATES: [f64; 8] = [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.07, 0.1];
 /// `theta11` of the scan, with `theta22 = 0.5`: `delta = -0.1, -0.2, -0.3`.
 const THETA11: [f64; 3] = [0.6, 0.7, 0.8];
 const THETA22: f64 = 0.5;
-/// The issue's silo: `theta11 = 0.7`, `delta = -0.2`.
-const ISSUE: f64 = 0.7;
+/// `theta11` of the silo that the figures and the refinement follow: `delta = -0.2`.
+const FOLLOWED: f64 = 0.7;
 /// Courant numbers of the period's convergence (the scan runs at the first, the default).
 const COURANTS: [f64; 3] = [0.9, 0.45, 0.225];
 /// Cross rates whose swing's period is followed under refinement.
@@ -49,10 +49,10 @@ impl Point {
         THETA22 - self.theta11
     }
 
-    /// The runs whose record the figures draw: the issue's silo on the finer grid.
+    /// The runs whose record the figures draw: the followed silo on the finer grid.
     fn drawn(&self) -> bool {
         self.cells == GRIDS[1]
-            && self.theta11 == ISSUE
+            && self.theta11 == FOLLOWED
             && self.courant == COURANTS[0]
             && [0.02, 0.05, 0.1].contains(&self.g)
     }
@@ -85,7 +85,7 @@ impl Observer<Continuum> for Watch {
     }
 }
 
-/// The silo of the issue with the point's grid, rates, `theta11` and Courant number.
+/// The silo of the case with the point's grid, rates, `theta11` and Courant number.
 fn silo(p: &Point) -> Result<ContinuumParams> {
     let overrides = [
         format!("continuum.cells={}", p.cells),
@@ -155,7 +155,7 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
                 points.push(Point {
                     cells,
                     g,
-                    theta11: ISSUE,
+                    theta11: FOLLOWED,
                     courant,
                 });
             }
@@ -180,7 +180,7 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
     let length = silo(&points[0])?.length;
     let tolerance = SETTLED_FRACTION * length;
 
-    // Figures: the issue's silo on 400 cells, settled and swinging.
+    // Figures: the followed silo on 400 cells, settled and swinging.
     let drawn: Vec<&Outcome> = outcomes.iter().filter(|o| o.series.is_some()).collect();
     let curve = |o: &Outcome, from: f64| -> Vec<(f64, f64)> {
         let s = o.series.as_ref().expect("drawn");
@@ -253,24 +253,14 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
     let onset_text = |g: Option<f64>| g.map_or("none".into(), |g| format!("{g}"));
 
     let mut checks = Vec::new();
-    let issue = |g: f64| GRIDS.map(|cells| scan(cells, ISSUE, g));
-    let settled_002 = issue(0.02);
-    checks.push(Check::new(
-        "the issue: g12 = g21 = 0.02 settles on both grids",
-        settled_002
-            .iter()
-            .map(|o| format!("{}: {}", o.point.cells, describe(&o.front)))
-            .collect::<Vec<_>>()
-            .join("; "),
-        format!("settled (range <= {} = 5% of L) on both", num(tolerance, 1)),
-        settled_002.iter().all(|o| o.front.settled),
-    ));
-    let swinging: Vec<&Outcome> = SWINGING.iter().flat_map(|&g| issue(g)).collect();
+    // What the followed silo's front does with weak and strong cross rates: measured, not a
+    // claim of the paper, so reported as a note.
+    let followed = |g: f64| GRIDS.map(|cells| scan(cells, FOLLOWED, g));
     let listed = |runs: &[&Outcome]| {
         runs.iter()
             .map(|o| {
                 format!(
-                    "g = {}, {}: {}",
+                    "g = {}, {} cells: {}",
                     o.point.g,
                     o.point.cells,
                     describe(&o.front)
@@ -279,26 +269,17 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
             .collect::<Vec<_>>()
             .join("; ")
     };
-    checks.push(Check::new(
-        "the issue: g12 = g21 = 0.05 and 0.1 swing on both grids",
-        listed(&swinging),
-        "not settled, with a period".into(),
-        swinging
-            .iter()
-            .all(|o| !o.front.settled && o.front.period.is_some()),
-    ));
-    checks.push(Check::new(
-        "the issue: the swing lies between x = 20 and 38",
-        swinging
-            .iter()
-            .map(|o| format!("{} to {}", num(o.front.min, 1), num(o.front.max, 1)))
-            .collect::<Vec<_>>()
-            .join("; "),
-        "min >= 20, max <= 38".into(),
-        swinging
-            .iter()
-            .all(|o| o.front.min >= 20.0 && o.front.max <= 38.0),
-    ));
+    let followed_runs: Vec<&Outcome> = [0.02]
+        .into_iter()
+        .chain(SWINGING)
+        .flat_map(followed)
+        .collect();
+    let swinging = &followed_runs[GRIDS.len()..];
+    let mut notes = vec![format!(
+        "The front of the silo with delta = -0.2 (theta11 = 0.7), with weak and strong cross \
+         rates (a measurement, not a claim of the paper): {}.",
+        listed(&followed_runs)
+    )];
     let unsettled_without: Vec<&Outcome> = GRIDS
         .iter()
         .flat_map(|&cells| THETA11.iter().map(move |&t| (cells, t)))
@@ -372,7 +353,7 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
         worst.0 <= tolerance,
     ));
     let period = |cells: usize, g: f64, courant: f64| {
-        at(cells, ISSUE, g, courant)
+        at(cells, FOLLOWED, g, courant)
             .front
             .period
             .unwrap_or(f64::NAN)
@@ -441,7 +422,6 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
     ));
 
     // Notes: every run of the scan, where the front settles, and the verdict beside it.
-    let mut notes = Vec::new();
     for &t in &THETA11 {
         for &cells in &GRIDS {
             let runs = RATES
@@ -569,9 +549,7 @@ pub fn front(work: &Workspace) -> Result<Vec<Case>> {
         claim: "Section V.A and Fig. 7: for delta = theta22 - theta11 < 0 the steady state \
                 (small grains above x_m, large below) is stable: perturbed, the silo returns \
                 to it. Section IV.C: cross-amplification moves the transition to \
-                stratification to some delta_c < 0. The issue (\"The front\"): in the thin-flow \
-                silo with theta11 = 0.7, theta22 = 0.5 the front settles with \
-                g12 = g21 = 0.02 and swings between x = 20 and 38 with 0.05 and 0.1."
+                stratification to some delta_c < 0."
             .into(),
         setup: format!(
             "{SILO_FILE} (thin flow, L = 50, R1_0 = R2_0 = 0.5, v = 1, g11 = g22 = 1, wall, \

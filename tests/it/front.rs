@@ -1,6 +1,6 @@
-//! The segregation front (`strata_core::front`, docs/analysis.md): the thin-flow silo of
-//! the issue "The front" settles with weak cross rates and swings with strong ones, as the
-//! validation case reports; every continuum run records it in `series.csv` and `summary.json`.
+//! The segregation front (`strata_core::front`, docs/analysis.md): the thin-flow silo with
+//! `delta = -0.2` swings, over a few units with weak cross rates and over 17 with strong
+//! ones, as the validation case reports; every continuum run records it in `series.csv` and `summary.json`.
 
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_core::front::{self, FrontSeries, FrontSummary};
@@ -11,7 +11,7 @@ use super::common::{scratch, strata, text};
 
 const SILO: &str = "examples/continuum-thin-segregated.toml";
 
-/// The issue's silo: thin flow, theta11 = 0.7, theta12 = 0.9, theta21 = 0.3,
+/// The silo of the validation case: thin flow, theta11 = 0.7, theta12 = 0.9, theta21 = 0.3,
 /// theta22 = 0.5, L = 50, wall, cross rates `g`, on `cells` cells.
 fn silo(cells: usize, g: f64) -> (ContinuumParams, FrontSeries) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SILO);
@@ -61,7 +61,7 @@ fn the_strongly_cross_amplified_silo_swings_between_20_and_38() {
         let (params, series) = silo(cells, 0.1);
         let s = series.summary(params.length);
         assert!(!s.settled, "{cells}: {s:?}");
-        // The issue: "swings between x = 20 and x = 38".
+        // The validation case's note: about x = 21 to 38.
         assert!(s.min > 19.0 && s.min < 24.0, "{cells}: {s:?}");
         assert!(s.max > 34.0 && s.max < 39.0, "{cells}: {s:?}");
         // About 46 time units a cycle (docs/validation.md: 46.2 and 46.5).
