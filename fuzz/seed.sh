@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 root=..
-mkdir -p corpus/run_file corpus/sweep_file corpus/analyze_npy corpus/models
+mkdir -p corpus/run_file corpus/sweep_file corpus/analyze_npy corpus/models corpus/checkpoint
 cp "$root"/examples/*.toml "$root"/tests/inputs/bad/*.toml "$root"/tests/inputs/too-big/*.toml corpus/run_file/
 cp "$root"/examples/sweeps/*.toml "$root"/tests/inputs/bad-sweeps/*.toml corpus/sweep_file/
 (cd "$root" && cargo build --release --quiet)
@@ -15,6 +15,13 @@ tmp=$(mktemp -d)
     --set continuum.cells=40 --set stop.time=20 --set output.pictures=false > /dev/null
 cp "$tmp/l/pile.npy" corpus/analyze_npy/pile.npy
 cp "$tmp/c/deposit.npy" corpus/analyze_npy/deposit.npy
+# Checkpoints whole, and their middles (without magic, format and checksum), which the
+# target seals.
+for m in l c; do
+    cp "$tmp/$m/checkpoint.strata" "corpus/checkpoint/$m.strata"
+    python3 -c "import sys; d = open(sys.argv[1], 'rb').read(); sys.stdout.buffer.write(d[12:-4])" \
+        "$tmp/$m/checkpoint.strata" > "corpus/checkpoint/$m.middle"
+done
 rm -rf "$tmp"
 # The models target reads numbers from any bytes (up to 18 a number): zeros, a ramp, and
 # bytes that read as small values.

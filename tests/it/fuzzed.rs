@@ -63,6 +63,86 @@ fn npy_files() {
     each(&inputs("analyze_npy", &[]), fuzzing::analyze_npy);
 }
 
+/// Checkpoints of both models, written by small runs: whole and as their sealed middles
+/// (which decode to a state that fits its parameters), then with every byte of the
+/// middles flipped (every seventh of the continuum's, the larger): refused or decoded,
+/// never a panic. And what the fuzzer found.
+#[test]
+fn checkpoints() {
+    use strata_core::continuum::Continuum;
+    use strata_core::lattice::Lattice;
+    use strata_files::checkpoint;
+
+    for file in inputs("checkpoint", &[]) {
+        fuzzing::checkpoint(&std::fs::read(file).unwrap());
+    }
+    let dir = super::common::scratch("fuzzed-checkpoints");
+    let runs: [(&str, &[&str], usize); 2] = [
+        (
+            "lattice",
+            &[
+                "examples/fig3a.toml",
+                "--set",
+                "lattice.columns=40",
+                "--set",
+                "stop.max_height=60",
+            ],
+            1,
+        ),
+        (
+            "continuum",
+            &[
+                "examples/fig6a.toml",
+                "--set",
+                "continuum.cells=40",
+                "--set",
+                "stop.time=20",
+            ],
+            7,
+        ),
+    ];
+    for (name, args, stride) in runs {
+        let out = dir.join(name);
+        let mut command = vec!["run"];
+        command.extend(args);
+        let out_text = out.display().to_string();
+        command.extend(["--out", &out_text, "--set", "output.pictures=false"]);
+        let done = super::common::strata(&command);
+        assert!(
+            done.status.success(),
+            "{}",
+            super::common::text(&done.stderr)
+        );
+        let whole = std::fs::read(out.join(checkpoint::CHECKPOINT)).unwrap();
+        fuzzing::checkpoint(&whole);
+        let middle = &whole[12..whole.len() - 4];
+        assert_eq!(
+            fuzzing::seal(middle),
+            whole,
+            "{name}: the sealed middle is the file"
+        );
+        let saved = checkpoint::decode(&whole, &out).unwrap();
+        let fits = match name {
+            "lattice" => saved.state::<Lattice>().unwrap().check().is_ok(),
+            _ => saved.state::<Continuum>().unwrap().check().is_ok(),
+        };
+        assert!(
+            fits,
+            "{name}: the checkpoint's model does not fit its parameters"
+        );
+        for k in (0..middle.len()).step_by(stride) {
+            let mut damaged = middle.to_vec();
+            damaged[k] ^= 0x55;
+            let outcome = std::panic::catch_unwind(|| fuzzing::checkpoint(&damaged));
+            assert!(
+                outcome.is_ok(),
+                "{name}: byte {k} of the middle flipped panics"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The fuzzer's found inputs, and 3000 byte strings of a fixed pseudo-random sequence:
 /// configurations of both models with values of every kind, most refused, the valid ones
 /// run and checked for conservation.

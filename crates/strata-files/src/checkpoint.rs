@@ -176,16 +176,18 @@ pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         path: path.to_path_buf(),
         source,
     })?;
+    decode(&bytes, path)
+}
+
+/// The checkpoint held by `bytes` (read from `path`, which its errors name), checking its
+/// magic, format and checksum.
+pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> {
     if bytes.len() < 8 || bytes[..8] != MAGIC {
         return Err(CheckpointError::NotACheckpoint {
             path: path.to_path_buf(),
         });
     }
-    let mut reader = Reader {
-        bytes: &bytes,
-        at: 8,
-        path,
-    };
+    let mut reader = Reader { bytes, at: 8, path };
     let format = reader.u32("the format")?;
     if format != FORMAT {
         return Err(CheckpointError::Format {

@@ -9,6 +9,7 @@ use strata_core::analysis::{self, FrontRecord, StepFronts};
 use strata_core::continuum::{Continuum, Deposit};
 use strata_core::lattice::{Lattice, Pile};
 
+use crate::checkpoint::{self, FORMAT, MAGIC};
 use crate::config::{Model, RunConfig};
 use crate::npy::{self, Dtype};
 use crate::sweep::Sweep;
@@ -68,6 +69,36 @@ pub fn analyze_npy(data: &[u8]) {
             let _ = analysis::continuum_run(&deposit, &h, 0.25, 1.0, 1.0, None);
         }
     }
+}
+
+/// Any bytes as a checkpoint, read as `strata resume` reads one: refused with an error, or
+/// decoded. The bytes are tried as a whole file, and sealed as the middle of one (the magic
+/// and format before them, their checksum after), so that the fuzzer reaches the header,
+/// the state and the files behind the checksum. A decoded checkpoint's configuration is
+/// validated, and its state decoded as either model's and checked against itself.
+pub fn checkpoint(data: &[u8]) {
+    let path = Path::new("fuzz/checkpoint.strata");
+    let _ = checkpoint::decode(data, path);
+    let Ok(saved) = checkpoint::decode(&seal(data), path) else {
+        return;
+    };
+    let _ = RunConfig::parse("the checkpoint's configuration", &saved.header.config, &[]);
+    if let Ok(model) = saved.state::<Continuum>() {
+        let _ = model.check();
+    }
+    if let Ok(model) = saved.state::<Lattice>() {
+        let _ = model.check();
+    }
+}
+
+/// A checkpoint file of the middle `middle`: the magic and format before it, the checksum
+/// after.
+pub fn seal(middle: &[u8]) -> Vec<u8> {
+    let mut sealed = MAGIC.to_vec();
+    sealed.extend(FORMAT.to_le_bytes());
+    sealed.extend(middle);
+    sealed.extend(crc32fast::hash(&sealed).to_le_bytes());
+    sealed
 }
 
 /// Reads the fuzzer's bytes as numbers.
