@@ -133,12 +133,23 @@ SURFACE_TOLERANCE = 1e-12
 SURFACE_ITERATIONS = 100
 
 
+def lays_itself(c1, c2, phi1):
+    """Rust's lays_itself, over arrays or of one cell: whether the captures c1, c2 lay down
+    phi1 within SURFACE_TOLERANCE, laid_composition() = N / D tested as
+    |N - phi1 D| <= SURFACE_TOLERANCE D, without the division."""
+    small, large = c1 > 0.0, c2 > 0.0
+    n = np.where(small, np.where(large, c1, 1.0), np.where(large, 0.0, phi1))
+    d = np.where(small & large, c1 + c2, 1.0)
+    return np.abs(n - phi1 * d) <= SURFACE_TOLERANCE * d
+
+
 def captured_surface(theta, r1, r2, wall1, wall2):
     """Rust's captured_surface over arrays: the fixed point of the surface map on the
     branch where both species are captured (d1 < 0, d2 < 0), where the captures are linear
     in phi1 and phi1 = C1 / (C1 + C2) is a root of a quadratic; of two roots in [0, 1] on
-    the branch, the stable one (where the quadratic rises). Returns the root, whether it is a fixed point (both
-    captured there, laying down itself within SURFACE_TOLERANCE), and the rates there."""
+    the branch, the stable one (where the quadratic rises). Returns the root, whether it is
+    a fixed point (both captured there, laying down itself: lays_itself), and the rates
+    there."""
     a1, b1 = theta - THETA12, THETA11 - THETA12
     a2, b2 = theta - THETA22, THETA21 - THETA22
     k1, k2 = G11 * r1, G22 * r2
@@ -154,15 +165,16 @@ def captured_surface(theta, r1, r2, wall1, wall2):
     rates = matrix_exchange(theta, root, r1, r2)
     capture1, capture2 = wall1 - rates[0], wall2 - rates[1]
     both = (capture1 > 0.0) & (capture2 > 0.0)
-    lays = np.abs(laid_composition(capture1, capture2, root) - root) <= SURFACE_TOLERANCE
-    return root, (first | second) & both & lays, rates
+    d1 = theta - (THETA11 * root + THETA12 * (1.0 - root))
+    d2 = theta - (THETA21 * root + THETA22 * (1.0 - root))
+    fixed = (first | second) & (d1 < 0.0) & (d2 < 0.0) & both
+    return root, fixed & lays_itself(capture1, capture2, root), rates
 
 
 def solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling):
     """The surface within a step of the cells given (in thin flow), as Rust's
     surface_limit gives it per cell: the map phi <- laid(wall - Gamma(phi), phi) iterated
-    from phi_old until it moves phi by at most SURFACE_TOLERANCE (SURFACE_ITERATIONS at
-    most), where an iterate on the branch where both species are captured goes at once to
+    from phi_old until phi lays down itself (lays_itself; SURFACE_ITERATIONS at most), where an iterate on the branch where both species are captured goes at once to
     that branch's fixed point (captured_surface) if it has one. The rates (g1, g2, rate,
     coupling, at phi_old on entry) are replaced in place by those at the limit; returns
     the limit.
@@ -178,7 +190,7 @@ def _solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling)
     capture1, capture2 = wall1 - g1, wall2 - g2
     nxt = laid_composition(capture1, capture2, phi)
     both = (capture1 > 0.0) & (capture2 > 0.0)
-    moving = np.abs(nxt - phi) > SURFACE_TOLERANCE
+    moving = ~lays_itself(capture1, capture2, phi)
     root, solved, at_root = captured_surface(theta, r1, r2, wall1, wall2)
     take = moving & both & solved
     phi[take] = root[take]
@@ -196,7 +208,7 @@ def _solve_surface(theta, phi_old, r1, r2, wall1, wall2, g1, g2, rate, coupling)
             e1, e2 = scalar_gamma(th, x, ra, rb)
             c1, c2 = wa - e1, wb - e2
             n, b = scalar_laid(c1, c2, x), (c1 > 0.0) and (c2 > 0.0)
-            if abs(n - x) <= SURFACE_TOLERANCE:
+            if lays_itself(c1, c2, x):
                 break
         phi[i] = x
     # The rates at the limit, where the map iterated.
