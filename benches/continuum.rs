@@ -8,7 +8,7 @@
 use divan::counter::ItemsCount;
 use divan::Bencher;
 use strata_core::continuum::{use_simd, Continuum, ContinuumParams, ContinuumStop, Simd};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 
 fn main() {
     divan::main();
@@ -16,7 +16,7 @@ fn main() {
 
 fn fig6a() -> (ContinuumParams, ContinuumStop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/fig6a.toml");
-    let Ok(Model::Continuum { params, stop }) =
+    let Ok(ModelConfig::Continuum { params, stop }) =
         RunConfig::load(&path, &[]).map(RunConfig::into_model)
     else {
         panic!("examples/fig6a.toml: not a valid continuum run");

@@ -8,7 +8,7 @@ use divan::counter::ItemsCount;
 use divan::Bencher;
 use strata_core::lattice::plain::PlainLattice;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 use strata_files::npy;
 
 fn main() {
@@ -19,7 +19,7 @@ fn main() {
 fn load(file: &str) -> (LatticeParams, LatticeStop) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     match RunConfig::load(&path, &[]).map(RunConfig::into_model) {
-        Ok(Model::Lattice { params, stop }) => (params, stop),
+        Ok(ModelConfig::Lattice { params, stop }) => (params, stop),
         _ => panic!("{file}: not a valid lattice run"),
     }
 }

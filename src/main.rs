@@ -13,7 +13,8 @@ use clap::Parser;
 use strata_files::config::RunConfig;
 
 use cli::{Args, Command, SweepCommand};
-use strata::{analyze, interrupt, output, run, sweep, theory, validate};
+use strata_app::interrupt::{self, Cancel};
+use strata_app::{analyze, output, run, sweep, theory, validate};
 
 /// The demo: the paper's Fig. 3a with its dynamics (Fig. 4) and Fig. 3b, from the files in
 /// `examples/`, built in so that the demo needs no file.
@@ -32,13 +33,15 @@ fn main() -> ExitCode {
         None | Some(Command::Demo { .. } | Command::Run { .. } | Command::Resume { .. })
             | Some(Command::Sweep(_))
     );
+    // Ctrl-C and SIGTERM set this token, which every run of the command is given.
+    let cancel = Cancel::new();
     if runs_models {
-        if let Err(error) = interrupt::install() {
+        if let Err(error) = interrupt::install(&cancel) {
             eprintln!("strata: warning: Ctrl-C will not stop runs cleanly: {error}");
         }
     }
-    let result = dispatch(args, &command);
-    if interrupt::requested() {
+    let result = dispatch(args, &command, &cancel);
+    if cancel.is_cancelled() {
         match result {
             // The signal came while the outputs were written: nothing was cut short.
             Ok(true) => {
@@ -65,10 +68,10 @@ fn main() -> ExitCode {
 /// The second stage of the command line: each command's raw arguments into its request.
 /// Returns whether the command started runs and every one of them reached its stop and wrote
 /// all its outputs.
-fn dispatch(args: Args, command: &[String]) -> Result<bool> {
+fn dispatch(args: Args, command: &[String], cancel: &Cancel) -> Result<bool> {
     match args.command {
-        None => first_steps(Path::new("runs/demo"), command),
-        Some(Command::Demo { out, force }) => demo(&out, force, command),
+        None => first_steps(Path::new("runs/demo"), command, cancel),
+        Some(Command::Demo { out, force }) => demo(&out, force, command, cancel),
         Some(Command::Run {
             configs,
             out,
@@ -78,9 +81,9 @@ fn dispatch(args: Args, command: &[String]) -> Result<bool> {
             if let [config] = &configs[..] {
                 let settings = run::Settings::new(config, out, force, &overrides)?;
                 let label = output::label_for(config)?;
-                let finished = run::run(&settings, &label, command)?;
+                let finished = run::run(&settings, &label, command, cancel)?;
                 report(&label, &finished);
-                return Ok(!finished.interrupted);
+                return Ok(!finished.outcome.interrupted);
             }
             // Every file is read and checked before any runs.
             let parent = out.unwrap_or_else(|| "runs".into());
@@ -100,15 +103,15 @@ fn dispatch(args: Args, command: &[String]) -> Result<bool> {
                 let settings = run::Settings::new(config, Some(folder), force, &overrides)?;
                 runs.push((settings, label));
             }
-            run_all(&runs, command)
+            run_all(&runs, command, cancel)
         }
         Some(Command::Resume { dir, overrides }) => {
-            let finished = run::resume(&dir, &overrides, command)?;
+            let finished = run::resume(&dir, &overrides, command, cancel)?;
             let label = dir
                 .file_name()
                 .map_or("run".into(), |s| s.to_string_lossy().into_owned());
             report(&label, &finished);
-            Ok(!finished.interrupted)
+            Ok(!finished.outcome.interrupted)
         }
         Some(Command::Analyze {
             path,
@@ -152,6 +155,7 @@ fn dispatch(args: Args, command: &[String]) -> Result<bool> {
                         overrides: args.overrides,
                     },
                     command,
+                    cancel,
                 ),
                 // clap requires the file when there is no subcommand.
                 (None, None) => anyhow::bail!("give a sweep file, or `merge` and sweep folders"),
@@ -172,10 +176,10 @@ fn dispatch(args: Args, command: &[String]) -> Result<bool> {
 
 /// `strata` alone: the demo into `out` (returning whether both runs reached their stops), or,
 /// where it has run already, where it is and the commands.
-fn first_steps(out: &Path, command: &[String]) -> Result<bool> {
+fn first_steps(out: &Path, command: &[String], cancel: &Cancel) -> Result<bool> {
     let folders: Vec<_> = DEMO.iter().map(|(name, _)| out.join(name)).collect();
     if !folders.iter().all(|f| f.join(output::SUMMARY).is_file()) {
-        return demo(out, false, command);
+        return demo(out, false, command, cancel);
     }
     let shown: Vec<String> = folders
         .iter()
@@ -191,7 +195,7 @@ fn first_steps(out: &Path, command: &[String]) -> Result<bool> {
 
 /// Runs the demo's configurations side by side, one output folder each under `out`;
 /// returns whether both reached their stops.
-fn demo(out: &Path, force: bool, command: &[String]) -> Result<bool> {
+fn demo(out: &Path, force: bool, command: &[String], cancel: &Cancel) -> Result<bool> {
     let runs = DEMO
         .iter()
         .map(|(name, text)| {
@@ -207,19 +211,19 @@ fn demo(out: &Path, force: bool, command: &[String]) -> Result<bool> {
             Ok((settings, name.to_string()))
         })
         .collect::<Result<Vec<_>>>()?;
-    run_all(&runs, command)
+    run_all(&runs, command, cancel)
 }
 
 /// Runs several configurations side by side and reports each; an error of one does not
 /// stop the others, and is said after them. Returns whether every run reached its stop.
-fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<bool> {
-    let results = run::run_several(runs, command)?;
+fn run_all(runs: &[(run::Settings, String)], command: &[String], cancel: &Cancel) -> Result<bool> {
+    let results = run::run_several(runs, command, cancel)?;
     let (mut failed, mut complete) = (0, true);
     for ((_, label), result) in runs.iter().zip(results) {
         match result {
             Ok(finished) => {
                 report(label, &finished);
-                complete &= !finished.interrupted;
+                complete &= !finished.outcome.interrupted;
             }
             Err(error) => {
                 eprintln!("strata: error: {label}: {error:#}");
@@ -234,10 +238,11 @@ fn run_all(runs: &[(run::Settings, String)], command: &[String]) -> Result<bool>
 }
 
 fn report(label: &str, finished: &run::Finished) {
-    if finished.interrupted {
+    let outcome = &finished.outcome;
+    if outcome.interrupted {
         println!(
             "{label}: interrupted: {} -> {}/ (resume with `strata resume {}`)",
-            finished.headline,
+            outcome.headline,
             finished.folder.display(),
             finished.folder.display()
         );
@@ -245,8 +250,8 @@ fn report(label: &str, finished: &run::Finished) {
     }
     println!(
         "{label}: {} -> {}/ ({})",
-        finished.headline,
+        outcome.headline,
         finished.folder.display(),
-        finished.files.join(", ")
+        outcome.summary.files.join(", ")
     );
 }

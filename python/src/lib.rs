@@ -4,7 +4,6 @@
 //! the GIL and watch for Ctrl-C, which stops them after their step.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
@@ -18,11 +17,14 @@ use pyo3::exceptions::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use strata::progress::{Progress, Report};
+use strata_app::interrupt::Cancel;
+use strata_app::progress::{Progress, Report};
+use strata_app::run::{memory_budget, run_in_memory, run_watched, Ended, Outcome, Settings, Watch};
 use strata_core::continuum::{Continuum as ContinuumModel, ContinuumStop};
 use strata_core::lattice::{Lattice as LatticeModel, LatticeStop};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 use strata_files::npy::{self, Dtype};
+use strata_files::table::{self, Profile, Table};
 
 pyo3::create_exception!(
     strata,
@@ -223,22 +225,21 @@ fn config_of(
 /// and `abandoned` runs on its result (removing what nobody will read).
 fn released<T: Send + 'static>(
     py: Python<'_>,
-    work: impl FnOnce() -> T + Send + 'static,
+    work: impl FnOnce(&Cancel) -> T + Send + 'static,
     patience: Duration,
     abandoned: impl FnOnce(T) + Send + 'static,
     tick: &mut dyn FnMut(Python<'_>) -> PyResult<()>,
 ) -> PyResult<T> {
-    use std::sync::atomic::AtomicBool;
     use std::sync::{Arc, Mutex};
-    let token = Arc::new(AtomicBool::new(false));
-    let stop = Arc::clone(&token);
+    let cancel = Cancel::new();
+    let stop = cancel.clone();
     // The result, and whether this thread has stopped waiting for it.
     let slot: Arc<Mutex<(Option<T>, bool)>> = Arc::new(Mutex::new((None, false)));
     let (sender, receiver) = mpsc::channel::<()>();
     let receiver = Mutex::new(receiver);
     let worker_slot = Arc::clone(&slot);
     let worker = std::thread::spawn(move || {
-        let value = strata::interrupt::with_token(token, work);
+        let value = work(&cancel);
         let mut slot = worker_slot.lock().unwrap_or_else(|e| e.into_inner());
         if slot.1 {
             drop(slot);
@@ -266,7 +267,7 @@ fn released<T: Send + 'static>(
                 let Err(interrupt) = py.check_signals().and_then(|()| tick(py)) else {
                     continue;
                 };
-                stop.store(true, Ordering::SeqCst);
+                stop.cancel();
                 if py.allow_threads(|| wait(patience)).is_ok() {
                     let _ = worker.join();
                     return Err(interrupt);
@@ -288,16 +289,6 @@ fn released<T: Send + 'static>(
     }
 }
 
-/// A private folder for a run that writes nothing where the caller can see it.
-fn scratch_folder() -> PathBuf {
-    static COUNT: AtomicU64 = AtomicU64::new(0);
-    std::env::temp_dir().join(format!(
-        "strata-python-{}-{}",
-        std::process::id(),
-        COUNT.fetch_add(1, Ordering::Relaxed)
-    ))
-}
-
 /// Python's `json.loads` of a JSON value.
 fn json_to_py(py: Python<'_>, value: &serde_json::Value) -> PyResult<PyObject> {
     let text = serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
@@ -308,34 +299,32 @@ fn runtime(e: anyhow::Error) -> PyErr {
     PyRuntimeError::new_err(format!("{e:#}"))
 }
 
-/// The columns of a CSV file of numbers (`profile.csv`, `series.csv`) as a dict of NumPy
+/// The columns of a table of the run (`profile.csv`, `series.csv`) as a dict of NumPy
 /// arrays, by header: `numpy.int64` for the columns named in `integers` (counts such as
 /// `step`), `numpy.float64` for the others.
-fn csv_columns(py: Python<'_>, path: &Path, integers: &[&str]) -> PyResult<PyObject> {
+fn table_columns(py: Python<'_>, path: &Path, integers: &[&str]) -> PyResult<PyObject> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| PyRuntimeError::new_err(format!("cannot read {}: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let mut columns: Vec<Vec<&str>> = vec![Vec::new(); names.len()];
-    for line in lines {
-        for (column, field) in columns.iter_mut().zip(line.split(',')) {
-            column.push(field);
-        }
-    }
+    let table = Table::read(&text)
+        .map_err(|e| PyRuntimeError::new_err(format!("{}: {e}", path.display())))?;
+    let columns = table.names.iter().map(String::as_str).zip(table.columns);
+    columns_dict(py, columns, integers)
+}
+
+/// Named columns of numbers as a dict of NumPy arrays, those named in `integers` as
+/// `numpy.int64` (exact: they are counts, far below 2^53).
+fn columns_dict<'a>(
+    py: Python<'_>,
+    columns: impl IntoIterator<Item = (&'a str, Vec<f64>)>,
+    integers: &[&str],
+) -> PyResult<PyObject> {
     let dict = PyDict::new(py);
-    for (name, column) in names.into_iter().zip(columns) {
+    for (name, column) in columns {
         if integers.contains(&name) {
-            let values: Result<Vec<i64>, _> = column.iter().map(|f| f.parse()).collect();
-            let values = values.map_err(|e| {
-                PyRuntimeError::new_err(format!("{}: column {name}: {e}", path.display()))
-            })?;
+            let values: Vec<i64> = column.iter().map(|&x| x as i64).collect();
             dict.set_item(name, values.into_pyarray(py))?;
         } else {
-            let values: Vec<f64> = column
-                .iter()
-                .map(|f| f.parse().unwrap_or(f64::NAN))
-                .collect();
-            dict.set_item(name, values.into_pyarray(py))?;
+            dict.set_item(name, column.into_pyarray(py))?;
         }
     }
     Ok(dict.into_any().unbind())
@@ -416,12 +405,72 @@ impl Run {
             pile,
             deposit: npy_array(py, &folder.join("deposit.npy"))?,
             profile: if profile.is_file() {
-                Some(csv_columns(py, &profile, &[])?)
+                Some(table_columns(py, &profile, &[])?)
             } else {
                 None
             },
-            series: csv_columns(py, &folder.join("series.csv"), integers)?,
+            series: table_columns(py, &folder.join("series.csv"), integers)?,
             folder: kept.map(Bound::unbind),
+        })
+    }
+
+    /// The `Run` of a run's result in memory, `folder` where it wrote one: the arrays
+    /// its files would hold, element for element.
+    fn of(py: Python<'_>, outcome: Outcome, folder: Option<&Path>) -> PyResult<Run> {
+        let text = outcome
+            .summary
+            .to_json_string()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let summary = py.import("json")?.call_method1("loads", (text,))?.unbind();
+        let folder = match folder {
+            Some(folder) => Some(
+                py.import("pathlib")?
+                    .call_method1("Path", (folder,))?
+                    .unbind(),
+            ),
+            None => None,
+        };
+        Ok(match outcome.ended {
+            Ended::Lattice { lattice, fronts } => {
+                let pile = lattice.pile();
+                let shape = [pile.max_height() as usize, pile.columns()];
+                let array = PyArray1::from_vec(py, pile.to_raster()).reshape(shape)?;
+                let steps = (1..=fronts.0.len()).map(|k| k as f64).collect();
+                let front = fronts.0.iter().map(|&f| f64::from(f)).collect();
+                let columns = table::LATTICE_SERIES.into_iter().zip([steps, front]);
+                Run {
+                    summary,
+                    pile: Some(array.into_any().unbind()),
+                    deposit: None,
+                    profile: None,
+                    series: columns_dict(py, columns, &table::LATTICE_SERIES)?,
+                    folder,
+                }
+            }
+            Ended::Continuum { continuum, fronts } => {
+                let dz = continuum.params().deposit_dz;
+                let deposit = continuum.deposit();
+                let rows = deposit.rows(dz);
+                let array = PyArray1::from_vec(py, deposit.raster(dz, rows))
+                    .reshape([rows, deposit.cells()])?;
+                let profile = Profile::of(&continuum);
+                let profile = table::PROFILE
+                    .into_iter()
+                    .zip(profile.columns().map(<[f64]>::to_vec));
+                let series = [
+                    fronts.kink.times,
+                    fronts.kink.fronts,
+                    fronts.segregation.positions,
+                ];
+                Run {
+                    summary,
+                    pile: None,
+                    deposit: Some(array.into_any().unbind()),
+                    profile: Some(columns_dict(py, profile, &[])?),
+                    series: columns_dict(py, table::CONTINUUM_SERIES.into_iter().zip(series), &[])?,
+                    folder,
+                }
+            }
         })
     }
 }
@@ -442,8 +491,8 @@ impl Run {
 /// (`{"lattice": {...}, "stop": {...}}`); `set` overrides keys, as a dict
 /// (`{"lattice.N1": 5}`) or as `--set` takes them (`["lattice.N1=5"]`).
 /// With `out`, writes the run folder `strata run` writes there (a non-empty folder raises
-/// `FileExistsError` unless `force=True`); without, leaves nothing behind (the run is
-/// written to a private temporary folder, read back and removed).
+/// `FileExistsError` unless `force=True`); without, writes nothing and draws no picture:
+/// the run is kept in memory, and its summary lists no files, picture or frames.
 /// `progress`: by default a progress display for runs that last over a second (a bar in a
 /// notebook, a line on stderr), from the calling thread if it is the main one; `True`
 /// from any thread; `False` none; or a callable, given a `strata.Progress` (`fraction`,
@@ -464,12 +513,12 @@ fn run(
 ) -> PyResult<Run> {
     let (config, name) = config_of(config, set)?;
     if let Some(out) = &out {
-        strata::output::check_writable(out, force)
+        strata_app::output::check_writable(out, force)
             .map_err(|e| PyFileExistsError::new_err(in_python_terms(&format!("{e:#}"))))?;
     }
     let model = match config.model() {
-        Model::Lattice { .. } => "lattice",
-        Model::Continuum { .. } => "continuum",
+        ModelConfig::Lattice { .. } => "lattice",
+        ModelConfig::Continuum { .. } => "continuum",
     };
     // The display or callback (None for none), fed from the run's progress reports.
     let reporter = py
@@ -483,19 +532,10 @@ fn run(
         }),
         None => Progress::hidden(),
     };
-    let keep = out.is_some();
-    let folder = out.unwrap_or_else(scratch_folder);
-    let settings = strata::run::Settings {
-        config,
-        config_file: PathBuf::from(name),
-        out: folder.clone(),
-        force,
-    };
     let command = vec!["python".to_string(), "strata.run".to_string()];
     // A run with a folder of its own writes what it reached on Ctrl-C (up to a second on
-    // the largest runs); a private one is left to finish and removes its folder itself.
-    let patience = Duration::from_secs(if keep { 30 } else { 0 });
-    let scratch = (!keep).then(|| folder.clone());
+    // the largest runs); one kept in memory is dropped.
+    let patience = Duration::from_secs(if out.is_some() { 30 } else { 0 });
     // The latest report, to the display, at every look for Ctrl-C.
     let mut tick = |_: Python<'_>| -> PyResult<()> {
         match (&reporter, reports.try_iter().last()) {
@@ -510,27 +550,40 @@ fn run(
     };
     let result = released(
         py,
-        move || {
-            strata::run::run_reporting(&settings, shown, strata::run::memory_budget(), &command)
-                .map(|finished| finished.interrupted)
-        },
-        patience,
-        move |_| {
-            if let Some(folder) = scratch {
-                let _ = std::fs::remove_dir_all(folder);
+        move |cancel| {
+            let watch = Watch {
+                progress: shown,
+                memory: memory_budget(),
+                cancel,
+                command: &command,
+            };
+            match out {
+                Some(out) => {
+                    let settings = Settings {
+                        config,
+                        config_file: PathBuf::from(name),
+                        out,
+                        force,
+                    };
+                    run_watched(&settings, watch).map(|f| (f.outcome, Some(f.folder)))
+                }
+                None => run_in_memory(&config, &name, watch).map(|outcome| (outcome, None)),
             }
         },
+        patience,
+        drop,
         &mut tick,
     );
     let outcome = match result {
-        Ok(Ok(false)) => tick(py).and_then(|()| Run::read(py, &folder, keep)),
-        Ok(Ok(true)) => Err(PyKeyboardInterrupt::new_err("the run was interrupted")),
+        Ok(Ok((outcome, _))) if outcome.interrupted => {
+            Err(PyKeyboardInterrupt::new_err("the run was interrupted"))
+        }
+        Ok(Ok((outcome, folder))) => {
+            tick(py).and_then(|()| Run::of(py, outcome, folder.as_deref()))
+        }
         Ok(Err(e)) => Err(runtime(e)),
         Err(interrupt) => Err(interrupt),
     };
-    if !keep {
-        let _ = std::fs::remove_dir_all(&folder);
-    }
     // The display closed: at the stop, with the run's summary; else cleared.
     if let Some(reporter) = &reporter {
         let summary = outcome.as_ref().ok().map(|run| run.summary.bind(py));
@@ -565,9 +618,9 @@ fn load(py: Python<'_>, folder: PathBuf) -> PyResult<Run> {
 fn analyze(py: Python<'_>, pile: &Bound<'_, PyAny>) -> PyResult<PyObject> {
     let analysis_error = |e: anyhow::Error| PyValueError::new_err(format!("{e:#}"));
     let value = if let Ok(array) = pile.downcast::<PyUntypedArray>() {
-        strata::analyze::analyze_array(&c_ordered(py, array)?).map_err(analysis_error)?
+        strata_app::analyze::analyze_array(&c_ordered(py, array)?).map_err(analysis_error)?
     } else if let Ok(path) = pile.extract::<PathBuf>() {
-        strata::analyze::analyze(&path).map_err(|e| {
+        strata_app::analyze::analyze(&path).map_err(|e| {
             if path.exists() {
                 analysis_error(e)
             } else {
@@ -649,7 +702,7 @@ fn theory(
 ) -> PyResult<PyObject> {
     let loaded = config.map(|c| config_of(c, set)).transpose()?;
     let config = loaded.as_ref().map(|(c, name)| (c, name.as_str()));
-    let (value, _) = strata::theory::predictions(config, v_up, theta0)
+    let (value, _) = strata_app::theory::predictions(config, v_up, theta0)
         .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
     json_to_py(py, &value)
 }
@@ -673,11 +726,11 @@ impl Lattice {
     #[pyo3(signature = (config, set = None))]
     fn new(config: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         match config_of(config, set)?.0.into_model() {
-            Model::Lattice { params, stop } => Ok(Lattice {
+            ModelConfig::Lattice { params, stop } => Ok(Lattice {
                 model: LatticeModel::new(params),
                 stop,
             }),
-            Model::Continuum { .. } => Err(ConfigError::new_err(
+            ModelConfig::Continuum { .. } => Err(ConfigError::new_err(
                 "a continuum configuration: use strata.Continuum",
             )),
         }
@@ -772,11 +825,11 @@ impl Continuum {
     #[pyo3(signature = (config, set = None))]
     fn new(config: &Bound<'_, PyAny>, set: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
         match config_of(config, set)?.0.into_model() {
-            Model::Continuum { params, stop } => Ok(Continuum {
+            ModelConfig::Continuum { params, stop } => Ok(Continuum {
                 model: ContinuumModel::new(params),
                 stop,
             }),
-            Model::Lattice { .. } => Err(ConfigError::new_err(
+            ModelConfig::Lattice { .. } => Err(ConfigError::new_err(
                 "a lattice configuration: use strata.Lattice",
             )),
         }

@@ -1,6 +1,6 @@
 """The progress of ``strata.run``: a display (a bar in a notebook, a line on a terminal or
 in a log) or a callable, fed with the run's own progress reports, the estimate of the work
-done that the command line's progress bar shows (``src/progress.rs``)."""
+done that the command line's progress bar shows (``crates/strata-app/src/progress.rs``)."""
 
 import sys
 import threading

@@ -42,10 +42,20 @@ def without_timings(summary):
 
 
 def test_run_of_a_path_leaves_nothing_behind(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    run = strata.run(EXAMPLES / "fig3a.toml")
+    # Neither where it runs nor in the temporary folder: the run is kept in memory.
+    (tmp_path / "cwd").mkdir()
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp"))
+    seen = []  # what the temporary folder held while the run went on, and at its stop
+    run = strata.run(EXAMPLES / "fig3a.toml",
+                     progress=lambda p: seen.append(list((tmp_path / "tmp").iterdir())))
     assert run.folder is None
-    assert list(tmp_path.iterdir()) == []
+    assert seen and all(listing == [] for listing in seen)
+    assert sorted(tmp_path.rglob("*")) == [tmp_path / "cwd", tmp_path / "tmp"]
+    # Nothing drawn: fig3a.toml asks for pictures and an animation, which only a folder gets.
+    assert run.summary["files"] == [] and "picture" not in run.summary
+    assert "frames" not in run.summary
     assert run.summary["verdict"] == "stratified"
     assert run.pile.dtype == np.uint8 and run.pile.ndim == 2
     assert run.pile.shape[1] == 200
@@ -65,7 +75,9 @@ def test_the_arrays_and_summary_are_the_command_lines(tmp_path):
         assert mine.dtype == theirs.dtype and mine.shape == theirs.shape
         assert mine.tobytes() == theirs.tobytes()
         written = json.loads((tmp_path / example / "summary.json").read_text())
-        assert without_timings(ours.summary) == without_timings(written)
+        # The same summary, but for the files: a run kept in memory wrote none.
+        assert ours.summary["files"] == []
+        assert without_timings(ours.summary) == {**without_timings(written), "files": []}
 
 
 def test_out_writes_the_run_folder_byte_for_byte(tmp_path):

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use serde_json::Value;
 use strata_core::analysis::{self, Verdict};
 use strata_core::lattice::{Lattice, LatticeParams, LatticeSpec, LatticeStop};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 use strata_files::npy::{self, Dtype};
 
 use super::common::{fig3a, fig3b, scratch, strata, text};
@@ -116,7 +116,7 @@ fn continuum(example: &str, cells: usize) -> analysis::Analysis {
 fn continuum_set(example: &str, overrides: &[String]) -> analysis::Analysis {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(example);
     let config = RunConfig::load(&path, overrides).unwrap();
-    let Model::Continuum { params, stop } = config.into_model() else {
+    let ModelConfig::Continuum { params, stop } = config.into_model() else {
         panic!("{example} is not a continuum run");
     };
     analysis::run_continuum(params, &stop).1
@@ -360,7 +360,7 @@ fn piles_that_do_not_exist_are_refused_not_read_as_mixed() {
             "expected {message:?} in {stderr}"
         );
         assert!(result.stdout.is_empty() && !stderr.contains("panicked"));
-        let error = strata::analyze::analyze(path).unwrap_err();
+        let error = strata_app::analyze::analyze(path).unwrap_err();
         assert!(error.downcast_ref::<RasterError>().is_some(), "{error:#}");
     }
     let array = npy::Array {
@@ -368,7 +368,7 @@ fn piles_that_do_not_exist_are_refused_not_read_as_mixed() {
         shape: vec![0, 0],
         data: Vec::new(),
     };
-    let error = strata::analyze::analyze_array(&array).unwrap_err();
+    let error = strata_app::analyze::analyze_array(&array).unwrap_err();
     assert_eq!(
         error.downcast_ref::<RasterError>(),
         Some(&RasterError::NoGrains)
@@ -397,7 +397,7 @@ fn run_example(dir: &std::path::Path, name: &str, set: &[&str]) -> PathBuf {
 fn analyze_reads_in_short_for_a_reader_and_as_json_for_scripts() {
     let dir = scratch("analyze-short");
     let run = run_example(&dir, "fig3a", &[]);
-    let short = strata::analyze::report(&run, None).unwrap().human();
+    let short = strata_app::analyze::report(&run, None).unwrap().human();
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     let lines: Vec<&str> = short.lines().collect();
@@ -449,7 +449,7 @@ fn analyze_reads_in_short_for_a_reader_and_as_json_for_scripts() {
     let alone = dir.join("alone");
     std::fs::create_dir(&alone).unwrap();
     std::fs::copy(run.join("pile.npy"), alone.join("pile.npy")).unwrap();
-    let short = strata::analyze::report(&alone.join("pile.npy"), None)
+    let short = strata_app::analyze::report(&alone.join("pile.npy"), None)
         .unwrap()
         .human();
     assert!(short.contains(": segregated (lattice)\n"), "{short}");

@@ -70,7 +70,7 @@ pub fn lattice_example(
     strata_core::lattice::LatticeStop,
 ) {
     match example(name).into_model() {
-        strata_files::config::Model::Lattice { params, stop } => (params, stop),
+        strata_files::config::ModelConfig::Lattice { params, stop } => (params, stop),
         _ => panic!("examples/{name}.toml is not a lattice run"),
     }
 }
@@ -83,7 +83,7 @@ pub fn continuum_example(
     strata_core::continuum::ContinuumStop,
 ) {
     match example(name).into_model() {
-        strata_files::config::Model::Continuum { params, stop } => (params, stop),
+        strata_files::config::ModelConfig::Continuum { params, stop } => (params, stop),
         _ => panic!("examples/{name}.toml is not a continuum run"),
     }
 }

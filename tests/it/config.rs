@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::common::{expected_error, files_in, scratch, strata, text};
 use strata_core::flow::Regime;
-use strata_files::config::{ConfigError, Model, RunConfig};
+use strata_files::config::{ConfigError, ModelConfig, RunConfig};
 
 /// The bad run files of `tests/inputs/bad/`.
 pub fn bad_inputs() -> Vec<PathBuf> {
@@ -61,7 +61,7 @@ fn overrides_change_keys_and_are_validated() {
         "lattice.regime=thin".to_string(),
     ];
     let config = RunConfig::load(&fig3a(), &overrides).unwrap();
-    let Model::Lattice { params, .. } = config.model() else {
+    let ModelConfig::Lattice { params, .. } = config.model() else {
         panic!("fig3a is a lattice run")
     };
     assert_eq!(params.pour[0], 5);

@@ -5,8 +5,8 @@
 use super::common::{fig6a, fig6b};
 use proptest::prelude::*;
 use strata_core::continuum::{
-    laid_composition, use_simd, Continuum, ContinuumParams, ContinuumSpec, ContinuumStop,
-    InitialState, Simd, LARGE, SMALL,
+    use_simd, Continuum, ContinuumParams, ContinuumSpec, ContinuumStop, InitialState, Simd, LARGE,
+    SMALL,
 };
 use strata_core::flow::{Boundary, Regime};
 use strata_files::npy;
@@ -563,6 +563,58 @@ fn numerics_tables() {
     );
 }
 
+/// The collision terms of docs/model.md written out, with branches: on a surface of slope
+/// `theta` and composition `phi1` under rolling thicknesses `r1`, `r2`, the exchange rates
+/// `Gamma_1`, `Gamma_2`, `sum |M_ab|` (how fast they change `R`) and `d(Gamma_1 +
+/// Gamma_2)/d theta` (how fast they move `h`).
+fn plain_exchange(
+    p: &ContinuumParams,
+    theta: f64,
+    phi1: f64,
+    r1: f64,
+    r2: f64,
+) -> ([f64; 2], f64, f64) {
+    if p.regime == Regime::Thick && r1 > p.epsilon {
+        // Percolation (eq. percoUpperPart): only the small grains at the bottom of the flow
+        // meet the surface, pressed by the whole flow.
+        let m = p.g11 * (theta - p.theta11);
+        return ([m * (r1 + r2), 0.0], 2.0 * m.abs(), p.g11 * (r1 + r2));
+    }
+    // The matrix (eq. canonical1): d_a = theta - theta_a(phi), repose angles linear in phi.
+    let phi2 = 1.0 - phi1;
+    let d1 = theta - (p.theta11 * phi1 + p.theta12 * phi2);
+    let d2 = theta - (p.theta21 * phi1 + p.theta22 * phi2);
+    // Capture (d < 0) takes rolling grains; amplification (d > 0) static ones, as their
+    // share of the surface; cross-amplification: static small grains set rolling by large
+    // rolling ones (d2 > 0), and static large ones by small rolling ones (d1 > 0).
+    let (f11, f22) = (
+        if d1 < 0.0 { 1.0 } else { phi1 },
+        if d2 < 0.0 { 1.0 } else { phi2 },
+    );
+    let (f12, f21) = (
+        if d2 > 0.0 { phi1 } else { 0.0 },
+        if d1 > 0.0 { phi2 } else { 0.0 },
+    );
+    let (m11, m22) = (p.g11 * d1 * f11, p.g22 * d2 * f22);
+    let (m12, m21) = (p.g12 * d2 * f12, p.g21 * d1 * f21);
+    let gamma = [m11 * r1 + m12 * r2, m21 * r1 + m22 * r2];
+    let collision_rate = m11.abs() + m12.abs() + m21.abs() + m22.abs();
+    let slope_coupling = (p.g11 * f11 + p.g21 * f21) * r1 + (p.g12 * f12 + p.g22 * f22) * r2;
+    (gamma, collision_rate, slope_coupling)
+}
+
+/// The composition of what a cell lays down, captures `capture` (per species, those above
+/// 0 laid): the mixture of both, one species alone, or the old surface `phi1` where
+/// nothing is laid.
+fn plain_laid_composition(capture: [f64; 2], phi1: f64) -> f64 {
+    match (capture[SMALL] > 0.0, capture[LARGE] > 0.0) {
+        (true, true) => capture[SMALL] / (capture[SMALL] + capture[LARGE]),
+        (true, false) => 1.0,
+        (false, true) => 0.0,
+        (false, false) => phi1,
+    }
+}
+
 /// The scheme of docs/numerics.md written plainly, one cell at a time (the solver as it was
 /// before it was split into vectorized passes): the oracle of
 /// `the_solver_matches_the_plain_scheme_bit_for_bit`.
@@ -632,10 +684,14 @@ impl PlainContinuum {
             } else {
                 [0.0; 2]
             };
-            let e;
-            (e, *surface) = p.surface_exchange(theta, self.phi1[i], r[SMALL], r[LARGE], wall);
-            *gamma = e.gamma;
-            rate = rate.max((p.v * inv_dx + e.collision_rate).max(e.slope_coupling * inv_dx));
+            // The surface the step lays down is the solver's; the rates on it are this
+            // oracle's own, from the collision formula written out.
+            (_, *surface) = p.surface_exchange(theta, self.phi1[i], r[SMALL], r[LARGE], wall);
+            let phi = surface.unwrap_or(self.phi1[i]);
+            let (g, collision_rate, slope_coupling) =
+                plain_exchange(p, theta, phi, r[SMALL], r[LARGE]);
+            *gamma = g;
+            rate = rate.max((p.v * inv_dx + collision_rate).max(slope_coupling * inv_dx));
         }
         let stable = p.courant / rate;
         let (dt, landing) = if self.time + stable >= target {
@@ -687,8 +743,9 @@ impl PlainContinuum {
             }
             inflow = out;
             let dh = -dt * (gamma[SMALL] + gamma[LARGE]);
-            let phi = surface
-                .unwrap_or_else(|| laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1[i]));
+            let phi = surface.unwrap_or_else(|| {
+                plain_laid_composition([-gamma[SMALL], -gamma[LARGE]], self.phi1[i])
+            });
             self.phi1[i] = phi;
             self.h[i] = (height + dh).max(0.0);
             if dh > 0.0 {

@@ -398,7 +398,10 @@ fn example_names_say_their_model() {
     for path in super::common::files_in("examples") {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         let config = strata_files::config::RunConfig::load(&path, &[]).unwrap();
-        let lattice = matches!(config.model(), strata_files::config::Model::Lattice { .. });
+        let lattice = matches!(
+            config.model(),
+            strata_files::config::ModelConfig::Lattice { .. }
+        );
         for (prefix, is_lattice) in [
             ("lattice-", true),
             ("continuum-", false),

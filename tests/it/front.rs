@@ -1,10 +1,10 @@
-//! The segregation front (`strata_core::front`, docs/analysis.md): the thin-flow silo with
+//! The segregation front (`strata_core::segregation`, docs/analysis.md): the thin-flow silo with
 //! `delta = -0.2` swings, over a few units with weak cross rates and over 17 with strong
 //! ones, as the validation case reports; every continuum run records it in `series.csv` and `summary.json`.
 
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
-use strata_core::front::{self, FrontSeries, FrontSummary};
-use strata_files::config::{Model, RunConfig};
+use strata_core::segregation::{self, FrontSummary, SegregationRecord};
+use strata_files::config::{ModelConfig, RunConfig};
 use strata_files::summary::{ModelRecord, Summary};
 
 use super::common::{scratch, strata, text};
@@ -13,7 +13,7 @@ const SILO: &str = "examples/continuum-thin-segregated.toml";
 
 /// The silo of the validation case: thin flow, theta11 = 0.7, theta12 = 0.9, theta21 = 0.3,
 /// theta22 = 0.5, L = 50, wall, cross rates `g`, on `cells` cells.
-fn silo(cells: usize, g: f64) -> (ContinuumParams, FrontSeries) {
+fn silo(cells: usize, g: f64) -> (ContinuumParams, SegregationRecord) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SILO);
     let overrides = [
         format!("continuum.cells={cells}"),
@@ -23,18 +23,18 @@ fn silo(cells: usize, g: f64) -> (ContinuumParams, FrontSeries) {
         format!("continuum.g12={g}"),
         format!("continuum.g21={g}"),
     ];
-    let Model::Continuum { params, .. } = RunConfig::load(&path, &overrides)
+    let ModelConfig::Continuum { params, .. } = RunConfig::load(&path, &overrides)
         .unwrap_or_else(|e| panic!("{e}"))
         .into_model()
     else {
         panic!("{SILO} is not a continuum run")
     };
     let mut model = Continuum::new(params.clone());
-    let mut series = FrontSeries::default();
+    let mut series = SegregationRecord::default();
     assert!(model.run(&ContinuumStop::new(3000.0).unwrap(), &mut series));
     // The last sample is the model's own front at the end.
     let last = *series.positions.last().unwrap();
-    assert_eq!(Some(last), front::of(&model));
+    assert_eq!(Some(last), segregation::of(&model));
     (params, series)
 }
 
@@ -108,7 +108,7 @@ fn every_continuum_run_records_its_front() {
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let mut lines = series.lines();
     assert_eq!(lines.next(), Some("t,front,segregation_front"));
-    let mut record_again = FrontSeries::default();
+    let mut record_again = SegregationRecord::default();
     for line in lines {
         let fields: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
         assert_eq!(fields.len(), 3, "{line}");

@@ -31,7 +31,10 @@ fn inputs(target: &str, folders: &[&str]) -> Vec<PathBuf> {
     files
 }
 
-fn each(files: &[PathBuf], check: fn(&[u8])) {
+/// The body of a fuzz target.
+type Body = fn(&[u8]);
+
+fn each(files: &[PathBuf], check: Body) {
     assert!(!files.is_empty());
     for file in files {
         let data = std::fs::read(file).unwrap();
@@ -66,12 +69,14 @@ fn npy_files() {
 /// Checkpoints of both models, written by small runs: whole and as their sealed middles
 /// (which decode to a state that fits its parameters), then with every byte of the
 /// middles flipped (every seventh of the continuum's, the larger): refused or decoded,
-/// never a panic. And what the fuzzer found.
+/// never a panic; likewise their tables and summaries, cut short or with bytes flipped.
+/// And what the fuzzer found.
 #[test]
 fn checkpoints() {
     use strata_core::continuum::Continuum;
     use strata_core::lattice::Lattice;
-    use strata_files::checkpoint;
+    use strata_core::model::Model;
+    use strata_files::checkpoint::{self, SavedRun};
 
     for file in inputs("checkpoint", &[]) {
         fuzzing::checkpoint(&std::fs::read(file).unwrap());
@@ -123,8 +128,14 @@ fn checkpoints() {
         );
         let saved = checkpoint::decode(&whole, &out).unwrap();
         let fits = match name {
-            "lattice" => saved.state::<Lattice>().unwrap().check().is_ok(),
-            _ => saved.state::<Continuum>().unwrap().check().is_ok(),
+            "lattice" => {
+                let run = saved.state::<SavedRun<Lattice>>().unwrap();
+                run.model.check().is_ok() && run.model.check_record(&run.record).is_ok()
+            }
+            _ => {
+                let run = saved.state::<SavedRun<Continuum>>().unwrap();
+                run.model.check().is_ok() && run.model.check_record(&run.record).is_ok()
+            }
         };
         assert!(
             fits,
@@ -138,6 +149,26 @@ fn checkpoints() {
                 outcome.is_ok(),
                 "{name}: byte {k} of the middle flipped panics"
             );
+        }
+        // The run's tables and summary, whole, cut short and with bytes flipped.
+        let files: [(&str, Body); 3] = [
+            ("series.csv", fuzzing::table),
+            ("profile.csv", fuzzing::table),
+            ("summary.json", fuzzing::summary),
+        ];
+        for (file, check) in files {
+            let Ok(bytes) = std::fs::read(out.join(file)) else {
+                continue;
+            };
+            check(&bytes);
+            for k in (0..bytes.len()).step_by(bytes.len() / 200 + 1) {
+                let mut damaged = bytes.clone();
+                damaged[k] ^= 0x0f;
+                for input in [&bytes[..k], &damaged[..]] {
+                    let outcome = std::panic::catch_unwind(|| check(input));
+                    assert!(outcome.is_ok(), "{name}: {file} damaged at byte {k} panics");
+                }
+            }
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();

@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod config;
 mod continuum;
+mod driver;
 mod everyday;
 mod front;
 mod fuzzed;

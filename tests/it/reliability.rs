@@ -514,9 +514,9 @@ fn the_staging_folder_of_a_zombie_is_cleared() {
         assert!(begun.elapsed() < Duration::from_secs(10), "no zombie");
         std::thread::sleep(Duration::from_millis(10));
     }
-    assert!(!strata::output::is_alive(pid));
+    assert!(!strata_app::output::is_alive(pid));
     let mut running = Command::new("sleep").arg("30").spawn().unwrap();
-    assert!(strata::output::is_alive(running.id()));
+    assert!(strata_app::output::is_alive(running.id()));
 
     let out = dir.join("run");
     let staging = dir.join(format!(".run.partial-{pid}"));

@@ -8,7 +8,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use super::common::{self, expected_error, files_in, strata, text};
-use strata_files::config::Model;
+use strata_files::config::ModelConfig;
 use strata_files::sweep::{Column, Mode, Sweep};
 
 fn root() -> &'static Path {
@@ -127,7 +127,7 @@ step = 1
         [(3., 4.), (3., 5.), (3., 6.), (4., 4.), (4., 5.), (4., 6.)]
     );
     // Each point is a validated run with the values set.
-    let Model::Lattice { params, .. } = sweep.points[4].config.model() else {
+    let ModelConfig::Lattice { params, .. } = sweep.points[4].config.model() else {
         panic!("a lattice sweep")
     };
     assert_eq!((params.s(0, 0), params.s(1, 1), params.columns), (4, 5, 60));

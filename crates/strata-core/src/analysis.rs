@@ -1033,7 +1033,7 @@ pub const SMOOTHING: usize = 5;
 /// `2 smoothing` samples later. Each falling stretch that covers at least [`CLIMB`] of the
 /// extent is a climb; its speed is the least-squares slope of the front over its middle
 /// 60% (its ends mix with the avalanches).
-pub fn kink(front: &dyn FrontSeries, extent: f64, (flux, v): (f64, f64), smoothing: usize) -> Kink {
+pub fn kink(front: &dyn KinkSeries, extent: f64, (flux, v): (f64, f64), smoothing: usize) -> Kink {
     let n = front.samples();
     // The running mean over the samples i - smoothing ..= i + smoothing (fewer at the
     // ends), summed afresh at each sample (exact for a lattice's integer fronts, and no
@@ -1132,20 +1132,20 @@ pub fn extent(heights: impl Iterator<Item = f64> + Clone) -> usize {
 /// `series.csv`. A lattice records its front after every step as [`StepFronts`] (the
 /// column, counted from 1, of the end of its rolling stream, [`Lattice::front`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct FrontRecord {
+pub struct KinkRecord {
     pub times: Vec<f64>,
     pub fronts: Vec<f64>,
 }
 
 /// A record of the kink's front, sample by sample, as [`kink`] reads it.
-pub trait FrontSeries {
+pub trait KinkSeries {
     /// The number of samples.
     fn samples(&self) -> usize;
     /// The time and the front of sample `k`.
     fn sample(&self, k: usize) -> (f64, f64);
 }
 
-impl FrontSeries for FrontRecord {
+impl KinkSeries for KinkRecord {
     fn samples(&self) -> usize {
         self.times.len().min(self.fronts.len())
     }
@@ -1157,10 +1157,10 @@ impl FrontSeries for FrontRecord {
 
 /// A lattice's front after every step, 4 bytes a step (a run of millions of steps holds
 /// no more): `0[k]` is the column, from 1, after step `k + 1`; 0 when nothing rolls.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepFronts(pub Vec<u32>);
 
-impl FrontSeries for StepFronts {
+impl KinkSeries for StepFronts {
     fn samples(&self) -> usize {
         self.0.len()
     }
@@ -1172,17 +1172,24 @@ impl FrontSeries for StepFronts {
 
 impl Observer<Lattice> for StepFronts {
     fn after_step(&mut self, lattice: &Lattice) -> ControlFlow<()> {
-        self.0.push(lattice.front().map_or(0, |i| i as u32 + 1));
+        crate::model::Model::sample(lattice, self);
         ControlFlow::Continue(())
     }
 }
 
-impl Observer<Continuum> for FrontRecord {
-    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+impl KinkRecord {
+    /// Takes the model's front if a sample is due ([`Continuum::sample_due`]).
+    pub fn sample(&mut self, model: &Continuum) {
         if model.sample_due(self.times.last().copied()) {
             self.times.push(model.time());
             self.fronts.push(model.front_position());
         }
+    }
+}
+
+impl Observer<Continuum> for KinkRecord {
+    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+        self.sample(model);
         ControlFlow::Continue(())
     }
 }
@@ -1201,7 +1208,7 @@ pub struct Findings {
 impl Findings {
     fn new(
         mut pile: Analysis,
-        front: Option<&dyn FrontSeries>,
+        front: Option<&dyn KinkSeries>,
         extent: f64,
         inflow: (f64, f64),
         smoothing: usize,
@@ -1217,7 +1224,7 @@ impl Findings {
 /// The analysis of a lattice run: its pile, and the kink of the front `front` if it was
 /// recorded, under `flux` (`N1 + ... + NK`) grains poured a step. Every lattice run is analysed
 /// through here (`strata run`, `strata analyze`, the validation, the tests).
-pub fn lattice_run(pile: &Pile, front: Option<&dyn FrontSeries>, flux: f64) -> Findings {
+pub fn lattice_run(pile: &Pile, front: Option<&dyn KinkSeries>, flux: f64) -> Findings {
     let extent = extent(pile.heights().iter().map(|&h| f64::from(h))) as f64;
     // The end of a lattice stream jumps by up to tens of columns from one step to the
     // next as its last packets are captured (a random or rough stream the most): its
@@ -1236,7 +1243,7 @@ pub fn continuum_run(
     dx: f64,
     flux: f64,
     v: f64,
-    front: Option<&dyn FrontSeries>,
+    front: Option<&dyn KinkSeries>,
 ) -> Findings {
     let extent = extent(h.iter().copied()) as f64 * dx;
     Findings::new(
@@ -1337,7 +1344,7 @@ pub fn run_lattice(params: LatticeParams, stop: &LatticeStop) -> (Lattice, Analy
 pub fn run_continuum(params: ContinuumParams, stop: &ContinuumStop) -> (Continuum, Analysis, Kink) {
     let (flux, v) = (params.r1_0 + params.r2_0, params.v);
     let mut model = Continuum::new(params);
-    let mut record = FrontRecord::default();
+    let mut record = KinkRecord::default();
     model.run(stop, &mut record);
     let findings = continuum_run(
         model.deposit(),

@@ -6,7 +6,8 @@
 //! - [`flow`]: what both share (species, regime, boundary, the error of a bad run
 //!   description);
 //! - [`analysis`]: layers, wavelength, segregation, the kink and a verdict, for both models;
-//! - [`front`]: the segregation front of a continuum silo, and whether it settles;
+//! - [`segregation`]: the segregation front of a continuum silo, and whether it settles;
+//! - [`model`]: what a run driver needs of either model (the [`model::Model`] trait);
 //! - [`theory`]: the analytical results of section V (steady state, kink, wavelength).
 //!
 //! Nothing here reads or writes files, draws, prints or parses command lines: run files,
@@ -18,8 +19,9 @@ use std::ops::ControlFlow;
 pub mod analysis;
 pub mod continuum;
 pub mod flow;
-pub mod front;
 pub mod lattice;
+pub mod model;
+pub mod segregation;
 pub mod theory;
 
 /// Something that looks at a model after every step: progress, frames, measurements.

@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use strata_core::model::Model;
 
 /// The file name of a run's checkpoint in its output folder.
 pub const CHECKPOINT: &str = "checkpoint.strata";
@@ -29,7 +30,7 @@ pub const CHECKPOINT: &str = "checkpoint.strata";
 pub const MAGIC: [u8; 8] = *b"strata\0C";
 
 /// The version of the layout; a checkpoint of another is refused.
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 
 /// What a checkpoint says of itself, readable without decoding the state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -230,6 +231,36 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> 
         files,
         path: path.to_path_buf(),
     })
+}
+
+/// What a checkpoint's state holds of a run of model `M`: the model, the record of its
+/// fronts, and the animation's state where it records one.
+#[derive(Deserialize)]
+#[serde(bound = "M: Model")]
+pub struct SavedRun<M: Model> {
+    pub model: M,
+    pub record: M::Record,
+    pub frames: Option<FramesState>,
+}
+
+/// [`SavedRun`] borrowed from a running run: the same encoding, nothing copied.
+#[derive(Serialize)]
+#[serde(bound = "M: Model")]
+pub struct SavedRunRef<'a, M: Model> {
+    pub model: &'a M,
+    pub record: &'a M::Record,
+    pub frames: Option<FramesState>,
+}
+
+/// The animation's part of a checkpoint: frames so far, and the canvas (kept when a run is
+/// extended, so the animation goes on at its size).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FramesState {
+    pub count: u32,
+    pub width: u32,
+    pub height: u32,
+    /// Rows of the pile (or of `dz`, of the deposit) the canvas shows.
+    pub rows: u64,
 }
 
 impl Checkpoint {

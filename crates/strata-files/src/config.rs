@@ -38,14 +38,14 @@ pub enum ConfigError {
 /// Only [`RunConfig::load`] and [`RunConfig::parse`] make one.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunConfig {
-    model: Model,
+    model: ModelConfig,
     output: OutputOptions,
     warnings: Vec<String>,
 }
 
 /// Which model a run uses, with what it needs.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Model {
+pub enum ModelConfig {
     Lattice {
         params: LatticeParams,
         stop: LatticeStop,
@@ -261,11 +261,11 @@ impl RunConfig {
     }
 
     /// The model, with its parameters and stop.
-    pub fn model(&self) -> &Model {
+    pub fn model(&self) -> &ModelConfig {
         &self.model
     }
 
-    pub fn into_model(self) -> Model {
+    pub fn into_model(self) -> ModelConfig {
         self.model
     }
 
@@ -282,7 +282,7 @@ impl RunConfig {
     /// The resolved configuration: every key, defaults filled in.
     pub fn resolved(&self) -> Resolved {
         let (lattice, continuum, stop) = match &self.model {
-            Model::Lattice { params, stop } => (
+            ModelConfig::Lattice { params, stop } => (
                 Some(ResolvedLattice::of(params)),
                 None,
                 ResolvedStop {
@@ -291,7 +291,7 @@ impl RunConfig {
                     time: None,
                 },
             ),
-            Model::Continuum { params, stop } => (
+            ModelConfig::Continuum { params, stop } => (
                 None,
                 Some(params.to_spec()),
                 ResolvedStop {
@@ -330,7 +330,7 @@ impl RunConfig {
     /// on every machine).
     pub fn memory_need(&self) -> MemoryNeed {
         match &self.model {
-            Model::Lattice { params, stop } => {
+            ModelConfig::Lattice { params, stop } => {
                 let per_column = 64u64;
                 let bytes = (params.columns as u64)
                     .saturating_mul(per_column)
@@ -345,7 +345,7 @@ impl RunConfig {
                     advice: fewer_grains(params, stop),
                 }
             }
-            Model::Continuum { params, stop } => {
+            ModelConfig::Continuum { params, stop } => {
                 // The fields, and the deposit as exported: rows up to the mean height
                 // poured plus the steepest slope over the length. Per cell: the fields and
                 // scratch; per deposit row and cell, the raster and its picture (20 bytes).
@@ -809,14 +809,14 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
         .ok_or_else(|| source.file_error("no [stop] table: say when the run ends".into()))?;
     let model = if lattice {
         let (params, stop) = validate_lattice(source, model_table, stop, &mut warnings)?;
-        Model::Lattice { params, stop }
+        ModelConfig::Lattice { params, stop }
     } else {
         let (params, stop) = validate_continuum(source, model_table, stop, &mut warnings)?;
-        Model::Continuum { params, stop }
+        ModelConfig::Continuum { params, stop }
     };
     let width = match &model {
-        Model::Lattice { params, .. } => params.columns as f64,
-        Model::Continuum { params, .. } => params.length,
+        ModelConfig::Lattice { params, .. } => params.columns as f64,
+        ModelConfig::Continuum { params, .. } => params.length,
     };
     let output = validate_output(source, table("output").unwrap_or(&empty), lattice, width)?;
     Ok(RunConfig {

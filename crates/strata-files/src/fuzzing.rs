@@ -5,14 +5,17 @@
 
 use std::path::Path;
 
-use strata_core::analysis::{self, FrontRecord, StepFronts};
+use strata_core::analysis::{self, KinkRecord, StepFronts};
 use strata_core::continuum::{Continuum, Deposit};
 use strata_core::lattice::{Lattice, Pile};
+use strata_core::model::Model;
 
-use crate::checkpoint::{self, FORMAT, MAGIC};
-use crate::config::{Model, RunConfig};
+use crate::checkpoint::{self, SavedRun, FORMAT, MAGIC};
+use crate::config::{ModelConfig, RunConfig};
 use crate::npy::{self, Dtype};
+use crate::summary::Summary;
 use crate::sweep::Sweep;
+use crate::table::Table;
 
 /// Any bytes as a run file, its first line as a `--set` override: validated or refused with
 /// an error; a valid one writes itself back and reads back the same.
@@ -83,11 +86,43 @@ pub fn checkpoint(data: &[u8]) {
         return;
     };
     let _ = RunConfig::parse("the checkpoint's configuration", &saved.header.config, &[]);
-    if let Ok(model) = saved.state::<Continuum>() {
-        let _ = model.check();
+    if let Ok(run) = saved.state::<SavedRun<Continuum>>() {
+        let _ = run.model.check();
+        let _ = run.model.check_record(&run.record);
     }
-    if let Ok(model) = saved.state::<Lattice>() {
-        let _ = model.check();
+    if let Ok(run) = saved.state::<SavedRun<Lattice>>() {
+        let _ = run.model.check();
+        let _ = run.model.check_record(&run.record);
+    }
+}
+
+/// Any bytes as a table of a run folder (`series.csv`, `profile.csv`), read as `strata
+/// analyze` and `strata.load` read one: refused with an error, or a table whose every
+/// column has a name and as many numbers as the others.
+pub fn table(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(table) = Table::read(text) {
+        assert_eq!(table.names.len(), table.columns.len());
+        let rows = table.columns[0].len();
+        assert!(table.columns.iter().all(|c| c.len() == rows));
+        if let Some(kink) = table.kink() {
+            assert_eq!(kink.times.len(), kink.fronts.len());
+        }
+    }
+}
+
+/// Any bytes as a `summary.json`, read as `strata analyze` reads one: refused, or a
+/// summary that writes itself back and reads back to the same text.
+pub fn summary(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    if let Ok(summary) = Summary::from_json(text) {
+        let written = summary.to_json_string().expect("a summary writes itself");
+        let again = Summary::from_json(&written).expect("a written summary reads back");
+        assert_eq!(again.to_json_string().ok(), Some(written));
     }
 }
 
@@ -194,7 +229,7 @@ pub fn models(data: &[u8]) -> bool {
         return false;
     }
     match config.model() {
-        Model::Lattice { params, .. } => {
+        ModelConfig::Lattice { params, .. } => {
             if params.columns > 4096 || params.flux() > 1 << 16 {
                 return false;
             }
@@ -212,12 +247,12 @@ pub fn models(data: &[u8]) -> bool {
             let flux = params.flux() as f64;
             let _ = analysis::lattice_run(lattice.pile(), Some(&front), flux);
         }
-        Model::Continuum { params, stop } => {
+        ModelConfig::Continuum { params, stop } => {
             if params.cells > 4096 {
                 return false;
             }
             let mut model = Continuum::new(params.clone());
-            let mut front = FrontRecord::default();
+            let mut front = KinkRecord::default();
             for _ in 0..300 {
                 if model.time() >= stop.time() {
                     break;

@@ -10,9 +10,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use strata_core::analysis::{Band, Findings, Verdict};
-use strata_core::front::FrontSummary;
 use strata_core::lattice::StopReason;
 use strata_core::nan_as_null;
+use strata_core::segregation::FrontSummary;
 
 use crate::config::{Every, Resolved};
 

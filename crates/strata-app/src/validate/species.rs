@@ -6,21 +6,21 @@ use anyhow::{Context, Result};
 use rayon::prelude::*;
 use strata_core::analysis::{self, Analysis, Kink, Verdict};
 use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop, Pouring};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 
 use super::continuum::verdict_name;
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 
-const TERNARY: &str = include_str!("../../examples/ternary.toml");
-const FIG3A: &str = include_str!("../../examples/fig3a.toml");
-const FIG3A_RANDOM: &str = include_str!("../../examples/fig3a-random.toml");
+const TERNARY: &str = include_str!("../../../../examples/ternary.toml");
+const FIG3A: &str = include_str!("../../../../examples/fig3a.toml");
+const FIG3A_RANDOM: &str = include_str!("../../../../examples/fig3a-random.toml");
 
 /// The lattice parameters of one of the built-in run files.
 fn lattice_of(file: &str, text: &str) -> Result<(LatticeSpec, LatticeStop)> {
     match RunConfig::parse(file, text, &[])?.into_model() {
-        Model::Lattice { params, stop } => Ok((params.to_spec(), stop)),
-        Model::Continuum { .. } => anyhow::bail!("{file}: not a lattice run"),
+        ModelConfig::Lattice { params, stop } => Ok((params.to_spec(), stop)),
+        ModelConfig::Continuum { .. } => anyhow::bail!("{file}: not a lattice run"),
     }
 }
 

@@ -15,7 +15,9 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use strata_files::sweep::Sweep;
 
-use crate::run::{memory_budget, Settings};
+use crate::interrupt::Cancel;
+use crate::progress::Progress;
+use crate::run::{memory_budget, Settings, Watch};
 use folder::{Folder, Opened, Record, CSV, SWEEP_FILE};
 use progress::PointProgress;
 use table::PointResult;
@@ -37,7 +39,7 @@ pub struct Request {
 }
 
 /// Runs the sweep a request asks for.
-pub fn main(args: Request, command: &[String]) -> Result<()> {
+pub fn main(args: Request, command: &[String], cancel: &Cancel) -> Result<()> {
     let file = args.file;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let threads = match args.threads {
@@ -47,7 +49,19 @@ pub fn main(args: Request, command: &[String]) -> Result<()> {
     };
     let out = crate::output::folder_for(&file, args.out)?;
     let sweep = Sweep::load_with(&file, &args.overrides)?;
-    run_sweep(&sweep, &file, &out, args.force, threads, shard, command)
+    let plan = Plan {
+        force: args.force,
+        threads,
+        shard,
+    };
+    run_sweep(&sweep, &file, &out, &plan, command, cancel)
+}
+
+/// How a sweep's points are run: afresh (`force`), on how many threads, of which shard.
+struct Plan {
+    force: bool,
+    threads: usize,
+    shard: Option<(usize, usize)>,
 }
 
 /// `K/N` with `K < N`.
@@ -77,11 +91,15 @@ fn run_sweep(
     sweep: &Sweep,
     file: &Path,
     out: &Path,
-    force: bool,
-    threads: usize,
-    shard: Option<(usize, usize)>,
+    plan: &Plan,
     command: &[String],
+    cancel: &Cancel,
 ) -> Result<()> {
+    let Plan {
+        force,
+        threads,
+        shard,
+    } = *plan;
     // Points run side by side: each may use its share of the memory.
     let memory = memory_budget() / threads as u64;
     sweep.check_memory(memory)?;
@@ -120,10 +138,16 @@ fn run_sweep(
         pending
             .par_iter()
             .map(|&i| {
-                if crate::interrupt::requested() {
+                if cancel.is_cancelled() {
                     return Ok(());
                 }
-                let failed = run_point(sweep, &folder, i, file, memory, command)?;
+                let watch = Watch {
+                    progress: Progress::hidden(),
+                    memory,
+                    cancel,
+                    command,
+                };
+                let failed = run_point(sweep, &folder, i, file, watch)?;
                 if let Ok(mut progress) = progress.lock() {
                     progress.point_done(failed);
                 }
@@ -135,7 +159,7 @@ fn run_sweep(
         progress.finish();
     }
     results.into_iter().collect::<Result<()>>()?;
-    if crate::interrupt::requested() {
+    if cancel.is_cancelled() {
         let done = owned.iter().filter(|&&i| folder.done(i)).count();
         eprintln!(
             "strata: sweep interrupted: {done} of {whose} done; the points that were running \
@@ -193,14 +217,7 @@ fn report_warnings(sweep: &Sweep) {
 
 /// Runs point `i` into its folder; records its error if it fails. Returns whether it failed;
 /// an error only when the failure cannot be recorded.
-fn run_point(
-    sweep: &Sweep,
-    folder: &Folder,
-    i: usize,
-    file: &Path,
-    memory: u64,
-    command: &[String],
-) -> Result<bool> {
+fn run_point(sweep: &Sweep, folder: &Folder, i: usize, file: &Path, watch: Watch) -> Result<bool> {
     folder.clear_failure(i)?;
     let settings = Settings {
         config: sweep.points[i].config.clone(),
@@ -217,9 +234,9 @@ fn run_point(
         .is_file();
     let result = panic::catch_unwind(AssertUnwindSafe(|| {
         if resumable {
-            crate::run::resume_quietly(&settings.out, memory, command)
+            crate::run::resume_quietly(&settings.out, watch)
         } else {
-            crate::run::run_quietly(&settings, memory, command)
+            crate::run::run_watched(&settings, watch)
         }
     }));
     let error = match result {

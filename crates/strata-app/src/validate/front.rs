@@ -1,14 +1,14 @@
 //! Where the steady state holds: the segregation front of a segregating thin-flow silo
-//! (`strata_core::front`), settled or swinging, over the cross rate and `delta`, on two
+//! (`strata_core::segregation`), settled or swinging, over the cross rate and `delta`, on two
 //! grids, and the period of the swing under refinement of the grid and of the time step.
 
 use std::ops::ControlFlow;
 
 use anyhow::Result;
 use rayon::prelude::*;
-use strata_core::analysis::{self, FrontRecord, Verdict};
+use strata_core::analysis::{self, KinkRecord, Verdict};
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
-use strata_core::front::{FrontSeries, FrontSummary, SETTLED_FRACTION};
+use strata_core::segregation::{FrontSummary, SegregationRecord, SETTLED_FRACTION};
 use strata_core::theory::{self, SiloParams};
 use strata_core::Observer;
 
@@ -16,7 +16,7 @@ use super::continuum::params;
 use super::{num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 
-const SILO: &str = include_str!("../../examples/continuum-thin-segregated.toml");
+const SILO: &str = include_str!("../../../../examples/continuum-thin-segregated.toml");
 const SILO_FILE: &str = "examples/continuum-thin-segregated.toml";
 /// Simulated time of every run: the front's record is judged over its second half.
 const TIME: f64 = 3000.0;
@@ -68,14 +68,14 @@ struct Outcome {
     /// The mean time between the kink's climbs (NaN without two).
     kink_period: f64,
     /// The record, for the runs the figures draw.
-    series: Option<FrontSeries>,
+    series: Option<SegregationRecord>,
 }
 
 /// The kink's front and the segregation front, every step.
 #[derive(Default)]
 struct Watch {
-    kink: FrontRecord,
-    front: FrontSeries,
+    kink: KinkRecord,
+    front: SegregationRecord,
 }
 
 impl Observer<Continuum> for Watch {

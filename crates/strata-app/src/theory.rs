@@ -13,7 +13,7 @@ use strata_core::theory::{
     SteadyPart, TheoryOptions,
 };
 
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 use strata_files::summary::Summary;
 
 /// What `strata theory` is asked for (from the command line, validated here).
@@ -89,7 +89,7 @@ pub fn predictions(
         return Ok((to_json("experiment", None, &t)?, experiment_text(&t)));
     };
     match config.model() {
-        Model::Continuum { params, .. } => {
+        ModelConfig::Continuum { params, .. } => {
             let options = TheoryOptions { theta0, v_up };
             let t = theory::continuum_theory(params, &options)
                 .with_context(|| format!("{file}: section V"))?;
@@ -104,7 +104,7 @@ pub fn predictions(
                 continuum_text(&header, &t),
             ))
         }
-        Model::Lattice { params, .. } => {
+        ModelConfig::Lattice { params, .. } => {
             if theta0.is_some() {
                 bail!("--theta0: applies to continuum run files only ({file} is a lattice run)");
             }

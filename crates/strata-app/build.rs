@@ -4,10 +4,13 @@
 
 use std::process::Command;
 
+/// The repository's root, from this crate's folder (`crates/strata-app`).
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
 fn git(args: &[&str]) -> Option<String> {
     let out = Command::new("git")
         .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(ROOT)
         .output()
         .ok()?;
     out.status
@@ -25,7 +28,6 @@ fn main() {
         "--",
         "Cargo.toml",
         "Cargo.lock",
-        "build.rs",
         "src",
         "crates",
     ])
@@ -38,7 +40,7 @@ fn main() {
             println!("cargo:rerun-if-changed={git_dir}/{path}");
         }
     }
-    for path in ["build.rs", "Cargo.toml", "Cargo.lock", "src", "crates"] {
-        println!("cargo:rerun-if-changed={path}");
+    for path in ["Cargo.toml", "Cargo.lock", "src", "crates"] {
+        println!("cargo:rerun-if-changed={ROOT}/{path}");
     }
 }

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
-use strata_core::analysis::{self, Findings, FrontRecord, FrontSeries, Verdict};
+use strata_core::analysis::{self, Findings, KinkRecord, KinkSeries, Verdict};
 use strata_files::npy::{self, Dtype};
 use strata_files::summary::{ModelRecord, Summary};
+use strata_files::table::Table;
 
 /// What `strata analyze` prints: [`Report::human`] on a terminal, the JSON otherwise.
 #[derive(Serialize)]
@@ -56,22 +57,16 @@ impl Run {
 
     /// The run's front, from its `series.csv` (`step,front` or `t,front,segregation_front`),
     /// if it has one.
-    fn front(&self) -> Result<Option<FrontRecord>> {
+    fn front(&self) -> Result<Option<KinkRecord>> {
         let Some(path) = &self.series else {
             return Ok(None);
         };
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        let mut record = FrontRecord::default();
-        for (k, line) in text.lines().enumerate().skip(1) {
-            // The first two columns; a continuum run's third is the segregation front.
-            let mut fields = line.split(',').map(|c| c.parse::<f64>().ok());
-            let parsed = fields.next().flatten().zip(fields.next().flatten());
-            let (t, f) = parsed
-                .with_context(|| format!("{}: line {}: not two numbers", path.display(), k + 1))?;
-            record.times.push(t);
-            record.fronts.push(f);
-        }
+        let table = Table::read(&text).with_context(|| format!("{}", path.display()))?;
+        let record = table.kink().with_context(|| {
+            format!("{}: not two columns (time or step, front)", path.display())
+        })?;
         Ok(Some(record))
     }
 }
@@ -224,7 +219,7 @@ fn analyze_loaded(
         );
     };
     let front = run.front()?;
-    let front = front.as_ref().map(|f| f as &dyn FrontSeries);
+    let front = front.as_ref().map(|f| f as &dyn KinkSeries);
     let config = run.summary.as_ref().map(|s| &s.config);
     let (model, findings, resolution) = match array.dtype {
         Dtype::U8 => {

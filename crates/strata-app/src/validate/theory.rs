@@ -12,7 +12,7 @@ use super::continuum::{params, THIN};
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Points, Series};
 
-const SEGREGATION: &str = include_str!("../../examples/continuum-thin-segregated.toml");
+const SEGREGATION: &str = include_str!("../../../../examples/continuum-thin-segregated.toml");
 const SEGREGATION_FILE: &str = "examples/continuum-thin-segregated.toml";
 const THIN_FILE: &str = "examples/continuum-thin-stratified.toml";
 
@@ -284,7 +284,7 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
             }
             let mut plain = Continuum::with_state(p.clone(), start);
             let mut perturbed = Continuum::with_state(p.clone(), bumped);
-            let mut fronts = analysis::FrontRecord::default();
+            let mut fronts = analysis::KinkRecord::default();
             let xs = centres(p);
             let holds = where_it_holds(p);
             let outside = |x: f64| !holds(x);

@@ -6,22 +6,22 @@ use anyhow::{bail, Result};
 use rayon::prelude::*;
 use strata_core::analysis::{self, Analysis, Verdict};
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
-use strata_files::config::{Model, RunConfig};
+use strata_files::config::{ModelConfig, RunConfig};
 
 use super::{num, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 use crate::render::deposit::render_deposit;
 use crate::render::Reduction;
 
-pub const FIG6A: &str = include_str!("../../examples/fig6a.toml");
-pub const FIG6B: &str = include_str!("../../examples/fig6b.toml");
-pub const THIN: &str = include_str!("../../examples/continuum-thin-stratified.toml");
+pub const FIG6A: &str = include_str!("../../../../examples/fig6a.toml");
+pub const FIG6B: &str = include_str!("../../../../examples/fig6b.toml");
+pub const THIN: &str = include_str!("../../../../examples/continuum-thin-stratified.toml");
 
 /// The continuum parameters and stop of a built-in file with overrides.
 pub fn params(file: &str, text: &str, overrides: &[String]) -> Result<(ContinuumParams, f64)> {
     match RunConfig::parse(file, text, overrides)?.into_model() {
-        Model::Continuum { params, stop } => Ok((params, stop.time())),
-        Model::Lattice { .. } => bail!("{file}: not a continuum run"),
+        ModelConfig::Continuum { params, stop } => Ok((params, stop.time())),
+        ModelConfig::Lattice { .. } => bail!("{file}: not a continuum run"),
     }
 }
 

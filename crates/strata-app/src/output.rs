@@ -12,6 +12,8 @@ pub use strata_files::summary::SUMMARY;
 
 use strata_files::checkpoint::CHECKPOINT;
 
+use crate::interrupt::Cancel;
+
 /// The name of the run of `file`: its stem, or for the `config.toml` of a run folder
 /// (rerunning a run), the folder's name.
 pub fn label_for(file: &Path) -> Result<String> {
@@ -52,22 +54,25 @@ pub struct OutputDir {
     target: PathBuf,
     staging: PathBuf,
     committed: bool,
+    /// The token of the run writing it, which an abort removes the staging folder through.
+    cancel: Cancel,
 }
 
 impl OutputDir {
     /// Checks that `target` may be written (absent, empty, or with `force` any folder),
     /// clears what killed runs left beside it, and creates the staging folder.
-    pub fn prepare(target: &Path, force: bool) -> Result<OutputDir> {
+    /// The staging folder is registered with `cancel`, whose abort removes it.
+    pub fn prepare(target: &Path, force: bool, cancel: &Cancel) -> Result<OutputDir> {
         check_writable(target, force)?;
-        Self::stage(target)
+        Self::stage(target, cancel)
     }
 
     /// The output folder of a run being resumed: its own earlier files are replaced.
-    pub fn resume(target: &Path) -> Result<OutputDir> {
-        Self::stage(target)
+    pub fn resume(target: &Path, cancel: &Cancel) -> Result<OutputDir> {
+        Self::stage(target, cancel)
     }
 
-    fn stage(target: &Path) -> Result<OutputDir> {
+    fn stage(target: &Path, cancel: &Cancel) -> Result<OutputDir> {
         // `.` or `a/..` name no folder of their own: the folder they stand for does.
         let canonical;
         let target = if target.file_name().is_none() {
@@ -94,15 +99,16 @@ impl OutputDir {
                 .with_context(|| format!("cannot clear {}", staging.display()))?;
         }
         // Registered first, so that an abort from here on removes it.
-        crate::interrupt::stage(staging.clone());
+        cancel.stage(staging.clone());
         if let Err(e) = fs::create_dir(&staging) {
-            crate::interrupt::unstage(&staging);
+            cancel.unstage(&staging);
             return Err(e).with_context(|| format!("cannot create folder {}", staging.display()));
         }
         Ok(OutputDir {
             target: target.to_path_buf(),
             staging,
             committed: false,
+            cancel: cancel.clone(),
         })
     }
 
@@ -151,7 +157,7 @@ impl OutputDir {
         }
         fs::remove_dir(&self.staging)
             .with_context(|| format!("cannot remove {}", self.staging.display()))?;
-        crate::interrupt::unstage(&self.staging);
+        self.cancel.unstage(&self.staging);
         self.committed = true;
         let foreign: Vec<String> = fs::read_dir(&self.target)
             .map(|entries| {
@@ -178,7 +184,7 @@ impl Drop for OutputDir {
         if !self.committed {
             // A failed run leaves nothing behind; there is nothing better to do on error.
             let _ = fs::remove_dir_all(&self.staging);
-            crate::interrupt::unstage(&self.staging);
+            self.cancel.unstage(&self.staging);
         }
     }
 }

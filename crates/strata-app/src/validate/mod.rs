@@ -18,6 +18,8 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use strata_files::config::RunConfig;
 
+use crate::interrupt::Cancel;
+
 use strata_files::summary::Summary;
 
 /// One case of the report.
@@ -88,7 +90,7 @@ impl Workspace {
             out: self.scratch.join(name),
             force: false,
         };
-        let finished = crate::run::run(&settings, name, &self.command)?;
+        let finished = crate::run::run(&settings, name, &self.command, &Cancel::new())?;
         let summary = Summary::read(&finished.folder)?;
         Ok((finished.folder, summary))
     }
@@ -209,7 +211,7 @@ fn report(cases: &[Case]) -> String {
          (1999)), case by case. Written by `strata validate` (strata {}); regenerate it \
          with `cargo run --release -- validate --out docs`. Each case states what the paper says, the \
          parameters, the figures and the checks with their numbers. The tolerances are \
-         fixed in `src/validate/`; a failed check is a disagreement between the model, as \
+         fixed in `crates/strata-app/src/validate/`; a failed check is a disagreement between the model, as \
          docs/model.md specifies it, and the paper, and is reported as such.\n\n\
          **{passed} of {} checks pass.**\n",
         env!("CARGO_PKG_VERSION"),

@@ -5,14 +5,14 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use strata_core::analysis::{self, Verdict};
 use strata_core::lattice::{LatticeParams, LatticeSpec, LatticeStop};
-use strata_files::config::{Every, Model, RunConfig};
+use strata_files::config::{Every, ModelConfig, RunConfig};
 
 use super::continuum::verdict_name;
 use super::{fit, num, off, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
 
-const FIG3A: &str = include_str!("../../examples/fig3a.toml");
-const FIG3B: &str = include_str!("../../examples/fig3b.toml");
+const FIG3A: &str = include_str!("../../../../examples/fig3a.toml");
+const FIG3B: &str = include_str!("../../../../examples/fig3b.toml");
 
 /// Fig. 3a (stratification), Fig. 3b (segregation) and Fig. 4 (the kink climbing).
 pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
@@ -122,7 +122,7 @@ pub fn fig3_and_fig4(work: &Workspace) -> Result<Vec<Case>> {
 /// The lattice wavelength against `N1 = N2 = N`, and against the conservation law.
 pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     let flux: Vec<u32> = (3..=20).collect();
-    let Model::Lattice { params, .. } =
+    let ModelConfig::Lattice { params, .. } =
         RunConfig::parse("examples/fig3a.toml", FIG3A, &[])?.into_model()
     else {
         anyhow::bail!("examples/fig3a.toml: not a lattice run");

@@ -3,9 +3,9 @@
 //!
 //! - [`position`]: the downhill end of the small-rich surface, the last place going
 //!   downhill where the surface composition `phi1` falls through 1/2;
-//! - [`FrontSeries`]: its record, spaced in time ([`Continuum::sample_due`]; an
+//! - [`SegregationRecord`]: its record, spaced in time ([`Continuum::sample_due`]; an
 //!   [`Observer`] of the model);
-//! - [`FrontSeries::summary`]: over the second half of the run, whether it settled, the
+//! - [`SegregationRecord::summary`]: over the second half of the run, whether it settled, the
 //!   range it moved over and the period of its swing ([`FrontSummary`], `front` in
 //!   `summary.json`).
 //!
@@ -54,16 +54,23 @@ pub fn of(model: &Continuum) -> Option<f64> {
 /// The front at the times of [`Continuum::sample_due`]: its time and position, NaN where
 /// the surface has none.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct FrontSeries {
+pub struct SegregationRecord {
     pub times: Vec<f64>,
     pub positions: Vec<f64>,
 }
 
-impl Observer<Continuum> for FrontSeries {
-    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+impl SegregationRecord {
+    /// Takes the model's front if a sample is due ([`Continuum::sample_due`]).
+    pub fn sample(&mut self, model: &Continuum) {
         if model.sample_due(self.times.last().copied()) {
             self.push(model.time(), of(model));
         }
+    }
+}
+
+impl Observer<Continuum> for SegregationRecord {
+    fn after_step(&mut self, model: &Continuum) -> ControlFlow<()> {
+        self.sample(model);
         ControlFlow::Continue(())
     }
 }
@@ -84,7 +91,7 @@ pub struct FrontSummary {
     pub period: Option<f64>,
 }
 
-impl FrontSeries {
+impl SegregationRecord {
     /// Adds a sample: the front at time `t`, if the surface has one.
     pub fn push(&mut self, t: f64, position: Option<f64>) {
         self.times.push(t);
@@ -215,8 +222,8 @@ mod tests {
     const L: f64 = 50.0;
 
     /// A record sampled at uneven steps (as the solver's are) from 0 to `end`.
-    fn record(end: f64, mut x: impl FnMut(f64) -> Option<f64>) -> FrontSeries {
-        let mut series = FrontSeries::default();
+    fn record(end: f64, mut x: impl FnMut(f64) -> Option<f64>) -> SegregationRecord {
+        let mut series = SegregationRecord::default();
         let (mut t, mut k) = (0.0, 0u64);
         while t < end {
             t = (t + 0.05 + 0.03 * ((k % 7) as f64 / 7.0)).min(end);
@@ -333,7 +340,7 @@ mod tests {
         let none = record(1000.0, |_| None).summary(L);
         assert!(!none.settled && none.min.is_nan() && none.max.is_nan());
         assert_eq!(none.period, None);
-        let empty = FrontSeries::default().summary(L);
+        let empty = SegregationRecord::default().summary(L);
         assert!(!empty.settled && empty.min.is_nan());
     }
 }
