@@ -47,7 +47,7 @@ DEPOSIT_DZ = L / N  # the default deposit_dz of a run file
 
 def exchange(theta, phi1, r1, r2):
     """Exchange rates Gamma1, Gamma2, collision rate and slope coupling per cell."""
-    # Thin flow matrix (eq. canonical1).
+    # Thin flow matrix (eq. 22, canonical1).
     phi2 = 1.0 - phi1
     d1 = theta - (THETA11 * phi1 + THETA12 * phi2)
     d2 = theta - (THETA21 * phi1 + THETA22 * phi2)
@@ -80,7 +80,7 @@ def exchange(theta, phi1, r1, r2):
 
 
 def laid_composition(c1, c2, phi1):
-    """The composition laid down by captures c1, c2 (eq. phi): the captured fractions where
+    """The composition laid down by captures c1, c2 (eq. 16, phi): the captured fractions where
     both species are captured, pure where one is, phi1 where neither is. (Call it under
     np.errstate(invalid="ignore", divide="ignore"): the mixture is computed everywhere.)"""
     return np.where(c1 > 0.0, np.where(c2 > 0.0, c1 / (c1 + c2), 1.0),

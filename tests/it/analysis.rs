@@ -169,7 +169,7 @@ fn fig6a_and_fig6b_read_the_same_on_two_grids() {
 
 #[test]
 fn a_segregated_thin_flow_silo_is_not_read_as_layers() {
-    // The steady state of eq. steady-up/down lays films whose phi1 wobbles by about 0.1
+    // The steady state of eq. (36, steady-up)/down lays films whose phi1 wobbles by about 0.1
     // over a few thousandths of a unit: no layers, whatever the grid.
     for cells in [200, 400] {
         let a = continuum("examples/continuum-thin-segregated.toml", cells);
@@ -238,7 +238,7 @@ fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
 }
 
 /// Three species: examples/ternary.toml lays triplets small, medium, large from the bottom
-/// (the validation report checks the same run against eq. conser); a short run of it, with
+/// (the validation report checks the same run against eq. (48, conser); a short run of it, with
 /// no triplet yet, has no order, and its findings (NaN thicknesses among them) read back
 /// from JSON as they were written.
 #[test]

@@ -575,12 +575,12 @@ fn plain_exchange(
     r2: f64,
 ) -> ([f64; 2], f64, f64) {
     if p.regime == Regime::Thick && r1 > p.epsilon {
-        // Percolation (eq. percoUpperPart): only the small grains at the bottom of the flow
+        // Percolation (eq. 29, percoUpperPart): only the small grains at the bottom of the flow
         // meet the surface, pressed by the whole flow.
         let m = p.g11 * (theta - p.theta11);
         return ([m * (r1 + r2), 0.0], 2.0 * m.abs(), p.g11 * (r1 + r2));
     }
-    // The matrix (eq. canonical1): d_a = theta - theta_a(phi), repose angles linear in phi.
+    // The matrix (eq. 22, canonical1): d_a = theta - theta_a(phi), repose angles linear in phi.
     let phi2 = 1.0 - phi1;
     let d1 = theta - (p.theta11 * phi1 + p.theta12 * phi2);
     let d2 = theta - (p.theta21 * phi1 + p.theta22 * phi2);

@@ -1,4 +1,4 @@
-//! The surface composition of eq. (phi): the rule that lays down a composition, and the
+//! The surface composition of eq. (16, phi): the rule that lays down a composition, and the
 //! surface that lays down itself within a step, at any time step and where two do.
 
 use super::common::fig6a;
@@ -17,7 +17,7 @@ fn composition_rule_of_eq_phi() {
     assert_eq!(laid_composition([0.0, 0.0], 0.7), 0.7);
 }
 
-/// Eq. (phi) with rates that depend on the surface: a uniform rolling layer of both species
+/// Eq. (16, phi) with rates that depend on the surface: a uniform rolling layer of both species
 /// on a uniform slope `theta0` below every repose angle, over a surface of large grains. Both
 /// species are captured, so the surface is the captured mixture, `phi1 = c1 / (c1 + c2)`, and
 /// the captures `c_a = -g_aa d_a(phi1) R_a` depend on that surface through the repose angles:

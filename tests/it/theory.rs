@@ -91,8 +91,8 @@ fn steady_state_matches_hand_computed_values() {
 
 #[test]
 fn steady_state_r1_jumps_at_x_m_as_the_paper_prints_it() {
-    // Eq. steady-up: R1(x_m) = R^0 (1/2 - x_m/L) = R^0 v/(gamma psi L) = 2/15 = 0.133333.
-    // Eq. steady-down: R1(x_m) = (2v/(gamma psi L)) R^0 (1 - x_m/L) = (2/15) 2 (0.566667)
+    // Eq. (36, steady-up): R1(x_m) = R^0 (1/2 - x_m/L) = R^0 v/(gamma psi L) = 2/15 = 0.133333.
+    // Eq. (37, steady-down): R1(x_m) = (2v/(gamma psi L)) R^0 (1 - x_m/L) = (2/15) 2 (0.566667)
     // = 0.151111, which is 1 + 2v/(gamma psi L) = 1.133333 times the first.
     let p = fig6a_silo();
     let [upper, lower] = theory::r1_at_x_m(&p);
@@ -111,7 +111,7 @@ fn steady_state_r1_jumps_at_x_m_as_the_paper_prints_it() {
 
 /// The thin-flow silo of `params` (equal slopes) and the residuals at `x` of the steady
 /// equations with the spec's collision matrix, relative to the deposition rate v R^0/L:
-/// `-v dR1/dx + Gamma_1`, `-v dR2/dx + Gamma_2`, and `phi1` less the composition eq. phi
+/// `-v dR1/dx + Gamma_1`, `-v dR2/dx + Gamma_2`, and `phi1` less the composition eq. (16, phi)
 /// lays down.
 fn residuals(params: &ContinuumParams, silo: &SiloParams, x: f64) -> [f64; 3] {
     let at = |x: f64| theory::steady_state(silo, x).unwrap();
@@ -157,7 +157,7 @@ fn steady_state_solves_the_spec_equations_where_the_paper_claims_it() {
     assert!(residuals(&params, &wrong, 10.0)[0].abs() > 0.05);
     // Lower part, beyond 7 v/(gamma psi) from x_m (phi1 < exp(-7)): the small grains'
     // balance is exact, the large grains' one misses by 2 phi1 (1 - x/L) (the small grains
-    // left out of the deposit), below 2e-3, and phi1 is what eq. phi lays down to 1e-3.
+    // left out of the deposit), below 2e-3, and phi1 is what eq. (16, phi) lays down to 1e-3.
     let mut x = x_m + 7.0 * ell;
     while x < 99.0 {
         let q = theory::steady_state(&silo, x).unwrap();
@@ -167,7 +167,7 @@ fn steady_state_solves_the_spec_equations_where_the_paper_claims_it() {
         assert!(r[1].abs() < 2e-3 && r[2].abs() < 1e-3, "x = {x}: {r:?}");
         x += 1.0;
     }
-    // Right after x_m the simplified eq. steady-down is off by order one in the large
+    // Right after x_m the simplified eq. (37, steady-down) is off by order one in the large
     // grains' balance: -2 phi1 (1 - x/L), about -1 at x_m + v/(10 gamma psi).
     let x = x_m + 0.1 * ell;
     let r = residuals(&params, &silo, x);
@@ -255,7 +255,7 @@ fn kink_formulas_match_hand_computed_values() {
     assert_close!(k.delta11(), 0.025, 1e-15);
     assert_close!(k.delta21(), -0.275, 1e-15);
     assert_close!(k.delta22(), -0.125, 1e-15);
-    // Eq. startKink: (-0.25/2) / (1/2 - 1) = 0.25; it is eq. kinkComplete at f = 0:
+    // Eq. (43, startKink): (-0.25/2) / (1/2 - 1) = 0.25; it is eq. (42, kinkComplete) at f = 0:
     // (-0.25 2/2 - 0) / (1 + 0 - 2) = 0.25.
     assert_close!(theory::start_kink_slope(&k), 0.25, 1e-15);
     assert_close!(theory::kink_slope(&k, 0.0), 0.25, 1e-15);
@@ -263,7 +263,7 @@ fn kink_formulas_match_hand_computed_values() {
     assert_close!(theory::kink_slope(&k, 0.1), 0.25125 / 0.95, 1e-15);
     // The end of the lower part: (1 - 0.275 1/(1 0.3)) / 0.5 = (1 - 0.916667)/0.5 = 1/6.
     assert_close!(theory::lower_kink_end(&k), 1.0 / 6.0, 1e-12);
-    // Eq. upper_kink: (2/0.5) exp(0.5 1 (-0.125) u / 1) = 4 exp(-u/16).
+    // Eq. (45, upper_kink): (2/0.5) exp(0.5 1 (-0.125) u / 1) = 4 exp(-u/16).
     assert_close!(theory::upper_kink(&k, 0.0), 4.0, 1e-15);
     assert_close!(
         theory::upper_kink(&k, 16.0),
@@ -271,9 +271,9 @@ fn kink_formulas_match_hand_computed_values() {
         1e-12
     );
     assert_close!(theory::upper_kink_length(&k), 16.0, 1e-12);
-    // Eq. conser: lambda = R^0 / w = 4 = upper_kink(0).
+    // Eq. (48, conser): lambda = R^0 / w = 4 = upper_kink(0).
     assert_close!(theory::lambda_from_v_up(2.0, 1.0, 1.0, 1.0), 4.0, 1e-15);
-    // Eq. condStrat: (0.5 + 0.2)/2 = 0.35 < 0.6.
+    // Eq. (47, condStrat): (0.5 + 0.2)/2 = 0.35 < 0.6.
     let c = theory::stationary_kink_exists(0.5, 0.2, 0.6);
     assert!(
         c.holds && close(c.lhs, 0.35, 1e-15) && c.rhs == 0.6,
@@ -328,7 +328,7 @@ fn kink_integration_matches_the_exact_solution_and_converges() {
 
 #[test]
 fn kink_starts_with_the_start_kink_slope() {
-    // Eq. startKink is the slope of eq. kinkComplete's solution at u = 0: the first step's
+    // Eq. (43, startKink) is the slope of eq. (42, kinkComplete)'s solution at u = 0: the first step's
     // difference quotient tends to it as du -> 0, the error falling with du.
     let k = fig6a_kink();
     let slope = theory::start_kink_slope(&k);
@@ -357,7 +357,7 @@ fn kink_ends_where_large_grains_start_to_be_captured() {
         .unwrap();
     assert_close!(theory::kink_slope(&k, end.f), 0.275, 1e-9);
     assert_close!(end.r1, 0.275 / 0.3, 1e-12);
-    // With v_up = 1.15 (Fig. 6a's measured climb) eq. startKink already gives
+    // With v_up = 1.15 (Fig. 6a's measured climb) eq. (43, startKink) already gives
     // -0.125 / (0.575 - 1) = 0.294118 > 0.275: large grains are captured from the start,
     // there is no lower part.
     let fast = KinkParams { v_up: 1.15, ..k };
@@ -373,7 +373,7 @@ fn upper_kink_is_the_decay_of_the_deficit_of_the_upper_layer() {
     // The upper layer (only large grains, R2 = w (lambda - f)): v_up f' = gamma (f' -
     // delta22) w (lambda - f), so the deficit g = lambda - f obeys g' = gamma w delta22 g /
     // (v_up - gamma w g). Integrated (RK4) from g = 1 its logarithmic decay rate tends to
-    // eq. upper_kink's, w gamma delta22 / v_up = -1/16.
+    // eq. (45, upper_kink)'s, w gamma delta22 / v_up = -1/16.
     let k = fig6a_kink();
     let (w, gamma, d22, v_up) = (k.w(), k.gamma, k.delta22(), k.v_up);
     let rate = |g: f64| gamma * w * d22 * g / (v_up - gamma * w * g);
@@ -421,7 +421,7 @@ fn kink_refuses_what_has_no_stationary_kink() {
     assert_eq!(
         e.to_string(),
         "theta0 = 0.3: a stationary kink needs (theta11 + theta21)/2 = 0.35 < theta0 < \
-         theta22 = 0.6 (eq. condStrat)"
+         theta22 = 0.6 (eq. 47, condStrat)"
     );
     for du in [0.0, -1.0, f64::NAN] {
         assert_eq!(theory::kink_profile(&k, du).unwrap_err().name, "du");
@@ -441,11 +441,11 @@ fn wavelength_laws_match_hand_computed_values() {
     assert_close!(lambda, 97.0, 0.1);
     // mu_ratio scales it: 0.85 (1 + 1)/1 3 = 5.1.
     assert_close!(theory::lambda_from_v_up(3.0, 1.0, 1.0, 0.85), 5.1, 1e-12);
-    // Eq. lambda1: 0.85 (10/(1 20) + 0.3) = 0.85 0.8 = 0.68; the same as eq. conser with
+    // Eq. (50, lambda1): 0.85 (10/(1 20) + 0.3) = 0.85 0.8 = 0.68; the same as eq. (48, conser) with
     // v_up = C_up gamma R^0 = 6: 0.85 (16/6) 0.3 = 0.68.
     assert_close!(theory::lambda_thin(0.3, 10.0, 20.0, 1.0, 0.85), 0.68, 1e-12);
     assert_close!(theory::lambda_from_v_up(0.3, 10.0, 6.0, 0.85), 0.68, 1e-12);
-    // Eq. lambda2: 0.85 (1 + 2/0.5) 0.25 = 1.0625.
+    // Eq. (52, lambda2): 0.85 (1 + 2/0.5) 0.25 = 1.0625.
     assert_close!(theory::lambda_thick(0.25, 2.0, 0.5, 0.85), 1.0625, 1e-12);
     // The crossover, v_thin/(C gamma) = 10/(2 20) = 0.25, where both laws agree:
     // 0.85 (10/(0.5 20) + 0.25) = 0.85 1.25 = 1.0625.
@@ -593,14 +593,14 @@ fn theory_command_prints_the_predictions() {
     assert!(result.status.success(), "{}", text(&result.stderr));
     let stdout = text(&result.stdout);
     for key in [
-        "x_m = L/2 - v/(gamma psi)          21.67",
-        "v/(gamma psi)                      3.333",
+        "x_m = L/2 - v/(gamma psi)              21.67",
+        "v/(gamma psi)                          3.333",
         "0.1333 / 0.1511",
-        "0.35 < 0.6: holds (eq. condStrat)",
-        "df/du at u = 0 (eq. startKink)     0.25",
+        "0.35 < 0.6: holds (eq. 47, condStrat)",
+        "df/du at u = 0 (eq. 43, startKink)     0.25",
         "u = 0.6363, f = 0.1667",
         "lambda - f = 4 exp(-u/16)",
-        "4 (eq. conser, v_up = 1)",
+        "4 (eq. (48, conser), v_up = 1)",
         "caveats",
     ] {
         assert!(stdout.contains(key), "{key}\n{stdout}");
@@ -620,11 +620,11 @@ fn theory_command_prints_the_predictions() {
     assert!(experiment.status.success(), "{}", text(&experiment.stderr));
     let stdout = text(&experiment.stdout);
     assert!(
-        stdout.contains("v/(gamma tan psi)                  2.5 cm"),
+        stdout.contains("v/(gamma tan psi)                      2.5 cm"),
         "{stdout}"
     );
     assert!(
-        stdout.contains("R_c^0 = v/(C gamma)                0.5 cm"),
+        stdout.contains("R_c^0 = v/(C gamma)                    0.5 cm"),
         "{stdout}"
     );
     let json = strata(&["theory", "--experiment", "--json"]);
@@ -636,7 +636,7 @@ fn theory_command_prints_the_predictions() {
     assert!(lattice.status.success(), "{}", text(&lattice.stderr));
     let stdout = text(&lattice.stdout);
     assert!(
-        stdout.contains("96.92 (eq. conser, v_up = 0.26)"),
+        stdout.contains("96.92 (eq. (48, conser), v_up = 0.26)"),
         "{stdout}"
     );
     assert!(stdout.contains("3 < 5: holds"), "{stdout}");
@@ -648,7 +648,7 @@ fn theory_command_prints_the_predictions() {
         "continuum.theta22=0.3",
     ]);
     assert!(set.status.success(), "{}", text(&set.stderr));
-    assert!(text(&set.stdout).contains("no stationary kink: eq. condStrat fails"));
+    assert!(text(&set.stdout).contains("no stationary kink: eq. (47, condStrat) fails"));
 }
 
 #[test]
@@ -670,7 +670,7 @@ fn theory_command_refuses_bad_input_clearly() {
         (
             &["theory", "examples/fig6a.toml", "--theta0", "0.9"],
             "examples/fig6a.toml: section V: theta0 = 0.9: a stationary kink needs \
-             (theta11 + theta21)/2 = 0.35 < theta0 < theta22 = 0.6 (eq. condStrat)",
+             (theta11 + theta21)/2 = 0.35 < theta0 < theta22 = 0.6 (eq. 47, condStrat)",
         ),
         (
             &["theory", "examples/fig6a.toml", "--v-up", "5"],

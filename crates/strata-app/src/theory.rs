@@ -185,7 +185,7 @@ fn holds(i: &Inequality) -> &'static str {
 
 /// One aligned line: a label and its value.
 fn line(out: &mut String, label: &str, value: impl AsRef<str>) {
-    let _ = writeln!(out, "  {label:<34} {}", value.as_ref());
+    let _ = writeln!(out, "  {label:<38} {}", value.as_ref());
 }
 
 fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
@@ -204,7 +204,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
     );
     let _ = writeln!(
         out,
-        "\nsteady state of the silo (eqs. steady-up, steady-down)"
+        "\nsteady state of the silo (eqs. (36, steady-up), (37, steady-down))"
     );
     let stability = if s.stable {
         "< 0: stable, the silo segregates"
@@ -225,7 +225,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
     );
     line(
         &mut out,
-        "R1(x_m): steady-up / steady-down",
+        "R1(x_m): eqs. 36, 37 (steady-up / steady-down)",
         format!(
             "{} / {} (they do not meet: ratio {})",
             num(s.r1_at_x_m[0]),
@@ -271,13 +271,13 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
 
     let _ = writeln!(
         out,
-        "\nkink (eqs. condStrat, startKink, kinkComplete, upper_kink)"
+        "\nkink (eqs. (47, condStrat), (43, startKink), (42, kinkComplete), (45, upper_kink))"
     );
     line(
         &mut out,
         "(theta11 + theta21)/2 < theta22",
         format!(
-            "{} < {}: {} (eq. condStrat)",
+            "{} < {}: {} (eq. 47, condStrat)",
             num(t.kink_exists.lhs),
             num(t.kink_exists.rhs),
             holds(&t.kink_exists)
@@ -323,7 +323,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
         );
         line(
             &mut out,
-            "df/du at u = 0 (eq. startKink)",
+            "df/du at u = 0 (eq. 43, startKink)",
             num(k.start_slope),
         );
         if let Some(end) = k.profile.points.last() {
@@ -336,7 +336,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
             };
             line(
                 &mut out,
-                "lower part ends (eq. kinkComplete)",
+                "lower part ends (eq. 42, kinkComplete)",
                 format!(
                     "u = {}, f = {}, R1 = {} ({why})",
                     num(end.u),
@@ -347,7 +347,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
         }
         line(
             &mut out,
-            "upper part (eq. upper_kink)",
+            "upper part (eq. 45, upper_kink)",
             format!(
                 "lambda - f = {} exp(-u/{}), decay length v_up/(w gamma |delta22|)",
                 num(k.upper_height),
@@ -361,7 +361,11 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
     line(
         &mut out,
         "lambda = R^0 (v + v_up)/v_up",
-        format!("{} (eq. conser, v_up = {})", num(w.lambda), num(w.v_up)),
+        format!(
+            "{} (eq. (48, conser), v_up = {})",
+            num(w.lambda),
+            num(w.v_up)
+        ),
     );
     if let Some(c_up) = w.c_up {
         line(&mut out, "C_up = v_up/(gamma R^0)", num(c_up));
@@ -369,7 +373,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
     if let Some(l) = w.lambda_thin {
         line(
             &mut out,
-            "lambda_thin(R^0) (eq. lambda1)",
+            "lambda_thin(R^0) (eq. 50, lambda1)",
             format!(
                 "{} R^0 + {} (v and C_up fixed)",
                 num(l.slope),
@@ -399,7 +403,7 @@ fn lattice_text(header: &str, t: &LatticeTheory) -> String {
         &mut out,
         "(s11 + s21)/2 < s22",
         format!(
-            "{} < {}: {} (eq. condStrat: a stationary kink)",
+            "{} < {}: {} (eq. (47, condStrat): a stationary kink)",
             num(t.kink_exists.lhs),
             num(t.kink_exists.rhs),
             holds(&t.kink_exists)
@@ -409,7 +413,11 @@ fn lattice_text(header: &str, t: &LatticeTheory) -> String {
         Some(w) => line(
             &mut out,
             "lambda = R^0 (v + v_up)/v_up",
-            format!("{} (eq. conser, v_up = {})", num(w.lambda), num(w.v_up)),
+            format!(
+                "{} (eq. (48, conser), v_up = {})",
+                num(w.lambda),
+                num(w.v_up)
+            ),
         ),
         None => line(
             &mut out,
@@ -460,7 +468,7 @@ fn experiment_text(t: &ExperimentTheory) -> String {
     );
     line(
         &mut out,
-        "lambda_thin(R^0) (eq. lambda1)",
+        "lambda_thin(R^0) (eq. 50, lambda1)",
         format!(
             "{} R^0 + {} cm",
             num(t.lambda_thin.slope),
@@ -469,7 +477,7 @@ fn experiment_text(t: &ExperimentTheory) -> String {
     );
     line(
         &mut out,
-        "lambda_thick(R^0) (eq. lambda2)",
+        "lambda_thick(R^0) (eq. 52, lambda2)",
         format!("{} R^0", num(t.lambda_thick.slope)),
     );
     line(

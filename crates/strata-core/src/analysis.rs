@@ -239,7 +239,7 @@ pub fn repose(h: &[f64], surface: &[f64], dx: f64) -> Repose {
 
 /// The streak threshold of some verticals through a pile of length scale `scale` (a grain
 /// for the lattice; the inflow thickness `R^0` for the continuum model, below which eq.
-/// conser, `lambda = R^0 (v + v_up)/v_up`, allows no layer pair): [`STREAK`] times the
+/// (48, conser), `lambda = R^0 (v + v_up)/v_up`, allows no layer pair): [`STREAK`] times the
 /// larger of `scale` and the mean pair thickness before streaks are removed.
 pub fn streak_of(verticals: &[Vertical], scale: f64, species: usize) -> f64 {
     let first = repeats_of(verticals, 0.0, species);
@@ -1011,7 +1011,7 @@ pub struct Kink {
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub period: f64,
     /// The layer-pair thickness the paper's conservation law predicts from `v_up`:
-    /// `lambda = R^0 (v + v_up) / v_up` (eq. conser, `mu_fluid = mu_bulk`).
+    /// `lambda = R^0 (v + v_up) / v_up` (eq. (48, conser), `mu_fluid = mu_bulk`).
     #[serde(deserialize_with = "nan_as_null::deserialize")]
     pub predicted_wavelength: f64,
 }

@@ -1,6 +1,6 @@
-//! The analytical results of paper section V: the steady state of the silo (eqs. steady-up,
-//! steady-down), the shape of the kink (eqs. kinkComplete, startKink, upper_kink) and the
-//! condition for it to exist (eq. condStrat), the layer-pair thickness (eqs. conser,
+//! The analytical results of paper section V: the steady state of the silo (eqs. (36, steady-up),
+//! steady-down), the shape of the kink (eqs. (42, kinkComplete), (43, startKink), (45, upper_kink)) and the
+//! condition for it to exist (eq. 47, condStrat), the layer-pair thickness (eqs. (48, conser),
 //! lambda1, lambda2) and the crossover flux `R_c^0`, and the experimental scale of section
 //! V.C. `docs/theory.md` states the conventions and the paper's inconsistencies.
 //!
@@ -9,14 +9,14 @@
 //!   (`tan psi = tan theta11 - tan theta21`); its section V.A prints `theta_2 - theta_1`, the
 //!   negative of that, but every formula needs `psi > 0`.
 //! - `m = theta22 - theta21`: with it `theta_2(phi) = theta22 - m phi1` holds exactly, which
-//!   is what eq. steady-down's angle uses. The paper's `m = theta12 - theta11` and
+//!   is what eq. (37, steady-down)'s angle uses. The paper's `m = theta12 - theta11` and
 //!   `psi = theta12 - theta22` hold only for equal slopes of `theta_1(phi)`, `theta_2(phi)`.
 //! - `gamma = g11` (the paper assumes `g11 = g22`); `R^0 = R1_0 + R2_0` (it assumes
 //!   `R1_0 = R2_0 = R^0 / 2`).
-//! - The paper's `gamma21` of eqs. steady-up and kinkComplete is the rate at which rolling
+//! - The paper's `gamma21` of eqs. (36, steady-up) and (42, kinkComplete) is the rate at which rolling
 //!   large grains set static small ones rolling, the entry `M12` of the collision matrix:
-//!   its eq. canonical2 names it `gamma21` (`x_2 = gamma21 Pi[theta - theta_2]`), its eq.
-//!   canonical1 and docs/model.md name it `g12`. `g12` is used: with it eq. steady-up solves
+//!   its eq. (26, canonical2) names it `gamma21` (`x_2 = gamma21 Pi[theta - theta_2]`), its eq.
+//!   canonical1 and docs/model.md name it `g12`. `g12` is used: with it eq. (36, steady-up) solves
 //!   the spec's equations exactly.
 
 use serde::Serialize;
@@ -101,7 +101,7 @@ pub struct SiloParams {
     pub v: f64,
     /// `gamma = g11 (= g22)`.
     pub gamma: f64,
-    /// The paper's `gamma21` of eq. steady-up: docs/model.md's `g12` (see the module notes).
+    /// The paper's `gamma21` of eq. (36, steady-up): docs/model.md's `g12` (see the module notes).
     pub gamma21: f64,
     /// `R^0 = R1^0 + R2^0`.
     #[serde(rename = "R0")]
@@ -157,7 +157,7 @@ impl SiloParams {
         self.v / (self.gamma * self.psi)
     }
 
-    /// Where eq. steady-up's angle diverges: `x = L (1 + gamma21/gamma) / 2`.
+    /// Where eq. (36, steady-up)'s angle diverges: `x = L (1 + gamma21/gamma) / 2`.
     pub fn divergence(&self) -> f64 {
         self.length * (1.0 + self.gamma21 / self.gamma) / 2.0
     }
@@ -173,7 +173,7 @@ pub fn x_m(p: &SiloParams) -> f64 {
     p.length / 2.0 - p.mixing_length()
 }
 
-/// `R1(x_m)` by eq. steady-up, `v R^0/(gamma psi L)`, and by eq. steady-down,
+/// `R1(x_m)` by eq. (36, steady-up), `v R^0/(gamma psi L)`, and by eq. (37, steady-down),
 /// `(2v/(gamma psi L)) R(x_m)`, which is `1 + 2v/(gamma psi L)` times the first: the
 /// paper's two parts do not meet.
 pub fn r1_at_x_m(p: &SiloParams) -> [f64; 2] {
@@ -188,9 +188,9 @@ pub fn r1_at_x_m(p: &SiloParams) -> [f64; 2] {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SteadyPart {
-    /// `0 <= x <= x_m`, eq. steady-up: only small grains are captured.
+    /// `0 <= x <= x_m`, eq. (36, steady-up): only small grains are captured.
     Upper,
-    /// `x_m < x <= L`, eq. steady-down: mainly large grains.
+    /// `x_m < x <= L`, eq. (37, steady-down): mainly large grains.
     Lower,
 }
 
@@ -207,15 +207,15 @@ pub struct SteadyPoint {
     pub part: SteadyPart,
 }
 
-/// The steady state of the silo at `0 <= x <= L`, eqs. steady-up (`x <= x_m`) and
-/// steady-down (`x > x_m`) as printed, with `R2 = R(x) - R1` below `x_m`, where
+/// The steady state of the silo at `0 <= x <= L`, eqs. (36, steady-up) (`x <= x_m`) and
+/// (37, steady-down) (`x > x_m`) as printed, with `R2 = R(x) - R1` below `x_m`, where
 /// `R(x) = R^0 (1 - x/L)`. At `x = L` the angle is `-inf` (the `-v/(gamma (L - x))` term).
 ///
-/// Eq. steady-up solves the thin-flow equations with the spec's collision matrix exactly.
-/// Eq. steady-down is the paper's simplified form for `v/gamma << L`: its `R1 = (2v/(gamma
+/// Eq. (36, steady-up) solves the thin-flow equations with the spec's collision matrix exactly.
+/// Eq. (37, steady-down) is the paper's simplified form for `v/gamma << L`: its `R1 = (2v/(gamma
 /// psi L)) phi1 R(x)` solves the small grains' balance exactly but misses the large
 /// grains' balance by `2 v phi1 R(x) / L` (it neglects the small grains in the deposit), and
-/// it is not continuous with eq. steady-up at `x_m`: `R1(x_m)` is `v R^0/(gamma psi L)` from
+/// it is not continuous with eq. (36, steady-up) at `x_m`: `R1(x_m)` is `v R^0/(gamma psi L)` from
 /// above and `1 + 2v/(gamma psi L)` times that from below (`R1 = (v/(gamma psi L)) phi1 R^0`
 /// would match in value and slope). Both are kept as printed: `tests/it/theory.rs`.
 pub fn steady_state(p: &SiloParams, x: f64) -> Result<SteadyPoint, TheoryError> {
@@ -304,7 +304,7 @@ impl KinkParams {
     }
 
     /// The interval of `theta0` where a stationary kink can exist:
-    /// `((theta11 + theta21)/2, theta22)` (eq. condStrat and the inequalities before it).
+    /// `((theta11 + theta21)/2, theta22)` (eq. (47, condStrat) and the inequalities before it).
     pub fn theta0_range(&self) -> (f64, f64) {
         ((self.theta11 + self.theta21) / 2.0, self.theta22)
     }
@@ -335,7 +335,7 @@ impl KinkParams {
             low < self.theta0 && self.theta0 < high,
             format!(
                 "a stationary kink needs (theta11 + theta21)/2 = {} < theta0 < theta22 = {} \
-                 (eq. condStrat)",
+                 (eq. 47, condStrat)",
                 show(low),
                 show(high)
             ),
@@ -354,7 +354,7 @@ impl KinkParams {
     }
 }
 
-/// Eq. condStrat, `(theta11 + theta21)/2 < theta22`: a stationary kink can exist. With the
+/// Eq. (47, condStrat), `(theta11 + theta21)/2 < theta22`: a stationary kink can exist. With the
 /// lattice's slopes `s_ab = tan theta_ab` in place of the angles it reads
 /// `(s11 + s21)/2 < s22`.
 pub fn stationary_kink_exists(theta11: f64, theta21: f64, theta22: f64) -> Inequality {
@@ -366,7 +366,7 @@ pub fn kink_speed_condition(v_up: f64, gamma: f64, r0: f64) -> Inequality {
     Inequality::less(v_up, gamma * r0)
 }
 
-/// `df/du` of eq. kinkComplete at height `f` of the lower part of the kink:
+/// `df/du` of eq. (42, kinkComplete) at height `f` of the lower part of the kink:
 /// `((delta11 + delta21) R^0/2 - w delta11 f) / (v_up/gamma + w f - R^0)`.
 pub fn kink_slope(k: &KinkParams, f: f64) -> f64 {
     let w = k.w();
@@ -374,13 +374,13 @@ pub fn kink_slope(k: &KinkParams, f: f64) -> f64 {
         / (k.v_up / k.gamma + w * f - k.r0)
 }
 
-/// The slope of the linear start of the kink, eq. startKink:
+/// The slope of the linear start of the kink, eq. (43, startKink):
 /// `((delta11 + delta21)/2) / (v_up/(gamma R^0) - 1)`. It is [`kink_slope`] at `f = 0`.
 pub fn start_kink_slope(k: &KinkParams) -> f64 {
     (k.delta11() + k.delta21()) / 2.0 / (k.v_up / (k.gamma * k.r0) - 1.0)
 }
 
-/// The height `f` at which the lower part of the kink ends, where eq. kinkComplete's slope
+/// The height `f` at which the lower part of the kink ends, where eq. (42, kinkComplete)'s slope
 /// reaches `-delta21` and large grains start to be captured:
 /// `f = (R^0/2 - (theta0 - theta21) v_up/(gamma psi)) / w`, `psi = theta11 - theta21`
 /// (solving `kink_slope(f) = -delta21`). There `R1 = (theta0 - theta21) v_up/(gamma psi)`.
@@ -390,7 +390,7 @@ pub fn lower_kink_end(k: &KinkParams) -> f64 {
     (k.r0 / 2.0 + k.delta21() * k.v_up / (k.gamma * psi)) / k.w()
 }
 
-/// Eq. upper_kink as printed: `(R^0/w) exp(w gamma delta22 u / v_up)`. For `delta22 < 0`
+/// Eq. (45, upper_kink) as printed: `(R^0/w) exp(w gamma delta22 u / v_up)`. For `delta22 < 0`
 /// it falls from `R^0/w = lambda` at `u = 0` to 0, so it is the deficit `lambda - f(u)` of
 /// the upper part, measured from where that part starts, not `f` itself (whose limit is
 /// `lambda`): linearized near `f = lambda`, the upper layer's equation
@@ -399,7 +399,7 @@ pub fn upper_kink(k: &KinkParams, u: f64) -> f64 {
     k.r0 / k.w() * (k.w() * k.gamma * k.delta22() * u / k.v_up).exp()
 }
 
-/// The decay length of eq. upper_kink, `v_up / (w gamma |delta22|) = (v + v_up) / (gamma
+/// The decay length of eq. (45, upper_kink), `v_up / (w gamma |delta22|) = (v + v_up) / (gamma
 /// (theta22 - theta0))`.
 pub fn upper_kink_length(k: &KinkParams) -> f64 {
     (k.v + k.v_up) / (k.gamma * (k.theta22 - k.theta0))
@@ -410,12 +410,12 @@ pub fn upper_kink_length(k: &KinkParams) -> f64 {
 pub struct KinkPoint {
     pub u: f64,
     pub f: f64,
-    /// `R1 = -w f + R^0/2` (eq. kinkComplete).
+    /// `R1 = -w f + R^0/2` (eq. 42, kinkComplete).
     #[serde(rename = "R1")]
     pub r1: f64,
 }
 
-/// Why the integration of eq. kinkComplete ended.
+/// Why the integration of eq. (42, kinkComplete) ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum KinkStop {
@@ -426,7 +426,7 @@ pub enum KinkStop {
     StepLimit,
 }
 
-/// The lower part of the kink, eq. kinkComplete integrated from `f(0) = 0`.
+/// The lower part of the kink, eq. (42, kinkComplete) integrated from `f(0) = 0`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct KinkProfile {
     /// Every step, from `u = 0`; the last point is where the integration stopped.
@@ -437,10 +437,10 @@ pub struct KinkProfile {
 /// The most steps [`kink_profile`] takes.
 pub const MAX_KINK_STEPS: usize = 1_000_000;
 
-/// Integrates eq. kinkComplete, `f' = kink_slope(f)`, from `f(0) = 0` by classical RK4 with
+/// Integrates eq. (42, kinkComplete), `f' = kink_slope(f)`, from `f(0) = 0` by classical RK4 with
 /// step `du`, until `f'` reaches `-delta21` (the last step is shortened, by bisection, to
 /// end there). Under the conditions of [`KinkParams::validate`] the slope rises from
-/// [`start_kink_slope`] and reaches `-delta21` before the denominator of eq. kinkComplete
+/// [`start_kink_slope`] and reaches `-delta21` before the denominator of eq. (42, kinkComplete)
 /// vanishes (`f'` would diverge there).
 pub fn kink_profile(k: &KinkParams, du: f64) -> Result<KinkProfile, TheoryError> {
     k.validate()?;
@@ -452,7 +452,7 @@ pub fn kink_profile(k: &KinkParams, du: f64) -> Result<KinkProfile, TheoryError>
         f,
         r1: k.r0 / 2.0 - w * f,
     };
-    // The slope where eq. kinkComplete is defined (negative denominator), else None.
+    // The slope where eq. (42, kinkComplete) is defined (negative denominator), else None.
     let slope = |f: f64| (k.v_up / k.gamma + w * f - k.r0 < 0.0).then(|| kink_slope(k, f));
     // One RK4 step of length h from f, if every stage is defined and the end lies before
     // the end of the lower part.
@@ -510,25 +510,25 @@ pub fn kink_profile(k: &KinkParams, du: f64) -> Result<KinkProfile, TheoryError>
 // Wavelength (section V.C)
 // ---------------------------------------------------------------------------------------
 
-/// Eq. conser: `lambda = mu_ratio (v + v_up) / v_up R^0`, `mu_ratio = mu_fluid/mu_bulk`
+/// Eq. (48, conser): `lambda = mu_ratio (v + v_up) / v_up R^0`, `mu_ratio = mu_fluid/mu_bulk`
 /// (1 in the models).
 pub fn lambda_from_v_up(r0: f64, v: f64, v_up: f64, mu_ratio: f64) -> f64 {
     mu_ratio * (v + v_up) / v_up * r0
 }
 
-/// Eq. lambda1, thin flow (`v` independent of `R^0`, `v_up = C_up gamma R^0`):
+/// Eq. (50, lambda1), thin flow (`v` independent of `R^0`, `v_up = C_up gamma R^0`):
 /// `lambda = mu_ratio (v / (C_up gamma) + R^0)`.
 pub fn lambda_thin(r0: f64, v: f64, gamma: f64, c_up: f64, mu_ratio: f64) -> f64 {
     mu_ratio * (v / (c_up * gamma) + r0)
 }
 
-/// Eq. lambda2, thick flow (`v = C gamma R^0`): `lambda = mu_ratio (1 + C/C_up) R^0`.
+/// Eq. (52, lambda2), thick flow (`v = C gamma R^0`): `lambda = mu_ratio (1 + C/C_up) R^0`.
 pub fn lambda_thick(r0: f64, c: f64, c_up: f64, mu_ratio: f64) -> f64 {
     mu_ratio * (1.0 + c / c_up) * r0
 }
 
-/// The crossover flux `R_c^0 = v_thin / (C gamma)`, where eqs. lambda1 and lambda2 agree
-/// (section V.C; with `v = v_thin` in eq. lambda1 they agree there exactly).
+/// The crossover flux `R_c^0 = v_thin / (C gamma)`, where eqs. (50, lambda1) and (52, lambda2) agree
+/// (section V.C; with `v = v_thin` in eq. (50, lambda1) they agree there exactly).
 pub fn crossover_r0(v_thin: f64, c: f64, gamma: f64) -> f64 {
     v_thin / (c * gamma)
 }
@@ -572,9 +572,9 @@ pub struct SteadyTheory {
     pub x_m: f64,
     /// `v / (gamma psi)`.
     pub mixing_length: f64,
-    /// `L (1 + gamma21/gamma) / 2`, where eq. steady-up's angle diverges.
+    /// `L (1 + gamma21/gamma) / 2`, where eq. (36, steady-up)'s angle diverges.
     pub divergence: f64,
-    /// `R1(x_m)` by eq. steady-up and by eq. steady-down.
+    /// `R1(x_m)` by eq. (36, steady-up) and by eq. (37, steady-down).
     pub r1_at_x_m: [f64; 2],
     /// At the centres of 50 equal intervals of `[0, L]`.
     pub profile: Vec<SteadyPoint>,
@@ -595,7 +595,7 @@ pub struct KinkTheory {
     /// [`lower_kink_end`].
     pub lower_end: f64,
     pub profile: KinkProfile,
-    /// `R^0 / w`, eq. upper_kink at `u = 0`.
+    /// `R^0 / w`, eq. (45, upper_kink) at `u = 0`.
     pub upper_height: f64,
     pub upper_length: f64,
 }
@@ -606,12 +606,12 @@ pub struct WavelengthTheory {
     pub v_up: f64,
     pub v_up_default: bool,
     pub mu_ratio: f64,
-    /// Eq. conser.
+    /// Eq. (48, conser).
     pub lambda: f64,
     /// `C_up = v_up / (gamma R^0)` (continuum only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub c_up: Option<f64>,
-    /// Eq. lambda1 with this `v` and `C_up`, as a function of `R^0` (continuum only).
+    /// Eq. (50, lambda1) with this `v` and `C_up`, as a function of `R^0` (continuum only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lambda_thin: Option<Line>,
 }
@@ -622,7 +622,7 @@ pub struct ContinuumTheory {
     pub regime: Regime,
     pub boundary: Boundary,
     pub steady: SteadyTheory,
-    /// Eq. condStrat.
+    /// Eq. (47, condStrat).
     pub kink_exists: Inequality,
     /// None where no stationary kink exists with the default `theta0` or `v_up`; `note`
     /// says why.
@@ -685,7 +685,7 @@ pub fn continuum_theory(
         Err(e) if e.name == "theta0" && options.theta0.is_none() => (
             None,
             Some(format!(
-                "no stationary kink: eq. condStrat fails, (theta11 + theta21)/2 = {} is not \
+                "no stationary kink: eq. (47, condStrat) fails, (theta11 + theta21)/2 = {} is not \
                  below theta22 = {}",
                 show(low),
                 show(high)
@@ -781,14 +781,14 @@ pub fn continuum_caveats(p: &ContinuumParams) -> Vec<String> {
     }
     if !close(p.g12, p.g21) {
         caveats.push(format!(
-            "g12 = {} but g21 = {}; eq. steady-up's cross rate (the paper's gamma21: rolling \
+            "g12 = {} but g21 = {}; eq. (36, steady-up)'s cross rate (the paper's gamma21: rolling \
              large grains setting static small ones rolling) is g12; g21 does not enter",
             p.g12, p.g21
         ));
     }
     if !close(p.g12, p.g11) {
         caveats.push(format!(
-            "eq. kinkComplete assumes the cross rate equal to gamma (\"gamma21 = gamma\"); this \
+            "eq. (42, kinkComplete) assumes the cross rate equal to gamma (\"gamma21 = gamma\"); this \
              run has g12 = {}, g11 = {}",
             p.g12, p.g11
         ));
@@ -809,9 +809,9 @@ pub fn continuum_caveats(p: &ContinuumParams) -> Vec<String> {
     }
     if p.regime == Regime::Thick {
         caveats.push(format!(
-            "thick flow: eq. steady-up's angle and eq. kinkComplete are the thin-flow forms \
-             (eq. canonical1); where R1 > epsilon = {} the percolation form (eq. \
-             percoUpperPart) gives theta - theta11 = -v/(gamma (L - x)) in the upper part",
+            "thick flow: eq. (36, steady-up)'s angle and eq. (42, kinkComplete) are the thin-flow forms \
+             (eq. 22, canonical1); where R1 > epsilon = {} the percolation form (eq. \
+             29, percoUpperPart) gives theta - theta11 = -v/(gamma (L - x)) in the upper part",
             p.epsilon
         ));
     }
@@ -832,8 +832,8 @@ pub fn continuum_caveats(p: &ContinuumParams) -> Vec<String> {
     let mixing = p.v / (p.g11 * (p.theta11 - p.theta21));
     if mixing > 0.1 * p.length {
         caveats.push(format!(
-            "v/(gamma psi) = {mixing:.4} is not small against L = {}: eqs. steady-up and \
-             steady-down assume v/gamma << L",
+            "v/(gamma psi) = {mixing:.4} is not small against L = {}: eqs. (36, steady-up) and \
+             (37, steady-down) assume v/gamma << L",
             p.length
         ));
     }
@@ -850,9 +850,9 @@ pub struct LatticeTheory {
     pub v: f64,
     /// `s11 < s22`: the segregated state is unstable and the pile stratifies (section II.B).
     pub stratifies: Inequality,
-    /// Eq. condStrat, `(s11 + s21)/2 < s22`.
+    /// Eq. (47, condStrat), `(s11 + s21)/2 < s22`.
     pub kink_exists: Inequality,
-    /// Eq. conser for a given `v_up` (columns per step).
+    /// Eq. (48, conser) for a given `v_up` (columns per step).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wavelength: Option<WavelengthTheory>,
     pub caveats: Vec<String>,
@@ -960,9 +960,9 @@ pub struct ExperimentTheory {
     /// `R_c^0 = v/(C gamma)`: the paper's 0.5 cm.
     #[serde(rename = "R_c0")]
     pub r_c0: f64,
-    /// Eq. lambda1 against `R^0`.
+    /// Eq. (50, lambda1) against `R^0`.
     pub lambda_thin: Line,
-    /// Eq. lambda2 against `R^0`.
+    /// Eq. (52, lambda2) against `R^0`.
     pub lambda_thick: Line,
     /// Both at `R_c^0`.
     pub lambda_at_r_c0: f64,

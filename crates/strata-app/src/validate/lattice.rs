@@ -205,7 +205,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     Ok(vec![Case {
         title: "Lattice: wavelength against the flux, and the kink's conservation law".into(),
         claim: "Section V.C: the layer-pair thickness grows linearly with the flux, and \
-                lambda = (v + v_up)/v_up R^0 (eq. conser, mu_fluid = mu_bulk in the models), \
+                lambda = (v + v_up)/v_up R^0 (eq. (48, conser), mu_fluid = mu_bulk in the models), \
                 with R^0 = N1 + N2 and v = 1 column per step in the lattice."
             .into(),
         setup: "Fig. 3a's slopes (s11 = 4, s12 = 7, s21 = 2, s22 = 5, epsilon = 1, thick flow), \
@@ -233,7 +233,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
                 r2 >= 0.99,
             ),
             Check::new(
-                "eq. conser, every N",
+                "eq. (48, conser), every N",
                 format!("largest difference {:.1}% (N = {worst_at})", 100.0 * worst),
                 "within 10%".into(),
                 worst < 0.1,

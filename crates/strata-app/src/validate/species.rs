@@ -147,7 +147,7 @@ pub fn ternary(work: &Workspace) -> Result<Vec<Case>> {
             order == [1, 2, 3] && share >= 0.9,
         ),
         Check::new(
-            "eq. conser with R^0 = N1 + N2 + N3",
+            "eq. (48, conser) with R^0 = N1 + N2 + N3",
             format!(
                 "wavelength {}, (N1 + N2 + N3)(1 + v_up)/v_up = {} (v_up = {})",
                 num(run.wavelength, 1),
@@ -183,7 +183,7 @@ pub fn ternary(work: &Workspace) -> Result<Vec<Case>> {
         claim: "Beyond the paper (docs/model.md, \"More than two species\"): the experiments' \
                 ternary mixtures stratify into repeating triplets of layers. In the lattice \
                 model of three species whose roughness grows with size (s11 < s22 < s33), \
-                the kink lays triplets small, medium, large, and eq. conser holds with \
+                the kink lays triplets small, medium, large, and eq. (48, conser) holds with \
                 R^0 = N1 + N2 + N3."
             .into(),
         setup: "examples/ternary.toml (L = 200, N1 = N2 = N3 = 10, thick flow, epsilon = 1, \
@@ -470,8 +470,8 @@ fn random_wavelength(work: &Workspace, fig3a: &LatticeSpec) -> Result<Case> {
         &[
             Series::dots("packets", points(packets)),
             Series::dots("random stream", points(random)),
-            Series::dashed("eq. conser, packets", predicted(packets)),
-            Series::dashed("eq. conser, random stream", predicted(random)),
+            Series::dashed("eq. (48, conser), packets", predicted(packets)),
+            Series::dashed("eq. (48, conser), random stream", predicted(random)),
         ],
     )?;
     let (slope_r, intercept_r, r2_r) = fit(&points(random));
@@ -487,7 +487,7 @@ fn random_wavelength(work: &Workspace, fig3a: &LatticeSpec) -> Result<Case> {
         .zip(packets.iter().zip(random))
         .map(|(n, (p, r))| {
             format!(
-                "N = {n}: packets wavelength {} (eq. conser {}), random {} (eq. conser {}, \
+                "N = {n}: packets wavelength {} (eq. (48, conser) {}), random {} (eq. (48, conser) {}, \
                  v_up {}), ratio {}",
                 num(p.0.layering.wavelength, 1),
                 num(p.1.predicted_wavelength, 1),
@@ -499,7 +499,7 @@ fn random_wavelength(work: &Workspace, fig3a: &LatticeSpec) -> Result<Case> {
         })
         .chain([
             "A random stream lays thinner pairs than packets, the more so the larger the \
-             flux, although its kink climbs at the same speed: eq. conser, which holds for \
+             flux, although its kink climbs at the same speed: eq. (48, conser), which holds for \
              packets, over-predicts its pairs at large N. The layers a random stream lays \
              are split by the stream's own fluctuations into more, thinner pairs than the \
              kink's period alone would lay (docs/validation.md leaves this measured, not \
@@ -517,7 +517,7 @@ fn random_wavelength(work: &Workspace, fig3a: &LatticeSpec) -> Result<Case> {
             .into(),
         figures: vec![Figure {
             file: "random-wavelength.svg".into(),
-            caption: "Wavelength against N, packets and a random stream, with eq. conser \
+            caption: "Wavelength against N, packets and a random stream, with eq. (48, conser) \
                       from each run's v_up"
                 .into(),
         }],

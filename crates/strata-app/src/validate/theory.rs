@@ -48,7 +48,7 @@ fn centres(p: &ContinuumParams) -> Vec<f64> {
     (0..p.cells).map(|i| (i as f64 + 0.5) * dx).collect()
 }
 
-/// The steady state of eqs. steady-up and steady-down as a state of the model: `R1`, `R2`,
+/// The steady state of eqs. (36, steady-up) and (37, steady-down) as a state of the model: `R1`, `R2`,
 /// `phi1` at the cell centres, and `h` from the angle, `h_i = h_{i+1} + theta dx` with
 /// `theta` at the boundary between the cells, on a base `base` at the wall.
 fn steady_initial_state(p: &ContinuumParams, base: f64) -> Result<InitialState> {
@@ -81,7 +81,7 @@ fn split(c: &Compared) -> (Points, Points) {
     c.iter().map(|t| ((t.0, t.1), (t.0, t.2))).unzip()
 }
 
-/// The steady state of the segregating silo against eqs. steady-up and steady-down.
+/// The steady state of the segregating silo against eqs. (36, steady-up) and (37, steady-down).
 pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
     let (p, time) = segregating()?;
     let silo = SiloParams::from_continuum(&p);
@@ -156,8 +156,8 @@ pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
         &[
             Series::line("R1, simulated", r1_sim),
             Series::line("R2, simulated", r2_sim),
-            Series::dashed("R1, eqs. steady-up/down", r1_th),
-            Series::dashed("R2, eqs. steady-up/down", r2_th),
+            Series::dashed("R1, eqs. (36, 37, steady-up/down)", r1_th),
+            Series::dashed("R2, eqs. (36, 37, steady-up/down)", r2_th),
         ],
     )?;
     // The angle falls to -infinity at the wall: the last cells are left out of the picture.
@@ -173,7 +173,7 @@ pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
         ("x", "theta"),
         &[
             Series::line("simulated", theta_sim),
-            Series::dashed("eqs. steady-up/down", theta_th),
+            Series::dashed("eqs. (36, 37, steady-up/down)", theta_th),
         ],
     )?;
     let (phi_sim, phi_th) = split(&phi1);
@@ -183,7 +183,7 @@ pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
         ("x", "phi1"),
         &[
             Series::line("simulated", phi_sim),
-            Series::dashed("eq. steady-down", phi_th),
+            Series::dashed("eq. (37, steady-down)", phi_th),
         ],
     )?;
     let [above, below] = theory::r1_at_x_m(&silo);
@@ -197,7 +197,7 @@ pub fn steady_state(work: &Workspace) -> Result<Vec<Case>> {
     ));
     Ok(vec![Case {
         title: "Steady state of a segregating silo".into(),
-        claim: "Section V.A, eqs. steady-up and steady-down: for delta < 0 the silo reaches \
+        claim: "Section V.A, eqs. (36, steady-up) and (37, steady-down): for delta < 0 the silo reaches \
                 a steady state, small grains above x_m = L/2 - v/(gamma psi) with R1 falling \
                 linearly and theta just below theta11, large grains below with phi1 = \
                 exp(-gamma psi (x - x_m)/v) and theta near theta22; valid for v/gamma << L."
@@ -342,8 +342,8 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
             .into(),
         setup: format!(
             "The silo of the steady-state case (delta = -0.3) and the same with \
-             theta11 = 0.5, theta22 = 0.6 (delta = +0.1), each started from eqs. steady-up \
-             and steady-down on a base of height {BASE} (h from the predicted angle), once \
+             theta11 = 0.5, theta22 = 0.6 (delta = +0.1), each started from eqs. (36, steady-up) \
+             and (37, steady-down) on a base of height {BASE} (h from the predicted angle), once \
              as it is and once with a bump of {AMPLITUDE} x exp(-((x - L/4)/2)^2) on h, to \
              t = {time}. The figure shows the largest difference of h between the two runs, \
              less its mean (the bump's grains stay in the silo and raise it evenly), where \
@@ -410,7 +410,7 @@ impl strata_core::Observer<Continuum> for Snapshot {
     }
 }
 
-/// The kink: its speed, constant in time, and its shape against eq. kinkComplete.
+/// The kink: its speed, constant in time, and its shape against eq. (42, kinkComplete).
 pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
     let (p, time) = params(THIN_FILE, THIN, &[])?;
     let (_, _, kink) = analysis::run_continuum(p.clone(), &ContinuumStop::new(time)?);
@@ -508,7 +508,7 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
             later.len() >= 2 && worst < 0.1,
         ),
         Check::new(
-            "eq. condStrat: a stationary kink can exist",
+            "eq. (47, condStrat): a stationary kink can exist",
             format!(
                 "(theta11 + theta21)/2 = {} < theta22 = {}",
                 num(exists.lhs, 3),
@@ -524,7 +524,7 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
             low < theta0 && theta0 < high,
         ),
         Check::new(
-            "height of the kink, lambda = R^0/w (eq. conser)",
+            "height of the kink, lambda = R^0/w (eq. 48, conser)",
             format!("{} (median of f at u = 6 to 12)", num(height, 3)),
             format!(
                 "{} +- 25% (v_up = {})",
@@ -545,26 +545,26 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
                 .collect();
             let s0 = theory::start_kink_slope(&k);
             series.push(Series::dashed(
-                "eq. kinkComplete (lower part)",
+                "eq. (42, kinkComplete) (lower part)",
                 profile.points.iter().map(|p| (p.u, p.f)).collect(),
             ));
             series.push(Series::dashed(
-                "upper part, exponential (eq. upper_kink)",
+                "upper part, exponential (eq. 45, upper_kink)",
                 upper,
             ));
             series.push(Series::dashed(
-                "eq. startKink",
+                "eq. (43, startKink)",
                 vec![(0.0, 0.0), (end.0.max(1.0), s0 * end.0.max(1.0))],
             ));
             checks.push(Check::new(
-                "initial slope df/du (eq. startKink)",
+                "initial slope df/du (eq. 43, startKink)",
                 format!("{} (fit over u = 0 to 1)", num(start_slope, 3)),
                 format!("{} +- 30%", num(s0, 3)),
                 off(start_slope, s0) <= 0.3,
             ));
             notes.push(if profile.points.len() > 1 {
                 format!(
-                    "The lower part of eq. kinkComplete ends at u = {}, f = {} (large grains \
+                    "The lower part of eq. (42, kinkComplete) ends at u = {}, f = {} (large grains \
                      start to be captured); the upper part then approaches lambda = {} over a \
                      length {}.",
                     num(end.0, 2),
@@ -574,8 +574,8 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
                 )
             } else {
                 format!(
-                    "With the measured theta0 and v_up the lower part of eq. kinkComplete is \
-                     empty: its slope at u = 0 (eq. startKink, {}) is already above -delta21 = \
+                    "With the measured theta0 and v_up the lower part of eq. (42, kinkComplete) is \
+                     empty: its slope at u = 0 (eq. (43, startKink), {}) is already above -delta21 = \
                      {}, so large grains are captured from the foot on (docs/theory.md); the \
                      upper part approaches lambda = {} from there over a length {}, longer than \
                      the distance to the wall allows to see whole.",
@@ -588,7 +588,7 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
         }
         Err(e) => {
             checks.push(Check::new(
-                "eq. kinkComplete with the measured theta0 and v_up",
+                "eq. (42, kinkComplete) with the measured theta0 and v_up",
                 format!("not defined: {e}"),
                 "defined".into(),
                 false,
@@ -609,9 +609,9 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
         title: "The kink".into(),
         claim: "Section V.B: the kink climbs at a constant speed v_up with a shape preserved \
                 in time: f = h + theta0 x is a function of u = x + v_up t, linear at its \
-                start (eq. startKink), exponential in its upper part (eq. upper_kink), the \
-                whole given by eq. kinkComplete; a stationary kink exists only if \
-                (theta11 + theta21)/2 < theta22 (eq. condStrat), the pile being built on an \
+                start (eq. 43, startKink), exponential in its upper part (eq. 45, upper_kink), the \
+                whole given by eq. (42, kinkComplete); a stationary kink exists only if \
+                (theta11 + theta21)/2 < theta22 (eq. 47, condStrat), the pile being built on an \
                 angle theta0 between the two; its height is lambda = R^0/w, w = v_up/(v + v_up)."
             .into(),
         setup: format!(
@@ -627,16 +627,17 @@ pub fn kink(work: &Workspace) -> Result<Vec<Case>> {
         ),
         figures: vec![Figure {
             file: "kink-shape.svg".into(),
-            caption: "The simulated kink against eq. kinkComplete with the measured theta0 and \
+            caption:
+                "The simulated kink against eq. (42, kinkComplete) with the measured theta0 and \
                       v_up, its linear start and its exponential upper part"
-                .into(),
+                    .into(),
         }],
         checks,
         notes,
     }])
 }
 
-/// The wavelength against the flux in thin and thick flow, against eqs. lambda1, lambda2.
+/// The wavelength against the flux in thin and thick flow, against eqs. (50, lambda1), (52, lambda2).
 pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     let thin_r0 = [0.5, 0.75, 1.0, 1.5, 2.0];
     let thick_r0 = [1.0, 1.5, 2.0, 3.0, 4.0];
@@ -709,12 +710,12 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
         &[
             Series::dots("thin flow, measured", thin_points.clone()),
             Series::dashed(
-                "eq. lambda1 with the measured C_up",
+                "eq. (50, lambda1) with the measured C_up",
                 line(&thin_r0, &lambda_thin),
             ),
             Series::dots("thick flow (v = 0.5 R^0), measured", thick_points.clone()),
             Series::dashed(
-                "eq. lambda2 with the measured C_up",
+                "eq. (52, lambda2) with the measured C_up",
                 line(&thick_r0, &lambda_thick),
             ),
         ],
@@ -723,8 +724,8 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
     Ok(vec![Case {
         title: "Wavelength against the flux, thin and thick flow".into(),
         claim: "Section V.C: lambda is linear in the flux R^0 in both regimes, with \
-                lambda_thin = v/(C_up gamma) + R^0 (eq. lambda1, v_up = C_up gamma R^0) and \
-                lambda_thick = (1 + C/C_up) R^0 (eq. lambda2, v = C gamma R^0), crossing \
+                lambda_thin = v/(C_up gamma) + R^0 (eq. (50, lambda1), v_up = C_up gamma R^0) and \
+                lambda_thick = (1 + C/C_up) R^0 (eq. (52, lambda2), v = C gamma R^0), crossing \
                 over at R_c^0 = v_thin/(C gamma)."
             .into(),
         setup: format!(
@@ -745,7 +746,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
                 r2_thin >= 0.9,
             ),
             Check::new(
-                "thin flow: slope 1 (eq. lambda1)",
+                "thin flow: slope 1 (eq. 50, lambda1)",
                 num(a_thin, 2),
                 "1 +- 20%".into(),
                 off(a_thin, 1.0) <= 0.2,
@@ -767,7 +768,7 @@ pub fn wavelength_against_flux(work: &Workspace) -> Result<Vec<Case>> {
                 r2_thick >= 0.9,
             ),
             Check::new(
-                "thick flow: slope 1 + C/C_up (eq. lambda2)",
+                "thick flow: slope 1 + C/C_up (eq. 52, lambda2)",
                 num(a_thick, 2),
                 format!(
                     "{} +- 20% (C_up = {})",

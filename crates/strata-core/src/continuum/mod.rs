@@ -1,9 +1,9 @@
 //! The continuum model of paper sections III and IV: surface flows of two species in the
-//! form of Boutreux and de Gennes, with the collision matrix of eq. (canonical1) (capture,
+//! form of Boutreux and de Gennes, with the collision matrix of eq. (22, canonical1) (capture,
 //! amplification, cross-amplification), thin flow, and thick flow with percolation, exactly
 //! as docs/model.md writes them.
 //!
-//! Equations (eq. R_et_h): `dR_a/dt = -v dR_a/dx + Gamma_a`, `dh/dt = -Gamma_1 - Gamma_2`.
+//! Equations (eq. 14, R_et_h): `dR_a/dt = -v dR_a/dx + Gamma_a`, `dh/dt = -Gamma_1 - Gamma_2`.
 //!
 //! Discretization: finite volumes of width `dx = L / cells`, first-order upwind advection of
 //! the rolling thicknesses, the local angle `theta_i = (h_i - h_{i+1}) / dx` (the downstream
@@ -321,7 +321,7 @@ impl ContinuumParams {
         }
     }
 
-    /// Thick flow (section IV.B, eq. percoUpperPart), where `R1 > epsilon`: only the small
+    /// Thick flow (section IV.B, eq. (29, percoUpperPart), where `R1 > epsilon`: only the small
     /// grains at the bottom of the flow meet the surface, pressed by the whole flow above
     /// them.
     #[inline(always)]
@@ -334,7 +334,7 @@ impl ContinuumParams {
         }
     }
 
-    /// Thin flow, eq. (canonical1), and thick flow where `R1 <= epsilon`: d_a = theta -
+    /// Thin flow, eq. (22, canonical1), and thick flow where `R1 <= epsilon`: d_a = theta -
     /// theta_a(phi), repose angles linear in the surface composition (Fig. 5). Capture
     /// (d < 0) takes the rolling grains; amplification (d > 0) takes static grains in
     /// proportion to their share.
@@ -364,7 +364,7 @@ impl ContinuumParams {
     }
 }
 
-/// The composition laid down by captures `capture = [-Gamma_1, -Gamma_2]` (eq. phi): the
+/// The composition laid down by captures `capture = [-Gamma_1, -Gamma_2]` (eq. 16, phi): the
 /// captured fractions where both species are captured, pure where one is, `phi1` unchanged
 /// where neither is.
 #[inline(always)]

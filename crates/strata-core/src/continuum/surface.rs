@@ -1,4 +1,4 @@
-//! The surface of a cell during a step (eq. phi): the rates depend on the surface
+//! The surface of a cell during a step (eq. 16, phi): the rates depend on the surface
 //! composition, and the surface is what the rates lay down, so within a step the cell takes
 //! a surface that lays down itself (docs/numerics.md, "Composition" and "The time step").
 //! Where both species are captured that surface is the root of a quadratic, taken in closed
@@ -36,9 +36,9 @@ pub(super) fn lays_itself(capture: [f64; 2], phi1: f64) -> bool {
 }
 
 impl ContinuumParams {
-    /// The exchange of a cell whose surface is what it lays down (eq. phi), with the extra
+    /// The exchange of a cell whose surface is what it lays down (eq. 16, phi), with the extra
     /// captures `wall` (the wall's, in the last cell of a silo; else zero). The rates of
-    /// eq. (canonical1) depend on the surface composition `phi1` through the repose angles,
+    /// eq. (22, canonical1) depend on the surface composition `phi1` through the repose angles,
     /// and a layer laid down makes the surface its own composition at once, which changes
     /// the rates: so within a step the surface is a fixed point of the map `phi1 <-
     /// laid(Gamma(phi1))` (nothing laid down: `phi1` stays), and the step takes the rates
@@ -146,7 +146,7 @@ impl ContinuumParams {
         } else {
             roots[1]
         };
-        // The rates there, those of eq. (canonical1) where d_1 < 0 and d_2 < 0 (capture
+        // The rates there, those of eq. (22, canonical1) where d_1 < 0 and d_2 < 0 (capture
         // alone), as `matrix_exchange` has them.
         let phi2 = 1.0 - root;
         let d1 = theta - (self.theta11 * root + self.theta12 * phi2);
