@@ -4,7 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 root=..
-mkdir -p corpus/run_file corpus/sweep_file corpus/analyze_npy corpus/models corpus/checkpoint
+mkdir -p corpus/run_file corpus/sweep_file corpus/analyze_npy corpus/models corpus/checkpoint \
+    corpus/table corpus/summary
 cp "$root"/examples/*.toml "$root"/tests/inputs/bad/*.toml "$root"/tests/inputs/too-big/*.toml corpus/run_file/
 cp "$root"/examples/sweeps/*.toml "$root"/tests/inputs/bad-sweeps/*.toml corpus/sweep_file/
 (cd "$root" && cargo build --release --quiet)
@@ -22,6 +23,12 @@ for m in l c; do
     python3 -c "import sys; d = open(sys.argv[1], 'rb').read(); sys.stdout.buffer.write(d[12:-4])" \
         "$tmp/$m/checkpoint.strata" > "corpus/checkpoint/$m.middle"
 done
+# The runs' tables and summaries.
+for m in l c; do
+    cp "$tmp/$m/series.csv" "corpus/table/$m-series.csv"
+    cp "$tmp/$m/summary.json" "corpus/summary/$m.json"
+done
+cp "$tmp/c/profile.csv" corpus/table/c-profile.csv
 rm -rf "$tmp"
 # The models target reads numbers from any bytes (up to 18 a number): zeros, a ramp, and
 # bytes that read as small values.

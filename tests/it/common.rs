@@ -114,3 +114,29 @@ pub fn doc_says(doc: &str, text: &str) -> bool {
     let words = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
     words(&doc).contains(&words(text))
 }
+
+/// Keeps the section of `doc` (a path from the repository root) between the markers
+/// `<!-- NAME: written by a test -->` and `<!-- end of NAME -->` equal to `fresh`, what the
+/// test computed: with `STRATA_UPDATE_DOCS=1` it rewrites the section, else it fails,
+/// saying `command` regenerates it and showing the fresh text.
+pub fn keep_section(doc: &str, name: &str, fresh: &str, command: &str) {
+    let open = format!("<!-- {name}: written by a test -->\n");
+    let close = format!("<!-- end of {name} -->");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join(doc);
+    let text = std::fs::read_to_string(&file).unwrap();
+    let start = text
+        .find(&open)
+        .unwrap_or_else(|| panic!("{doc}: no marker {open}"))
+        + open.len();
+    let end = text
+        .find(&close)
+        .unwrap_or_else(|| panic!("{doc}: no marker {close}"));
+    if std::env::var_os("STRATA_UPDATE_DOCS").is_some() {
+        std::fs::write(&file, format!("{}{fresh}{}", &text[..start], &text[end..])).unwrap();
+    } else {
+        assert!(
+            text[start..end] == *fresh,
+            "{doc}: {name} is out of date: run `STRATA_UPDATE_DOCS=1 {command}`; it is now:\n{fresh}"
+        );
+    }
+}

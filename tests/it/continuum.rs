@@ -488,13 +488,19 @@ fn thin_flow_segregation_reaches_the_steady_state_of_the_silo() {
     assert!(model.phi1()[140..].iter().all(|&p| p < 0.01));
 }
 
-/// The tables of docs/numerics.md and docs/performance.md, printed (not checked):
-/// `cargo test --release --test it -- --ignored --nocapture numerics_tables`.
+/// The numbers docs/numerics.md and docs/performance.md quote on Fig. 6a's convergence and
+/// time step are those the solver gives: the section of docs/numerics.md between its
+/// markers is this test's table (`STRATA_UPDATE_DOCS=1` rewrites it). About 4 s.
 #[test]
-#[ignore]
-fn numerics_tables() {
+fn numerics_md_holds_the_convergence_tables_of_fig6a() {
+    use std::fmt::Write as _;
+    let mut out = String::new();
     let grids = [100, 200, 400, 800];
-    println!("Fig. 6a: mean |h difference| between successive grids {grids:?}");
+    writeln!(
+        out,
+        "Fig. 6a: mean |h difference| between successive grids {grids:?}"
+    )
+    .unwrap();
     for time in [10.0, 100.0, 200.0, 800.0] {
         let h: Vec<Vec<f64>> = grids
             .iter()
@@ -504,9 +510,13 @@ fn numerics_tables() {
             .windows(2)
             .map(|w| format!("{:.4}", l1_difference(&w[0], &w[1])))
             .collect();
-        println!("  t = {time}: {}", e.join(", "));
+        writeln!(out, "  t = {time}: {}", e.join(", ")).unwrap();
     }
-    println!("Fig. 6a, 200 cells: the same between courant 0.9, 0.45, 0.225, 0.1125");
+    writeln!(
+        out,
+        "Fig. 6a, 200 cells: the same between courant 0.9, 0.45, 0.225, 0.1125"
+    )
+    .unwrap();
     for time in [10.0, 50.0] {
         let h: Vec<Vec<f64>> = [0.9, 0.45, 0.225, 0.1125]
             .iter()
@@ -523,16 +533,22 @@ fn numerics_tables() {
             .windows(2)
             .map(|w| format!("{:.4}", l1_difference(&w[0], &w[1])))
             .collect();
-        println!("  t = {time}: {}", e.join(", "));
+        writeln!(out, "  t = {time}: {}", e.join(", ")).unwrap();
     }
-    println!("Fig. 6a at t = 800: layer-pair thickness (docs/analysis.md) on {grids:?}");
+    writeln!(
+        out,
+        "Fig. 6a at t = 800: layer-pair thickness (docs/analysis.md) on {grids:?}"
+    )
+    .unwrap();
     for &n in &grids {
         let model = run(with_cells(fig6a(), n), 800.0);
         let a = strata_core::analysis::continuum(model.deposit(), n, model.dx(), 2.0);
-        println!(
+        writeln!(
+            out,
             "  {n} cells: {:.3} ({:.2} pairs)",
             a.layering.wavelength, a.layering.layer_pairs
-        );
+        )
+        .unwrap();
     }
     // What bounds the time step: the collision term of the rolling layers, or the uphill
     // advection of h; and in which cells.
@@ -556,10 +572,18 @@ fn numerics_tables() {
         near_wall += usize::from(worst.1 >= params.cells * 9 / 10);
         model.step_towards(800.0);
     }
-    println!(
+    writeln!(
+        out,
         "Fig. 6a, 400 cells: {steps} steps, mean dt {:.4}; bound by the collision term in \
          {by_collision}, by a cell of the last tenth next to the wall in {near_wall}",
         800.0 / steps as f64
+    )
+    .unwrap();
+    super::common::keep_section(
+        "docs/numerics.md",
+        "the convergence tables",
+        &format!("```\n{out}```\n"),
+        "cargo test --release --test it numerics_md",
     );
 }
 

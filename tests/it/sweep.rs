@@ -1122,24 +1122,13 @@ fn what_the_examples_show(dir: &Path) -> String {
 /// sweep's 90 points.
 #[test]
 fn the_example_sweeps_show_what_docs_sweeps_md_says() {
-    const OPEN: &str = "<!-- what the examples show: written by the test \
-                        the_example_sweeps_show_what_docs_sweeps_md_says -->\n";
-    const CLOSE: &str = "<!-- end of what the examples show -->";
     let dir = scratch("examples");
     let fresh = what_the_examples_show(&dir);
-    let file = root().join("docs/sweeps.md");
-    let doc = std::fs::read_to_string(&file).unwrap();
-    let start = doc.find(OPEN).expect("docs/sweeps.md: the opening marker") + OPEN.len();
-    let end = doc.find(CLOSE).expect("docs/sweeps.md: the closing marker");
-    if std::env::var_os("STRATA_UPDATE_DOCS").is_some() {
-        std::fs::write(&file, format!("{}{fresh}{}", &doc[..start], &doc[end..])).unwrap();
-    } else {
-        assert!(
-            doc[start..end] == fresh,
-            "docs/sweeps.md's results of the examples are out of date: run \
-             `STRATA_UPDATE_DOCS=1 cargo test --release --test it example_sweeps`; they \
-             are now:\n{fresh}"
-        );
-    }
+    super::common::keep_section(
+        "docs/sweeps.md",
+        "what the examples show",
+        &fresh,
+        "cargo test --release --test it example_sweeps",
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
