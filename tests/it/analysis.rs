@@ -17,7 +17,7 @@ fn lattice(params: LatticeParams, max_height: u32) -> analysis::Analysis {
     let mut model = Lattice::new(params);
     let stop = LatticeStop::new(Some(max_height), None).unwrap();
     model.run(&stop, &mut ());
-    analysis::lattice(model.pile())
+    analysis::of_pile(model.pile())
 }
 
 #[test]
@@ -227,7 +227,7 @@ fn lattice_kink_climbs_at_a_steady_speed_that_predicts_the_wavelength() {
             );
         }
         // The conservation law lambda = (N1 + N2)(v + v_up)/v_up against the layers.
-        let measured = analysis::lattice(model.pile()).layering.wavelength;
+        let measured = analysis::of_pile(model.pile()).layering.wavelength;
         let off = (kink.predicted_wavelength - measured).abs() / measured;
         assert!(
             off < 0.1,

@@ -542,7 +542,7 @@ fn numerics_md_holds_the_convergence_tables_of_fig6a() {
     .unwrap();
     for &n in &grids {
         let model = run(with_cells(fig6a(), n), 800.0);
-        let a = strata_core::analysis::continuum(model.deposit(), n, model.dx(), 2.0);
+        let a = strata_core::analysis::of_deposit(model.deposit(), n, model.dx(), 2.0);
         writeln!(
             out,
             "  {n} cells: {:.3} ({:.2} pairs)",

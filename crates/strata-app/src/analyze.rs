@@ -237,7 +237,7 @@ fn analyze_loaded(
             let flux = lattice.map_or(0.0, |l| l.flux() as f64);
             (
                 "lattice",
-                analysis::lattice_run(&pile, front, flux),
+                analysis::lattice_findings(&pile, front, flux),
                 LATTICE_CELLS,
             )
         }
@@ -268,7 +268,7 @@ fn analyze_loaded(
             let h: Vec<f64> = (0..columns).map(|i| deposit.thickness(i)).collect();
             (
                 "continuum",
-                analysis::continuum_run(&deposit, &h, dx, scale, v, front),
+                analysis::continuum_findings(&deposit, &h, dx, scale, v, front),
                 resolution,
             )
         }

@@ -64,12 +64,12 @@ pub fn analyze_npy(data: &[u8]) {
         Dtype::U8 => {
             let species = Pile::species_in(&array.data);
             let pile = Pile::from_raster(rows, columns, &array.data, species);
-            let _ = analysis::lattice_run(&pile, None, 20.0);
+            let _ = analysis::lattice_findings(&pile, None, 20.0);
         }
         Dtype::F32 => {
             let deposit = Deposit::from_raster(rows, columns, &array.to_f32(), 0.1, 0.01);
             let h: Vec<f64> = (0..columns).map(|i| deposit.thickness(i)).collect();
-            let _ = analysis::continuum_run(&deposit, &h, 0.25, 1.0, 1.0, None);
+            let _ = analysis::continuum_findings(&deposit, &h, 0.25, 1.0, 1.0, None);
         }
     }
 }
@@ -245,7 +245,7 @@ pub fn models(data: &[u8]) -> bool {
             }
             lattice.check().expect("the state fits its parameters");
             let flux = params.flux() as f64;
-            let _ = analysis::lattice_run(lattice.pile(), Some(&front), flux);
+            let _ = analysis::lattice_findings(lattice.pile(), Some(&front), flux);
         }
         ModelConfig::Continuum { params, stop } => {
             if params.cells > 4096 {
@@ -262,7 +262,7 @@ pub fn models(data: &[u8]) -> bool {
             }
             model.check().expect("the state fits its parameters");
             let flux = params.r1_0 + params.r2_0;
-            let _ = analysis::continuum_run(
+            let _ = analysis::continuum_findings(
                 model.deposit(),
                 model.h(),
                 model.dx(),

@@ -565,7 +565,7 @@ mod tests {
         let mut lattice = Lattice::new(params.unwrap());
         lattice.run(&LatticeStop::at_height(1800), &mut ());
         let pile = lattice.pile();
-        let wavelength = strata_core::analysis::lattice(pile).layering.wavelength;
+        let wavelength = strata_core::analysis::of_pile(pile).layering.wavelength;
         assert!((90.0..110.0).contains(&wavelength), "{wavelength}");
         let [mean, dominant] = [options(8.0, 64, 1), dominant(8.0, 64)].map(|opts| {
             let image = render_pile(pile, None, None, &opts);

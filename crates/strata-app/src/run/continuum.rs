@@ -303,7 +303,7 @@ pub(super) fn run(
         })?;
         files.push("series.csv".into());
     }
-    let findings = strata_core::analysis::continuum_run(
+    let findings = strata_core::analysis::continuum_findings(
         deposit,
         model.h(),
         model.dx(),

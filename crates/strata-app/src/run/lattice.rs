@@ -203,7 +203,7 @@ pub(super) fn run(
         },
     };
     let flux = params.flux() as f64;
-    let findings = strata_core::analysis::lattice_run(pile, Some(front), flux);
+    let findings = strata_core::analysis::lattice_findings(pile, Some(front), flux);
     if let Some(session) = session {
         if session.output.pictures {
             super::plot_findings(

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use strata_files::summary::Summary;
+use strata_files::sweep::table::PointResult;
 use strata_files::sweep::Sweep;
 
 use crate::output::SUMMARY;
@@ -42,6 +43,19 @@ pub enum Record {
     Failed { error: String, wall_time: f64 },
     /// Nothing yet.
     Missing,
+}
+
+impl Record {
+    /// The point's row of `sweep.csv` (`None` for a missing point).
+    pub fn result(&self) -> Option<PointResult> {
+        match self {
+            Record::Missing => None,
+            Record::Failed { error, wall_time } => {
+                Some(PointResult::failed(error.clone(), *wall_time))
+            }
+            Record::Done(summary) => Some(PointResult::done(summary)),
+        }
+    }
 }
 
 impl Folder {

@@ -5,7 +5,6 @@
 mod folder;
 mod plots;
 mod progress;
-mod table;
 
 use std::panic::{self, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -20,7 +19,7 @@ use crate::progress::Progress;
 use crate::run::{memory_budget, Settings, Watch};
 use folder::{Folder, Opened, Record, CSV, SWEEP_FILE};
 use progress::PointProgress;
-use table::PointResult;
+use strata_files::sweep::table::{self, PointResult};
 
 /// What `strata sweep SWEEP.toml` is asked for (from the command line, validated here).
 #[derive(Debug)]
@@ -259,7 +258,7 @@ fn run_point(sweep: &Sweep, folder: &Folder, i: usize, file: &Path, watch: Watch
 
 /// Writes `sweep.csv` and the plots into `out` from the records of every point.
 fn write_results(sweep: &Sweep, records: &[Record], out: &Path, label: &str) -> Result<()> {
-    let outcomes: Vec<PointResult> = records.iter().filter_map(PointResult::of).collect();
+    let outcomes: Vec<PointResult> = records.iter().filter_map(Record::result).collect();
     if outcomes.len() != records.len() {
         let missing: Vec<String> = records
             .iter()

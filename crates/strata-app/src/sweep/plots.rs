@@ -15,8 +15,8 @@ use strata_core::analysis::{fit_line, Line};
 use strata_files::sweep::{Colour, Format, LinePlot, PhasePlot, Sweep};
 
 use super::folder;
-use super::table::PointResult;
 use crate::render::{self, Image, Raster};
+use strata_files::sweep::table::PointResult;
 
 /// Colours of the verdicts, and of failed points and points without a value.
 const STRATIFIED: RGBColor = RGBColor(31, 119, 180);

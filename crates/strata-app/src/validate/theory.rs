@@ -297,7 +297,7 @@ pub fn stability(work: &Workspace) -> Result<Vec<Case>> {
                 growth.push((t, distance(&plain, &perturbed, &xs, &holds) / AMPLITUDE));
                 mixed = distance(&plain, &perturbed, &xs, &outside) / AMPLITUDE;
             }
-            let found = analysis::continuum_run(
+            let found = analysis::continuum_findings(
                 perturbed.deposit(),
                 perturbed.h(),
                 perturbed.dx(),

@@ -48,7 +48,7 @@ pub const AGREE: f64 = 0.25;
 /// A climb must take the front up at least this fraction of the pile's extent.
 pub const CLIMB: f64 = 0.2;
 /// Samples on each side of the running mean the front is smoothed with: the continuum's
-/// (its front is smooth), and the least a lattice's is (see [`lattice_run`]).
+/// (its front is smooth), and the least a lattice's is (see [`lattice_findings`]).
 pub const SMOOTHING: usize = 5;
 
 /// The kink from the front positions `front[k]` at times `times[k]`, on a pile of extent

@@ -474,7 +474,7 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
 }
 
 /// The analysis of a lattice pile: its runs of each species (substrate left out).
-pub fn lattice(pile: &Pile) -> Analysis {
+pub fn of_pile(pile: &Pile) -> Analysis {
     let (n, k) = (pile.columns(), pile.species());
     let grains = |i: usize| {
         pile.column_runs(i)
@@ -532,7 +532,7 @@ pub fn lattice(pile: &Pile) -> Analysis {
 /// `STREAK * flux` before its layers are told apart ([`binned`]), so that they are told
 /// apart at one resolution whatever the grid laid them down at; a slice is small-rich or
 /// large-rich by its majority species ([`MAJORITY_BAND`]).
-pub fn continuum(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysis {
+pub fn of_deposit(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysis {
     let slices: Vec<Vec<(f64, f64)>> = (0..cells)
         .map(|i| {
             binned(deposit.layers(i), STREAK * flux)
@@ -660,20 +660,20 @@ impl Findings {
 /// The analysis of a lattice run: its pile, and the kink of the front `front` if it was
 /// recorded, under `flux` (`N1 + ... + NK`) grains poured a step. Every lattice run is analysed
 /// through here (`strata run`, `strata analyze`, the validation, the tests).
-pub fn lattice_run(pile: &Pile, front: Option<&dyn KinkSeries>, flux: f64) -> Findings {
+pub fn lattice_findings(pile: &Pile, front: Option<&dyn KinkSeries>, flux: f64) -> Findings {
     let extent = extent(pile.heights().iter().map(|&h| f64::from(h))) as f64;
     // The end of a lattice stream jumps by up to tens of columns from one step to the
     // next as its last packets are captured (a random or rough stream the most): its
     // climbs are read off it smoothed over a fiftieth of a climb and more.
     let smoothing = (pile.columns() / 8).clamp(SMOOTHING, 5 * SMOOTHING);
-    Findings::new(lattice(pile), front, extent, (flux, 1.0), smoothing)
+    Findings::new(of_pile(pile), front, extent, (flux, 1.0), smoothing)
 }
 
 /// The analysis of a continuum run: its deposit on cells of width `dx` whose heights are
 /// `h`, poured with an inflow of thickness `flux` (`R1^0 + R2^0`) rolling at `v`, and the
 /// kink of the front `front` if it was recorded. Every continuum run is analysed through
 /// here.
-pub fn continuum_run(
+pub fn continuum_findings(
     deposit: &Deposit,
     h: &[f64],
     dx: f64,
@@ -683,7 +683,7 @@ pub fn continuum_run(
 ) -> Findings {
     let extent = extent(h.iter().copied()) as f64 * dx;
     Findings::new(
-        continuum(deposit, h.len(), dx, flux),
+        of_deposit(deposit, h.len(), dx, flux),
         front,
         extent,
         (flux, v),
@@ -698,7 +698,7 @@ pub fn run_lattice(params: LatticeParams, stop: &LatticeStop) -> (Lattice, Analy
     let mut model = Lattice::new(params);
     let mut record = StepFronts::default();
     model.run(stop, &mut record);
-    let findings = lattice_run(model.pile(), Some(&record), flux);
+    let findings = lattice_findings(model.pile(), Some(&record), flux);
     let kink = findings.kink.unwrap_or_else(Kink::unknown);
     (model, findings.pile, kink)
 }
@@ -709,7 +709,7 @@ pub fn run_continuum(params: ContinuumParams, stop: &ContinuumStop) -> (Continuu
     let mut model = Continuum::new(params);
     let mut record = KinkRecord::default();
     model.run(stop, &mut record);
-    let findings = continuum_run(
+    let findings = continuum_findings(
         model.deposit(),
         model.h(),
         model.dx(),

@@ -7,6 +7,7 @@ mod axes;
 mod expand;
 mod plots;
 mod reader;
+pub mod table;
 
 use axes::*;
 use expand::*;

@@ -115,7 +115,7 @@ fn run(point: Point) -> Result<Outcome> {
     let mut model = Continuum::new(params);
     let mut watch = Watch::default();
     model.run(&ContinuumStop::new(TIME)?, &mut watch);
-    let found = analysis::continuum_run(
+    let found = analysis::continuum_findings(
         model.deposit(),
         model.h(),
         model.dx(),

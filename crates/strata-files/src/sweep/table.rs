@@ -1,11 +1,11 @@
-//! `sweep.csv`: one row per point, in point order, built from what the sweep folders hold
-//! (never from memory), so that a resumed, a sharded and an uninterrupted sweep write the
-//! same bytes but for the `wall_time` column, which comes last.
+//! `sweep.csv`: one row per point, in point order, built from what the sweep's folders
+//! hold (never from memory), so that a resumed, a sharded and an uninterrupted sweep write
+//! the same bytes but for the `wall_time` column, which comes last.
 
 use serde_json::Value;
-use strata_files::sweep::{Quantity, Sweep};
 
-use super::folder::Record;
+use super::{Quantity, Sweep};
+use crate::summary::Summary;
 
 /// What a point gave.
 pub struct PointResult {
@@ -17,37 +17,34 @@ pub struct PointResult {
 }
 
 impl PointResult {
-    /// The result a record holds (`None` for a missing point).
-    pub fn of(record: &Record) -> Option<PointResult> {
-        match record {
-            Record::Missing => None,
-            Record::Failed { error, wall_time } => {
-                let mut values = [f64::NAN; Quantity::ALL.len()];
-                values[index(Quantity::WallTime)] = *wall_time;
-                Some(PointResult {
-                    error: Some(error.clone()),
-                    verdict: None,
-                    values,
-                })
-            }
-            Record::Done(summary) => {
-                let values = Quantity::ALL.map(|q| match q {
-                    Quantity::Wavelength => summary.wavelength,
-                    Quantity::LayerPairs => summary.layer_pairs,
-                    Quantity::KinkSpeed => summary.kink_speed,
-                    Quantity::SegregationIndex => summary.analysis.pile.segregation.index,
-                    Quantity::Steps => summary.steps() as f64,
-                    Quantity::WallTime => summary.wall_time,
-                });
-                let verdict = serde_json::to_value(summary.verdict)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string));
-                Some(PointResult {
-                    error: None,
-                    verdict,
-                    values,
-                })
-            }
+    /// A point that failed with `error` after `wall_time` seconds.
+    pub fn failed(error: String, wall_time: f64) -> PointResult {
+        let mut values = [f64::NAN; Quantity::ALL.len()];
+        values[index(Quantity::WallTime)] = wall_time;
+        PointResult {
+            error: Some(error),
+            verdict: None,
+            values,
+        }
+    }
+
+    /// A point that ran, as its `summary.json` says.
+    pub fn done(summary: &Summary) -> PointResult {
+        let values = Quantity::ALL.map(|q| match q {
+            Quantity::Wavelength => summary.wavelength,
+            Quantity::LayerPairs => summary.layer_pairs,
+            Quantity::KinkSpeed => summary.kink_speed,
+            Quantity::SegregationIndex => summary.analysis.pile.segregation.index,
+            Quantity::Steps => summary.steps() as f64,
+            Quantity::WallTime => summary.wall_time,
+        });
+        let verdict = serde_json::to_value(summary.verdict)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string));
+        PointResult {
+            error: None,
+            verdict,
+            values,
         }
     }
 
