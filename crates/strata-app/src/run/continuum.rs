@@ -16,7 +16,7 @@ use strata_files::summary::{
 };
 use strata_files::table::{self, Profile};
 
-use super::checkpoint::{restore_files, Saved, Session, Start};
+use super::checkpoint::{Saved, Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
 use super::frames::{FrameRecorder, Framed, Frames};
 use super::{picture_options, write_file, Ended, ModelRun};
@@ -39,6 +39,13 @@ impl RunModel for Continuum {
 
     fn detail(&self, stop: &ContinuumStop) -> String {
         format!("t = {:.1} of {}", self.time(), stop.time())
+    }
+
+    fn interval(every: Every) -> Option<f64> {
+        match every {
+            Every::Time(t) => Some(t),
+            Every::Steps(_) => None,
+        }
     }
 }
 
@@ -134,23 +141,14 @@ pub(super) fn run(
                 );
             }
             let had_profiles = saved.iter().any(|(name, _)| name == "profiles.csv");
-            let frames = match session {
-                Some(session) => {
-                    let gif = restore_files(session.dir, saved)?;
-                    match (run.frames, gif) {
-                        (Some(frames), Some(gif)) if frame_every.is_some() => Some(Frames::resume(
-                            session.dir,
-                            session.output,
-                            frames,
-                            2,
-                            &gif,
-                            &mut files,
-                        )?),
-                        _ => None,
-                    }
-                }
-                None => None,
-            };
+            let frames = Frames::reopen(
+                session,
+                saved,
+                run.frames,
+                2,
+                frame_every.is_some(),
+                &mut files,
+            )?;
             (run.model, run.record, frames, had_profiles)
         }
     };
@@ -185,13 +183,7 @@ pub(super) fn run(
         }
         _ => None,
     };
-    let checkpoints = session.map(|session| Checkpoints {
-        session,
-        schedule: match session.output.checkpoint_every {
-            Some(Every::Time(t)) => Some(Schedule::new(t, t0)),
-            _ => None,
-        },
-    });
+    let checkpoints = Checkpoints::of::<Continuum>(session, t0);
     let mut recorders: Vec<&mut dyn Recorder<Continuum>> = Vec::new();
     if let Some(frames) = frames.as_mut() {
         recorders.push(frames);

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use strata_core::model::Model;
+use strata_files::config::Every;
 
 use super::checkpoint::{Saved, Session};
 use crate::interrupt::Cancel;
@@ -25,6 +26,10 @@ pub trait RunModel: Model {
     fn at(&self) -> String;
     /// Where the run is against `stop`, for the progress display.
     fn detail(&self, stop: &Self::Stop) -> String;
+    /// An interval of the run file (`output.checkpoint_every`) in the unit of
+    /// [`Model::position`]: steps for the lattice, time for the continuum; `None` for the
+    /// other model's unit.
+    fn interval(every: Every) -> Option<f64>;
 }
 
 /// Something that records a run at its own schedule (frames, profiles) and whose files a
@@ -108,6 +113,21 @@ pub struct Ran<M: Model> {
 pub struct Checkpoints<'a> {
     pub session: &'a Session<'a>,
     pub schedule: Option<Schedule>,
+}
+
+impl<'a> Checkpoints<'a> {
+    /// The checkpoints of a run of `M` into `session`'s folder from `position` on, every
+    /// `output.checkpoint_every`; none for a run kept in memory.
+    pub fn of<M: RunModel>(session: Option<&'a Session<'a>>, position: f64) -> Option<Self> {
+        session.map(|session| Checkpoints {
+            session,
+            schedule: session
+                .output
+                .checkpoint_every
+                .and_then(M::interval)
+                .map(|every| Schedule::new(every, position)),
+        })
+    }
 }
 
 /// Steps `model` from where it is to `stop`, its fronts sampled into `record`, watched by

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use strata_files::checkpoint::FramesState;
 use strata_files::config::OutputOptions;
 
-use super::checkpoint::Saved;
+use super::checkpoint::{restore_files, Saved, Session};
 use super::driver::{Recorder, RunModel, Schedule};
 use crate::output::OutputDir;
 use crate::render::{self, GifWriter, Image, PictureOptions};
@@ -106,6 +106,30 @@ impl Frames {
             max_frames: output.max_frames,
             state,
         })
+    }
+
+    /// A resumed run's files put back into `session`'s folder from what its checkpoint
+    /// `saved`, and its animation reopened where the checkpoint's `state` left it, if
+    /// `wanted` (the run records frames); `None` for a run kept in memory.
+    pub fn reopen(
+        session: Option<&Session>,
+        saved: Vec<(String, Vec<u8>)>,
+        state: Option<FramesState>,
+        species: usize,
+        wanted: bool,
+        files: &mut Vec<String>,
+    ) -> Result<Option<Frames>> {
+        let Some(session) = session else {
+            return Ok(None);
+        };
+        let gif = restore_files(session.dir, saved)?;
+        match (state, gif) {
+            (Some(state), Some(gif)) if wanted => {
+                let (dir, output) = (session.dir, session.output);
+                Frames::resume(dir, output, state, species, &gif, files).map(Some)
+            }
+            _ => Ok(None),
+        }
     }
 
     /// The frames so far and the canvas, for a checkpoint.

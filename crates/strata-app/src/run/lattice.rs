@@ -9,7 +9,7 @@ use strata_files::config::{Every, FrameSchedule, ResolvedStop};
 use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
 use strata_files::{npy, table};
 
-use super::checkpoint::{restore_files, Session, Start};
+use super::checkpoint::{Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
 use super::frames::{FrameRecorder, Framed, Frames};
 use super::{picture_options, write_file, Ended, ModelRun};
@@ -33,6 +33,13 @@ impl RunModel for Lattice {
     fn detail(&self, _: &LatticeStop) -> String {
         let h1 = self.pile().heights()[0];
         format!("step {}, h1 = {h1}", self.steps())
+    }
+
+    fn interval(every: Every) -> Option<f64> {
+        match every {
+            Every::Steps(k) => Some(k as f64),
+            Every::Time(_) => None,
+        }
     }
 }
 
@@ -86,23 +93,14 @@ pub(super) fn run(
             was,
         } => {
             refuse_shortening(&run.model, stop, &was)?;
-            let frames = match session {
-                Some(session) => {
-                    let gif = restore_files(session.dir, saved)?;
-                    match (run.frames, gif) {
-                        (Some(frames), Some(gif)) => Some(Frames::resume(
-                            session.dir,
-                            session.output,
-                            frames,
-                            params.species(),
-                            &gif,
-                            &mut files,
-                        )?),
-                        _ => None,
-                    }
-                }
-                None => None,
-            };
+            let frames = Frames::reopen(
+                session,
+                saved,
+                run.frames,
+                params.species(),
+                true,
+                &mut files,
+            )?;
             (run.model, run.record, frames)
         }
     };
@@ -120,13 +118,7 @@ pub(super) fn run(
         }
         _ => None,
     };
-    let checkpoints = session.map(|session| Checkpoints {
-        session,
-        schedule: match session.output.checkpoint_every {
-            Some(Every::Steps(k)) => Some(Schedule::new(k as f64, position)),
-            _ => None,
-        },
-    });
+    let checkpoints = Checkpoints::of::<Lattice>(session, position);
     let mut recorders: Vec<&mut dyn Recorder<Lattice>> = Vec::new();
     if let Some(frames) = frames.as_mut() {
         recorders.push(frames);
