@@ -10,6 +10,7 @@ mod everyday;
 mod front;
 mod fuzzed;
 mod lattice;
+mod plain_continuum;
 mod reliability;
 mod surface;
 mod sweep;

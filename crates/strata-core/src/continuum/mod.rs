@@ -16,7 +16,7 @@
 /// two `f64` per vector), for AVX2 (four) and for AVX-512 (eight); the widest the processor
 /// has runs ([`Simd`]). All three do the same operations in the same order (Rust never fuses
 /// a multiplication and an addition, and FMA is not enabled), so they give the same results
-/// bit for bit (`tests/it/continuum.rs` checks it).
+/// bit for bit (`tests/it/plain_continuum.rs` checks it).
 macro_rules! sweep_kernel {
     (
         $(#[$attr:meta])*

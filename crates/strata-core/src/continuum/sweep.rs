@@ -6,7 +6,7 @@
 //! cell's work is free of branches (both sides of a choice computed, then a select of
 //! values). So the loops vectorize. Each cell does the operations of the scheme in their
 //! order, whatever the sweep, so the results do not depend on how the cells are grouped:
-//! `tests/it/continuum.rs` checks them bit for bit against the plain scheme.
+//! `tests/it/plain_continuum.rs` checks them bit for bit against the plain scheme.
 
 use super::surface::{captures, lays_itself};
 use super::{laid_composition, ContinuumParams, Exchange, LARGE, SMALL};
