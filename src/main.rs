@@ -1,6 +1,6 @@
 //! `strata`: the command line of the strata toolkit. The models live in `strata-core`, the
 //! files they read and write in `strata-files`, the runs, pictures, progress and output
-//! folders in the `strata` library (`src/lib.rs`, shared with the Python module); this
+//! folders in `strata-app` (`crates/strata-app/`, shared with the Python module); this
 //! binary turns the command line into requests (here) and runs them.
 
 mod cli;

@@ -1,7 +1,8 @@
 //! `strata._strata`: the Python module's native part (docs/python.md). It calls the same
-//! library as the command line (the `strata` crate's `run`, `analyze` and `theory`, the
-//! models of `strata-core`, the files of `strata-files`); nothing shells out. Runs release
-//! the GIL and watch for Ctrl-C, which stops them after their step.
+//! library as the command line (the `strata-app` crate's `run`, `analyze` and `theory`,
+//! the models of `strata-core`, the files of `strata-files`); nothing shells out. Runs
+//! release the GIL and watch for Ctrl-C, which sets the run's cancel token: it stops after
+//! its step. A run without `out` is kept in memory (`run_in_memory`).
 
 mod config;
 mod stepped;

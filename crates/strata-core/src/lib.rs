@@ -12,7 +12,8 @@
 //!
 //! Nothing here reads or writes files, draws, prints or parses command lines: run files,
 //! sweep files, `summary.json` and `.npy` arrays are the `strata-files` crate's business,
-//! the command line and the pictures the `strata` binary's (docs/architecture.md).
+//! runs, pictures and progress `strata-app`'s, the command line the `strata` binary's
+//! (docs/architecture.md).
 
 use std::ops::ControlFlow;
 
