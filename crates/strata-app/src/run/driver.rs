@@ -1,7 +1,7 @@
 //! The one run driver: steps either model ([`Model`]) to its stop, samples its fronts
-//! after every step, lets the run's recorders (frames, profiles, progress) and its
-//! checkpoints record at their own schedules, and stops after the step at which its
-//! [`Cancel`] token is set. What it records goes where its recorders put it; what it hands
+//! after every step, lets the run's recorders (frames, profiles) and its checkpoints
+//! record at their own schedules, updates its progress, and stops after the step at which
+//! its [`Cancel`] token is set. What it records goes where its recorders put it; what it hands
 //! back is the model and its record, in memory.
 
 use std::time::{Duration, Instant};
