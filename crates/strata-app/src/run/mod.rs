@@ -274,29 +274,39 @@ pub fn run_watched(settings: &Settings, watch: Watch) -> Result<Finished> {
 /// Runs `config` and keeps the result in memory: nothing is written, nothing drawn. The
 /// summary is the one its folder would hold, with no files, picture or frames.
 pub fn run_in_memory(config: &RunConfig, config_file: &str, watch: Watch) -> Result<Outcome> {
-    if let Some(refusal) = config.memory_need().refusal(watch.memory) {
-        bail!("{config_file}: {refusal}");
-    }
+    refuse_beyond_memory(config, config_file, watch.memory)?;
     let start = Instant::now();
-    let model = match config.model() {
-        ModelConfig::Lattice { params, stop } => lattice::run(
-            None,
-            params,
-            stop,
-            watch.progress,
-            Start::Fresh,
-            watch.cancel,
-        )?,
-        ModelConfig::Continuum { params, stop } => continuum::run(
-            None,
-            params,
-            stop,
-            watch.progress,
-            Start::Fresh,
-            watch.cancel,
-        )?,
-    };
+    let model = run_model(config, None, watch.progress, None, watch.cancel)?;
     Ok(finished(model, config, config_file, watch.command, start))
+}
+
+/// Refuses a run of `config` (read from `config_file`) that needs more than `memory` bytes.
+fn refuse_beyond_memory(config: &RunConfig, config_file: &str, memory: u64) -> Result<()> {
+    match config.memory_need().refusal(memory) {
+        Some(refusal) => bail!("{config_file}: {refusal}"),
+        None => Ok(()),
+    }
+}
+
+/// Runs the model of `config` from `resumed` (afresh without), into `session`'s folder
+/// where there is one, else in memory.
+fn run_model(
+    config: &RunConfig,
+    session: Option<&Session>,
+    progress: Progress,
+    resumed: Option<saved::Checkpoint>,
+    cancel: &Cancel,
+) -> Result<ModelRun> {
+    match config.model() {
+        ModelConfig::Lattice { params, stop } => {
+            let start = Start::of(resumed, params)?;
+            lattice::run(session, params, stop, progress, start, cancel)
+        }
+        ModelConfig::Continuum { params, stop } => {
+            let start = Start::of(resumed, params)?;
+            continuum::run(session, params, stop, progress, start, cancel)
+        }
+    }
 }
 
 fn run_with(
@@ -305,15 +315,13 @@ fn run_with(
     resumed: Option<saved::Checkpoint>,
 ) -> Result<Finished> {
     let config = &settings.config;
-    if let Some(refusal) = config.memory_need().refusal(watch.memory) {
-        bail!("{}: {refusal}", settings.config_file.display());
-    }
+    let config_file = settings.config_file.display().to_string();
+    refuse_beyond_memory(config, &config_file, watch.memory)?;
     let dir = match resumed {
         Some(_) => OutputDir::resume(&settings.out, watch.cancel)?,
         None => OutputDir::prepare(&settings.out, settings.force, watch.cancel)?,
     };
     let start = Instant::now();
-    let config_file = settings.config_file.display().to_string();
     let session = Session {
         dir: &dir,
         output: config.output(),
@@ -325,17 +333,13 @@ fn run_with(
             position: String::new(),
         },
     };
-    let (progress, cancel) = (watch.progress, watch.cancel);
-    let model = match config.model() {
-        ModelConfig::Lattice { params, stop } => {
-            let start = Start::of(resumed, params)?;
-            lattice::run(Some(&session), params, stop, progress, start, cancel)?
-        }
-        ModelConfig::Continuum { params, stop } => {
-            let start = Start::of(resumed, params)?;
-            continuum::run(Some(&session), params, stop, progress, start, cancel)?
-        }
-    };
+    let model = run_model(
+        config,
+        Some(&session),
+        watch.progress,
+        resumed,
+        watch.cancel,
+    )?;
     let outcome = finished(model, config, &config_file, watch.command, start);
     write_config(&dir, config)?;
     write_summary(&dir, &outcome.summary)?;
