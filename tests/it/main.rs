@@ -1,6 +1,7 @@
 //! The integration tests, in one binary (one link instead of many).
 
 mod analysis;
+mod architecture;
 mod cli;
 mod common;
 mod config;
@@ -14,5 +15,6 @@ mod plain_continuum;
 mod reliability;
 mod surface;
 mod sweep;
+mod sweep_examples;
 mod theory;
 mod validate;

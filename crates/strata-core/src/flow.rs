@@ -9,7 +9,7 @@ pub const SMALL: usize = 0;
 pub const LARGE: usize = 1;
 
 /// How rolling grains meet the surface (paper sections II and IV.B).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Regime {
     /// Every rolling grain touches the surface.
@@ -18,15 +18,18 @@ pub enum Regime {
     /// large ones from the surface. In the lattice, a packet's large grains are screened
     /// when it held at least `epsilon` small grains at the start of the step (`r1 >=
     /// epsilon`; `epsilon = 0` screens always); in the continuum model, where the rolling
-    /// thickness of small grains exceeds `epsilon` (`R1 > epsilon`).
+    /// thickness of small grains exceeds `epsilon` (`R1 > epsilon`). The paper's
+    /// main case, and the default.
+    #[default]
     Thick,
 }
 
 /// What stands at the downhill end of the system.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Boundary {
-    /// A silo wall: every rolling grain that reaches it is captured there.
+    /// A silo wall: every rolling grain that reaches it is captured there (the default).
+    #[default]
     Wall,
     /// A free edge: rolling grains that pass the last column leave as outflow.
     Open,

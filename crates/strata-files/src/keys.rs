@@ -1,8 +1,13 @@
-//! Every key of a run file, once: its name, type, accepted range, default and meaning.
-//! The validation ([`crate::config`]) reads each key through its entry here, and the key
-//! tables of docs/configuration.md are written from the same entries
-//! ([`update_reference`]; a test keeps the two equal), so a range or a default is stated
-//! in one place only.
+//! Every key of a run file, once: its name, type, accepted range, default, meaning and
+//! where its value goes. The validation ([`crate::config`]) reads each key through its
+//! entry here and puts the value where the entry says ([`Goes`]), and the key tables of
+//! docs/configuration.md are written from the same entries ([`update_reference`]; a test
+//! keeps the two equal), so a range or a default is stated in one place only. A new
+//! number of a model is its field in the model's `Spec` and its entry here, listed in its
+//! section.
+
+use strata_core::continuum::{ContinuumSpec, COURANT_RANGE, MIN_CELLS};
+use strata_core::lattice::{LatticeSpec, MAX_SPECIES, MIN_COLUMNS, MIN_SPECIES};
 
 /// Largest number of lattice columns accepted.
 pub const MAX_COLUMNS: i64 = 100_000_000;
@@ -32,8 +37,24 @@ pub enum Fallback<T: 'static> {
     Otherwise(&'static str),
 }
 
+/// Where a key's value goes.
+#[derive(Clone, Copy, Debug)]
+pub enum Goes {
+    /// Into the field of the lattice's description that the function sets, from an
+    /// integer in the key's range.
+    Lattice(fn(&mut LatticeSpec, i64)),
+    /// Into a field of the continuum's description, from an integer in the key's range.
+    ContinuumCount(fn(&mut ContinuumSpec, i64)),
+    /// Into a field of the continuum's description, from a number in the key's range.
+    Continuum(fn(&mut ContinuumSpec, f64)),
+    /// Read by its section's validator, where the value takes more than a copy: a choice,
+    /// an entry that stands for several keys (`N1 .. NK`), a default worked out from other
+    /// keys, a stop, an output setting.
+    Validator,
+}
+
 /// An integer key in `min..=max`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Int {
     pub name: &'static str,
     pub min: i64,
@@ -44,10 +65,11 @@ pub struct Int {
     pub min_in_words: Option<&'static str>,
     /// A string accepted besides the integers (`"auto"`).
     pub word: Option<&'static str>,
+    pub goes: Goes,
 }
 
 /// A finite number in `min..=max`, or above `min` when `above` (integers are accepted).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Num {
     pub name: &'static str,
     pub min: f64,
@@ -57,6 +79,7 @@ pub struct Num {
     pub meaning: &'static str,
     /// A string accepted besides the numbers (`"auto"`).
     pub word: Option<&'static str>,
+    pub goes: Goes,
 }
 
 /// One of a few strings.
@@ -125,7 +148,7 @@ impl Window {
 }
 
 /// A key of any type, for listing.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub enum Key {
     Int(&'static Int),
     Num(&'static Num),
@@ -240,6 +263,9 @@ pub struct Section {
 
 macro_rules! int {
     ($name:literal, $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+        int!($name, $min, $max, $default, $meaning, Goes::Validator)
+    };
+    ($name:literal, $min:expr, $max:expr, $default:expr, $meaning:literal, $goes:expr) => {
         Int {
             name: $name,
             min: $min,
@@ -248,12 +274,19 @@ macro_rules! int {
             meaning: $meaning,
             min_in_words: None,
             word: None,
+            goes: $goes,
         }
     };
 }
 
 macro_rules! num {
     ($name:literal, $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+        num!($name, $min, $max, $default, $meaning, Goes::Validator)
+    };
+    ($name:literal, above $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+        num!($name, above $min, $max, $default, $meaning, Goes::Validator)
+    };
+    ($name:literal, $min:expr, $max:expr, $default:expr, $meaning:literal, $goes:expr) => {
         Num {
             name: $name,
             min: $min,
@@ -262,9 +295,10 @@ macro_rules! num {
             default: $default,
             meaning: $meaning,
             word: None,
+            goes: $goes,
         }
     };
-    ($name:literal, above $min:expr, $max:expr, $default:expr, $meaning:literal) => {
+    ($name:literal, above $min:expr, $max:expr, $default:expr, $meaning:literal, $goes:expr) => {
         Num {
             name: $name,
             min: $min,
@@ -273,6 +307,7 @@ macro_rules! num {
             default: $default,
             meaning: $meaning,
             word: None,
+            goes: $goes,
         }
     };
 }
@@ -302,15 +337,16 @@ pub mod lattice {
 
     pub const COLUMNS: Int = int!(
         "columns",
-        2,
+        MIN_COLUMNS as i64,
         MAX_COLUMNS,
         Required,
-        "`L`, columns of the silo"
+        "`L`, columns of the silo",
+        Goes::Lattice(|s, n| s.columns = n as usize)
     );
     pub const SPECIES: Int = int!(
         "species",
-        2,
-        9,
+        MIN_SPECIES as i64,
+        MAX_SPECIES as i64,
         Value(2),
         "`K`, the number of species, numbered 1 (the smallest grain) to `K` (the largest)"
     );
@@ -324,7 +360,14 @@ pub mod lattice {
     );
     /// The names of the `N_a` keys, species 1 first.
     pub const POUR: [&str; 9] = ["N1", "N2", "N3", "N4", "N5", "N6", "N7", "N8", "N9"];
-    pub const EPSILON: Int = int!("epsilon", 0, MAX_COUNT, Value(1), "thick flow: a grain of species `a > 1` meets the surface only if fewer than `epsilon` grains of the smaller species (for two species: small grains) were in its packet at the start of the step (ignored in thin flow)");
+    pub const EPSILON: Int = int!(
+        "epsilon",
+        0,
+        MAX_COUNT,
+        Value(1),
+        "thick flow: a grain of species `a > 1` meets the surface only if fewer than `epsilon` grains of the smaller species (for two species: small grains) were in its packet at the start of the step (ignored in thin flow)",
+        Goes::Lattice(|s, n| s.epsilon = n as u32)
+    );
     /// `s11 .. sKK`, read as the names of [`SLOPES`].
     pub const S_AB: Int = int!(
         "s11 .. sKK",
@@ -368,7 +411,8 @@ pub mod lattice {
         0,
         MAX_COUNT,
         Value(1),
-        "layers of substrate (behaving as large grains) under every column"
+        "layers of substrate (behaving as large grains) under every column",
+        Goes::Lattice(|s, n| s.substrate = n as u32)
     );
     pub const POURING: Choice = Choice {
         name: "pouring",
@@ -381,14 +425,16 @@ pub mod lattice {
         0,
         i64::MAX,
         Value(1),
-        "seed of the generator (PCG32) of random pouring and slope noise: a seed gives the same pile on every machine"
+        "seed of the generator (PCG32) of random pouring and slope noise: a seed gives the same pile on every machine",
+        Goes::Lattice(|s, n| s.seed = n as u64)
     );
     pub const SLOPE_NOISE: Int = int!(
         "slope_noise",
         0,
         MAX_COUNT,
         Value(0),
-        "`q`: each grain that meets the surface has its repose slope `s_ab` shifted by an integer drawn uniformly from `-q` to `q` (rough, irregular grains)"
+        "`q`: each grain that meets the surface has its repose slope `s_ab` shifted by an integer drawn uniformly from `-q` to `q` (rough, irregular grains)",
+        Goes::Lattice(|s, n| s.slope_noise = n as u32)
     );
 
     pub const SECTION: Section = Section {
@@ -433,87 +479,125 @@ pub mod lattice {
 pub mod continuum {
     use super::*;
 
-    pub const LENGTH: Num =
-        num!("length", above 0.0, MAX_TIME, Required, "`L`, the silo, in units of `v / g`");
+    pub const LENGTH: Num = num!(
+        "length",
+        above 0.0,
+        MAX_TIME,
+        Required,
+        "`L`, the silo, in units of `v / g`",
+        Goes::Continuum(|s, x| s.length = x)
+    );
     pub const CELLS: Int = int!(
         "cells",
-        2,
+        MIN_CELLS as i64,
         MAX_CELLS,
         Required,
-        "grid cells (`dx = L / cells`)"
+        "grid cells (`dx = L / cells`)",
+        Goes::ContinuumCount(|s, n| s.cells = n as usize)
     );
     pub const R1_0: Num = num!(
         "R1_0",
         0.0,
         MAX_RATE,
         Required,
-        "inflow thickness `R1^0` of small rolling grains at `x = 0` (`R1_0` and `R2_0` not both 0)"
+        "inflow thickness `R1^0` of small rolling grains at `x = 0` (`R1_0` and `R2_0` not both 0)",
+        Goes::Continuum(|s, x| s.r1_0 = x)
     );
     pub const R2_0: Num = num!(
         "R2_0",
         0.0,
         MAX_RATE,
         Required,
-        "inflow thickness `R2^0` of large rolling grains"
+        "inflow thickness `R2^0` of large rolling grains",
+        Goes::Continuum(|s, x| s.r2_0 = x)
     );
-    pub const EPSILON: Num = num!("epsilon", 0.0, MAX_RATE, Value(0.25), "thick flow: percolation (only small grains meet the surface) where `R1 > epsilon` (ignored in thin flow)");
-    pub const V: Num = num!("v", above 0.0, MAX_RATE, Required, "rolling speed");
+    pub const EPSILON: Num = num!(
+        "epsilon",
+        0.0,
+        MAX_RATE,
+        Value(0.25),
+        "thick flow: percolation (only small grains meet the surface) where `R1 > epsilon` (ignored in thin flow)",
+        Goes::Continuum(|s, x| s.epsilon = x)
+    );
+    pub const V: Num = num!(
+        "v",
+        above 0.0,
+        MAX_RATE,
+        Required,
+        "rolling speed",
+        Goes::Continuum(|s, x| s.v = x)
+    );
     pub const THETA11: Num = num!(
         "theta11",
         0.0,
         MAX_ANGLE,
         Required,
-        "repose angle (a tangent) `theta_11` of a rolling small grain on small grains"
+        "repose angle (a tangent) `theta_11` of a rolling small grain on small grains",
+        Goes::Continuum(|s, x| s.theta11 = x)
     );
     pub const THETA12: Num = num!(
         "theta12",
         0.0,
         MAX_ANGLE,
         Required,
-        "`theta_12`: a rolling small grain on large grains"
+        "`theta_12`: a rolling small grain on large grains",
+        Goes::Continuum(|s, x| s.theta12 = x)
     );
     pub const THETA21: Num = num!(
         "theta21",
         0.0,
         MAX_ANGLE,
         Required,
-        "`theta_21`: a rolling large grain on small grains"
+        "`theta_21`: a rolling large grain on small grains",
+        Goes::Continuum(|s, x| s.theta21 = x)
     );
     pub const THETA22: Num = num!(
         "theta22",
         0.0,
         MAX_ANGLE,
         Required,
-        "`theta_22`: a rolling large grain on large grains"
+        "`theta_22`: a rolling large grain on large grains",
+        Goes::Continuum(|s, x| s.theta22 = x)
     );
     pub const G11: Num = num!(
         "g11",
         0.0,
         MAX_RATE,
         Required,
-        "collision rate `gamma_11` (capture and amplification of small grains)"
+        "collision rate `gamma_11` (capture and amplification of small grains)",
+        Goes::Continuum(|s, x| s.g11 = x)
     );
-    pub const G22: Num = num!("g22", 0.0, MAX_RATE, Required, "`gamma_22` (large grains)");
+    pub const G22: Num = num!(
+        "g22",
+        0.0,
+        MAX_RATE,
+        Required,
+        "`gamma_22` (large grains)",
+        Goes::Continuum(|s, x| s.g22 = x)
+    );
     pub const G12: Num = num!(
         "g12",
         0.0,
         MAX_RATE,
         Required,
-        "cross-amplification `gamma_12`: static small grains set rolling by rolling large ones"
+        "cross-amplification `gamma_12`: static small grains set rolling by rolling large ones",
+        Goes::Continuum(|s, x| s.g12 = x)
     );
     pub const G21: Num = num!(
         "g21",
         0.0,
         MAX_RATE,
         Required,
-        "cross-amplification `gamma_21`: static large grains set rolling by rolling small ones"
+        "cross-amplification `gamma_21`: static large grains set rolling by rolling small ones",
+        Goes::Continuum(|s, x| s.g21 = x)
     );
     pub const COURANT: Num = num!(
         "courant",
-        0.01,
-        1.0,
+        COURANT_RANGE.0,
+        COURANT_RANGE.1,
         Value(0.45),
-        "fraction of the largest stable time step taken: at 0.45 the kink's period is within 3% of the small-step limit and the layer pairs within 10%; at 0.9, half the steps, the period within 3% too but the pairs up to 35% off (docs/numerics.md, \"The time step\")"
+        "fraction of the largest stable time step taken: at 0.45 the kink's period is within 3% of the small-step limit and the layer pairs within 10%; at 0.9, half the steps, the period within 3% too but the pairs up to 35% off (docs/numerics.md, \"The time step\")",
+        Goes::Continuum(|s, x| s.courant = x)
     );
     pub const DEPOSIT_DZ: Num = num!("deposit_dz", above 0.0, MAX_TIME, Otherwise("`length / cells`"), "height of a row of `deposit.npy` and of the pictures");
     pub const DEPOSIT_TOLERANCE: Num = num!(
@@ -521,7 +605,8 @@ pub mod continuum {
         0.0,
         1.0,
         Value(0.01),
-        "deposits whose `phi1` differ by at most this merge into one layer of the record"
+        "deposits whose `phi1` differ by at most this merge into one layer of the record",
+        Goes::Continuum(|s, x| s.deposit_tolerance = x)
     );
 
     pub const SECTION: Section = Section {

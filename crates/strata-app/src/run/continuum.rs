@@ -19,7 +19,7 @@ use strata_files::table::{self, Profile};
 use super::checkpoint::{Saved, Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
 use super::frames::{FrameRecorder, Framed, Frames};
-use super::{picture_options, write_file, Ended, ModelRun};
+use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
 use crate::render::deposit::{deposit_size, render_deposit};
@@ -290,10 +290,7 @@ pub(super) fn run(
         },
     };
     if let Some(session) = session {
-        write_file(&session.dir.file("series.csv"), |out| {
-            table::write_continuum_series(out, fronts)
-        })?;
-        files.push("series.csv".into());
+        exports::write(session.dir, exports::CONTINUUM, model, fronts, &mut files)?;
     }
     let findings = strata_core::analysis::continuum_findings(
         deposit,

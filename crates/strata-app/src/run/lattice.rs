@@ -6,13 +6,13 @@ use strata_core::analysis::StepFronts;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason};
 use strata_core::model::Model;
 use strata_files::config::{Every, FrameSchedule, ResolvedStop};
+use strata_files::npy;
 use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
-use strata_files::{npy, table};
 
 use super::checkpoint::{Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
 use super::frames::{FrameRecorder, Framed, Frames};
-use super::{picture_options, write_file, Ended, ModelRun};
+use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
 use crate::render::{self, CellWindow, Image, PictureOptions, Reduction};
@@ -169,12 +169,7 @@ pub(super) fn run(
                 height: drawn.height,
             });
         }
-        // The kink: the downstream end of the rolling stream, every step, streamed (a run
-        // of millions of steps writes tens of MB).
-        write_file(&dir.file("series.csv"), |out| {
-            table::write_lattice_series(out, front)
-        })?;
-        files.push("series.csv".into());
+        exports::write(dir, exports::LATTICE, lattice, front, &mut files)?;
     }
     let census = lattice.census();
     let record = LatticeRecord {

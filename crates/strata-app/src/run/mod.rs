@@ -8,6 +8,7 @@
 mod checkpoint;
 mod continuum;
 mod driver;
+pub mod exports;
 mod frames;
 mod lattice;
 

@@ -70,9 +70,17 @@ pub use simd::{use_simd, Simd};
 /// units for `L = 50`, `v = 1`: ten or more samples across a climb of the kink).
 pub const SAMPLES_PER_TRANSIT: f64 = 500.0;
 
+/// Fewest cells of a continuum grid.
+pub const MIN_CELLS: usize = 2;
+/// The Courant numbers accepted: at most 1, the largest stable step; at least 0.01, a
+/// hundred times the steps of the largest one, as far as a study of the step's limit needs
+/// to go (docs/numerics.md goes to 0.05).
+pub const COURANT_RANGE: (f64, f64) = (0.01, 1.0);
+
 /// The parameters of a continuum run as given (the `[continuum]` table of a run file), not
-/// yet checked: [`ContinuumParams::new`] turns them into a run description.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// yet checked: [`ContinuumParams::new`] turns them into a run description. Its default is
+/// a blank to fill in, not a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContinuumSpec {
     /// `L`, the length of the silo, in units of `v / g`.
     pub length: f64,
@@ -136,7 +144,7 @@ impl From<ContinuumParams> for ContinuumSpec {
 impl ContinuumParams {
     /// Checks `spec`: a positive length on at least two cells, a positive speed, finite
     /// angles, finite non-negative inflows, rates and `epsilon`, a Courant number in
-    /// `(0, 1]`, a positive `deposit_dz` and a tolerance in `[0, 1]`. (No inflow at all is a
+    /// [`COURANT_RANGE`], a positive `deposit_dz` and a tolerance in `[0, 1]`. (No inflow at all is a
     /// valid model, run from an initial state.)
     pub fn new(spec: ContinuumSpec) -> Result<Self, InvalidParams> {
         let bad = |key, message: &str| Err(InvalidParams::new(key, message));
@@ -158,8 +166,11 @@ impl ContinuumParams {
         if !(spec.length.is_finite() && spec.length > 0.0) {
             return bad("length", "must be a finite number above 0");
         }
-        if spec.cells < 2 {
-            return bad("cells", "must be at least 2");
+        if spec.cells < MIN_CELLS {
+            return Err(InvalidParams::new(
+                "cells",
+                format!("must be at least {MIN_CELLS}"),
+            ));
         }
         if !(spec.v.is_finite() && spec.v > 0.0) {
             return bad("v", "must be a finite number above 0");
@@ -173,8 +184,12 @@ impl ContinuumParams {
         {
             return bad(key, "must be a finite number, at least 0");
         }
-        if !(spec.courant > 0.0 && spec.courant <= 1.0) {
-            return bad("courant", "must be above 0, at most 1");
+        let (min, max) = COURANT_RANGE;
+        if !(min..=max).contains(&spec.courant) {
+            return Err(InvalidParams::new(
+                "courant",
+                format!("must be from {min} to {max}"),
+            ));
         }
         if !(spec.deposit_dz.is_finite() && spec.deposit_dz > 0.0) {
             return bad("deposit_dz", "must be a finite number above 0");
@@ -193,6 +208,22 @@ impl ContinuumParams {
     /// Cell width `dx = L / cells`.
     pub fn dx(&self) -> f64 {
         self.length / self.cells as f64
+    }
+
+    /// About the rows of `deposit_dz` that the deposit of a run to time `time` reaches:
+    /// the mean height poured, plus the steepest slope over the length.
+    pub fn deposit_rows(&self, time: f64) -> f64 {
+        let poured = self.v * (self.r1_0 + self.r2_0) * time;
+        let top = poured / self.length + self.steepest_angle() * self.length;
+        top / self.deposit_dz + 1.0
+    }
+
+    /// An upper estimate of the bytes a run to time `time` holds: per cell, the fields and
+    /// the solver's scratch (160 bytes); per cell and row of the deposit as exported, its
+    /// raster and what is drawn and measured from it (20 bytes).
+    pub fn memory_bound(&self, time: f64) -> u64 {
+        let bytes = self.cells as f64 * (160.0 + 20.0 * self.deposit_rows(time));
+        bytes.min(u64::MAX as f64) as u64
     }
 }
 

@@ -140,8 +140,8 @@ impl PlainLattice {
     pub fn run(&mut self, stop: &LatticeStop) {
         loop {
             let h1 = self.cells[0].len() as u64;
-            if stop.max_height.is_some_and(|m| h1 >= u64::from(m))
-                || stop.steps.is_some_and(|s| self.steps >= s)
+            if stop.max_height().is_some_and(|m| h1 >= u64::from(m))
+                || stop.steps().is_some_and(|s| self.steps >= s)
             {
                 return;
             }

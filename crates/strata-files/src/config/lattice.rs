@@ -83,37 +83,43 @@ pub(super) fn validate_lattice(
         }
     }
     t.refuse_unknown(&accepted)?;
-    let columns = t.int_value(&lk::COLUMNS)? as usize;
-    let regime = t.regime()?;
-    let pour = lk::POUR[..species]
-        .iter()
-        .map(|name| t.count_named(&lk::N_A, name))
-        .collect::<Result<Vec<u32>, _>>()?;
-    let epsilon_given = t.int(&lk::EPSILON)?;
-    let epsilon = count(
-        t.or_default("epsilon", epsilon_given, lk::EPSILON.default, || {
-            lk::EPSILON.accepted()
-        })?,
-    );
-    let slopes = lk::SLOPES[..species]
-        .iter()
-        .map(|row| {
-            row[..species]
-                .iter()
-                .map(|name| t.count_named(&lk::S_AB, name))
-                .collect::<Result<Vec<u32>, _>>()
-        })
-        .collect::<Result<Vec<Vec<u32>>, _>>()?;
-    let substrate = t.count(&lk::SUBSTRATE)?;
-    let boundary = t.boundary()?;
-    let pouring = match t.choice(&lk::POURING)? {
-        "random" => Pouring::Random,
-        _ => Pouring::Packets,
-    };
-    let seed = t.int_value(&lk::SEED)? as u64;
-    let slope_noise = t.count(&lk::SLOPE_NOISE)?;
+    let mut spec = LatticeSpec::default();
+    for &key in lk::SECTION.keys {
+        if t.place_in_lattice(key, &mut spec)? {
+            continue;
+        }
+        match key.name() {
+            "species" => {}
+            "regime" => spec.regime = t.regime()?,
+            "boundary" => spec.boundary = t.boundary()?,
+            "pouring" => {
+                spec.pouring = match t.choice(&lk::POURING)? {
+                    "random" => Pouring::Random,
+                    _ => Pouring::Packets,
+                }
+            }
+            name if name == lk::N_A.name => {
+                spec.pour = lk::POUR[..species]
+                    .iter()
+                    .map(|name| t.count_named(&lk::N_A, name))
+                    .collect::<Result<_, _>>()?
+            }
+            name if name == lk::S_AB.name => {
+                spec.slopes = lk::SLOPES[..species]
+                    .iter()
+                    .map(|row| {
+                        row[..species]
+                            .iter()
+                            .map(|name| t.count_named(&lk::S_AB, name))
+                            .collect::<Result<_, _>>()
+                    })
+                    .collect::<Result<_, _>>()?
+            }
+            _ => return Err(t.unplaced(key)),
+        }
+    }
     t.finish()?;
-    if pour.iter().all(|&n| n == 0) {
+    if spec.pour.iter().all(|&n| n == 0) {
         let last = lk::POUR[species - 1];
         return Err(source.key_error(
             &format!("lattice.{last}"),
@@ -123,19 +129,9 @@ pub(super) fn validate_lattice(
             ),
         ));
     }
-    let params = LatticeParams::new(LatticeSpec {
-        columns,
-        regime,
-        pour,
-        epsilon,
-        slopes,
-        substrate,
-        boundary,
-        pouring,
-        seed,
-        slope_noise,
-    })
-    .map_err(|e| source.invalid("lattice", e))?;
+    let (regime, boundary, substrate, columns) =
+        (spec.regime, spec.boundary, spec.substrate, spec.columns);
+    let params = LatticeParams::new(spec).map_err(|e| source.invalid("lattice", e))?;
     let s = |a: usize, b: usize| params.s(a, b);
     let big = species - 1;
     let inequalities = if species == 2 {
@@ -163,7 +159,7 @@ pub(super) fn validate_lattice(
     warn_unmet_assumptions(
         warnings,
         "lattice",
-        regime == Regime::Thin && not_default(epsilon_given, lk::EPSILON.default),
+        regime == Regime::Thin && not_default(Some(i64::from(params.epsilon)), lk::EPSILON.default),
         inequalities,
         if species == 2 {
             "eqs. t2, t3"

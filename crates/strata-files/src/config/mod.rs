@@ -265,38 +265,25 @@ impl RunConfig {
     /// on every machine).
     pub fn memory_need(&self) -> MemoryNeed {
         match &self.model {
-            ModelConfig::Lattice { params, stop } => {
-                let per_column = 64u64;
-                let bytes = (params.columns as u64)
-                    .saturating_mul(per_column)
-                    .saturating_add(grain_bound(params, stop).saturating_mul(4));
-                MemoryNeed {
-                    bytes,
-                    what: format!(
-                        "{} columns, up to {} grains",
-                        params.columns,
-                        grain_bound(params, stop)
-                    ),
-                    advice: fewer_grains(params, stop),
-                }
-            }
-            ModelConfig::Continuum { params, stop } => {
-                // The fields, and the deposit as exported: rows up to the mean height
-                // poured plus the steepest slope over the length. Per cell: the fields and
-                // scratch; per deposit row and cell, the raster and its picture (20 bytes).
-                let poured = params.v * (params.r1_0 + params.r2_0) * stop.time();
-                let top = poured / params.length + params.steepest_angle() * params.length;
-                let rows = top / params.deposit_dz + 1.0;
-                let bytes = params.cells as f64 * (160.0 + 20.0 * rows);
-                MemoryNeed {
-                    bytes: bytes.min(u64::MAX as f64) as u64,
-                    what: format!(
-                        "{} cells, a deposit of about {rows:.0} rows of continuum.deposit_dz = {}",
-                        params.cells, params.deposit_dz
-                    ),
-                    advice: "use fewer cells or a larger deposit_dz".into(),
-                }
-            }
+            ModelConfig::Lattice { params, stop } => MemoryNeed {
+                bytes: params.memory_bound(grain_bound(params, stop)),
+                what: format!(
+                    "{} columns, up to {} grains",
+                    params.columns,
+                    grain_bound(params, stop)
+                ),
+                advice: fewer_grains(params, stop),
+            },
+            ModelConfig::Continuum { params, stop } => MemoryNeed {
+                bytes: params.memory_bound(stop.time()),
+                what: format!(
+                    "{} cells, a deposit of about {:.0} rows of continuum.deposit_dz = {}",
+                    params.cells,
+                    params.deposit_rows(stop.time()),
+                    params.deposit_dz
+                ),
+                advice: "use fewer cells or a larger deposit_dz".into(),
+            },
         }
     }
 }

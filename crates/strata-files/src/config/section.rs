@@ -2,6 +2,7 @@
 //! (`keys`), with the file, the section and the accepted range in every error.
 
 use super::*;
+use crate::keys::{Goes, Key};
 
 /// Where keys come from, for messages: the file, or the command line for overridden keys.
 pub(super) struct Source<'a> {
@@ -268,6 +269,56 @@ impl<'a> Section<'a> {
             .choice(key.name, key.choices)
             .map_err(|m| self.error(key.name, m))?;
         Ok(value.unwrap_or(key.default))
+    }
+
+    /// Puts the value of `key` (or its default) where its entry says, in a lattice's
+    /// description; `false` where the entry leaves the key to the validator.
+    pub(super) fn place_in_lattice(
+        &mut self,
+        key: Key,
+        spec: &mut LatticeSpec,
+    ) -> Result<bool, ConfigError> {
+        match key {
+            Key::Int(entry) => match entry.goes {
+                Goes::Lattice(set) => set(spec, self.int_value(entry)?),
+                _ => return Ok(false),
+            },
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// Puts the value of `key` (or its default) where its entry says, in a continuum's
+    /// description; `false` where the entry leaves the key to the validator.
+    pub(super) fn place_in_continuum(
+        &mut self,
+        key: Key,
+        spec: &mut ContinuumSpec,
+    ) -> Result<bool, ConfigError> {
+        match key {
+            Key::Int(entry) => match entry.goes {
+                Goes::ContinuumCount(set) => set(spec, self.int_value(entry)?),
+                _ => return Ok(false),
+            },
+            Key::Num(entry) => match entry.goes {
+                Goes::Continuum(set) => set(spec, self.num_value(entry)?),
+                _ => return Ok(false),
+            },
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The error of a key of the registry that its validator does not read: a key added
+    /// without a place for its value to go (which the tests of every valid file catch).
+    pub(super) fn unplaced(&self, key: Key) -> ConfigError {
+        self.error(
+            key.name(),
+            format!(
+                "has no place to go in [{}] (its entry in keys.rs needs `goes`)",
+                self.name
+            ),
+        )
     }
 
     /// The `regime` key.
