@@ -39,8 +39,10 @@ impl<Model> Observer<Model> for () {
     }
 }
 
-/// Reading back numbers that may be NaN: serde_json writes NaN (a quantity with no value,
-/// such as the wavelength of a pile without layers) as `null`; this reads `null` as NaN.
+/// Reading back numbers that may be NaN (a quantity with no value, such as the wavelength
+/// of a pile without layers): a format without NaN stores it as a value left out (JSON's
+/// `null`), which serde hands over as `None`, read here as NaN. No format is named: the
+/// core says what a missing measure means, `strata-files` which format writes it.
 pub mod nan_as_null {
     use serde::{Deserialize, Deserializer};
 

@@ -50,29 +50,81 @@ pub fn render_deposit(
                 ..*opts
             },
         );
-        return resample(&raster, c1 - c0, r1 - r0, width as usize, height as usize);
+        return resample(
+            &raster,
+            c1 - c0,
+            r1 - r0,
+            width as usize,
+            height as usize,
+            None,
+        );
     }
     if rolling {
-        let (h, r1, r2) = (continuum.h(), continuum.r1(), continuum.r2());
-        for i in 0..cells {
-            for row in 0..rows {
-                let z = (row as f64 + 0.5) * dz;
-                let colour = if z < h[i] {
-                    continue;
-                } else if z < h[i] + r1[i] {
-                    ROLLING_SMALL_COLOUR
-                } else if z < h[i] + r1[i] + r2[i] {
-                    ROLLING_LARGE_COLOUR
-                } else {
-                    // Above both layers, as every row higher up is.
-                    break;
-                };
-                raster[row * cells + i] = colour.map(f32::from);
-            }
-        }
+        draw_rolling(continuum, dz, rows, &mut raster);
     }
     let (width, height) = deposit_size(continuum.params(), dz, rows, opts);
-    resample(&raster, cells, rows, width as usize, height as usize)
+    resample(&raster, cells, rows, width as usize, height as usize, None)
+}
+
+/// An animation frame drawn before, and the raster it was drawn from: pixel rows whose
+/// raster rows are unchanged are copied from it (below the surface, most of them).
+pub struct FrameBefore {
+    raster: Vec<[f32; 3]>,
+    image: Image,
+}
+
+/// An animation frame of `continuum`: its deposit in `rows` rows of `dz` with the rolling
+/// layers on top, the same picture as [`render_deposit`] draws, drawn from `before` where
+/// it has not changed; `before` then holds this frame.
+pub fn render_deposit_frame(
+    continuum: &Continuum,
+    dz: f64,
+    rows: usize,
+    opts: &PictureOptions,
+    before: &mut Option<FrameBefore>,
+) -> Image {
+    let rows = rows.max(1);
+    let phi = continuum.deposit().raster(dz, rows);
+    let mut raster: Vec<[f32; 3]> = phi.iter().map(|&p| deposit_colour(p)).collect();
+    draw_rolling(continuum, dz, rows, &mut raster);
+    let cells = continuum.params().cells;
+    let (width, height) = deposit_size(continuum.params(), dz, rows, opts);
+    let image = resample(
+        &raster,
+        cells,
+        rows,
+        width as usize,
+        height as usize,
+        before.as_ref(),
+    );
+    *before = Some(FrameBefore {
+        raster,
+        image: image.clone(),
+    });
+    image
+}
+
+/// The rolling layers `R1` and `R2` stacked on the surface of `raster` (`rows` rows of
+/// `dz` of every cell).
+fn draw_rolling(continuum: &Continuum, dz: f64, rows: usize, raster: &mut [[f32; 3]]) {
+    let cells = continuum.params().cells;
+    let (h, r1, r2) = (continuum.h(), continuum.r1(), continuum.r2());
+    for i in 0..cells {
+        for row in 0..rows {
+            let z = (row as f64 + 0.5) * dz;
+            let colour = if z < h[i] {
+                continue;
+            } else if z < h[i] + r1[i] {
+                ROLLING_SMALL_COLOUR
+            } else if z < h[i] + r1[i] + r2[i] {
+                ROLLING_LARGE_COLOUR
+            } else {
+                // Above both layers, as every row higher up is.
+                break;
+            };
+            raster[row * cells + i] = colour.map(f32::from);
+        }
+    }
 }
 
 /// Size in pixels of the picture of `rows` rows of `dz` of a deposit: drawn to scale (one
@@ -93,8 +145,22 @@ pub fn deposit_size(
 /// Box-filter resampling of a raster (`rows` rows of `cells`, row 0 at the bottom) to an
 /// image of `width x height` (row 0 at the top): each pixel the area-weighted mean of the
 /// raster cells it covers. In `f32`, unlike the exact fixed point of the lattice pictures
-/// (`resample`): a deposit is shades of a continuous fraction, not a few pure colours.
-fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height: usize) -> Image {
+/// (`resample`): a deposit is shades of a continuous fraction, not a few pure colours. A
+/// pixel row whose raster rows are those of `before` is copied from its picture.
+fn resample(
+    raster: &[[f32; 3]],
+    cells: usize,
+    rows: usize,
+    width: usize,
+    height: usize,
+    before: Option<&FrameBefore>,
+) -> Image {
+    let before = before.filter(|b| {
+        b.raster.len() == raster.len()
+            && (b.image.width, b.image.height) == (width as u32, height as u32)
+    });
+    // The cells of raster row `row` (row 0 at the bottom).
+    let span = |row: usize| (rows - 1 - row) * cells..(rows - row) * cells;
     let across = taps(cells, width);
     let down = taps(rows, height);
     let stride = width * 3;
@@ -107,20 +173,52 @@ fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height
             rgb.extend_from_within(rgb.len() - stride..);
             continue;
         }
-        // Vertical: the raster rows under this pixel row (row 0 of the image is the top).
-        line.fill([0.0; 3]);
+        // The pixels to draw: all of them, or with a frame before, those over the cells
+        // that changed since (the others are copied from it).
+        let mut pixels = 0..width;
+        let start = rgb.len();
+        match before {
+            Some(before) => {
+                let (mut first, mut last) = (cells, 0);
+                for &(row, _) in row_taps {
+                    let pairs = || raster[span(row)].iter().zip(&before.raster[span(row)]);
+                    if let Some(a) = pairs().position(|(n, o)| n != o) {
+                        let b = pairs().rev().position(|(n, o)| n != o).unwrap_or(0);
+                        (first, last) = (first.min(a), last.max(cells - 1 - b));
+                    }
+                }
+                rgb.extend_from_slice(&before.image.rgb[y * stride..(y + 1) * stride]);
+                if first > last {
+                    continue;
+                }
+                let reach = |t: &Vec<(usize, f32)>| (t[0].0, t[t.len() - 1].0);
+                pixels = across.partition_point(|t| reach(t).1 < first)
+                    ..across.partition_point(|t| reach(t).0 <= last);
+            }
+            None => rgb.resize(start + stride, 0),
+        }
+        if pixels.is_empty() {
+            continue;
+        }
+        // Vertical: the raster rows under this pixel row (row 0 of the image is the top),
+        // for the cells under the pixels drawn.
+        let cells_drawn =
+            across[pixels.start][0].0..across[pixels.end - 1].last().map_or(0, |t| t.0) + 1;
+        line[cells_drawn.clone()].fill([0.0; 3]);
         for &(row, w) in row_taps {
-            let src = &raster[(rows - 1 - row) * cells..(rows - row) * cells];
-            for (d, s) in line.iter_mut().zip(src) {
+            let src = &raster[span(row)];
+            for i in cells_drawn.clone() {
                 for k in 0..3 {
-                    d[k] += w * s[k];
+                    line[i][k] += w * src[i][k];
                 }
             }
         }
         // Horizontal.
-        for (x, pixel_taps) in across.iter().enumerate() {
+        let out = &mut rgb[start..start + stride];
+        for x in pixels {
+            let pixel_taps = &across[x];
             if x > 0 && *pixel_taps == across[x - 1] {
-                rgb.extend_from_within(rgb.len() - 3..);
+                out.copy_within(3 * (x - 1)..3 * x, 3 * x);
                 continue;
             }
             let mut c = [0f32; 3];
@@ -129,7 +227,7 @@ fn resample(raster: &[[f32; 3]], cells: usize, rows: usize, width: usize, height
                     c[k] += w * line[i][k];
                 }
             }
-            rgb.extend(c.map(channel));
+            out[3 * x..3 * x + 3].copy_from_slice(&c.map(channel));
         }
     }
     Image {
@@ -193,7 +291,7 @@ mod tests {
         let black = LARGE_COLOUR.map(f32::from);
         let grey = SMALL_COLOUR.map(f32::from);
         let raster = vec![black, black, grey, grey];
-        let image = resample(&raster, 2, 2, 8, 8);
+        let image = resample(&raster, 2, 2, 8, 8, None);
         // The top half grey, the bottom half black.
         for y in 0..8 {
             let colour = if y < 4 { SMALL_COLOUR } else { LARGE_COLOUR };
@@ -202,7 +300,7 @@ mod tests {
             }
         }
         // Downsampled to one pixel: the mean of the two.
-        let one = resample(&raster, 2, 2, 1, 1);
+        let one = resample(&raster, 2, 2, 1, 1, None);
         assert_eq!(one.rgb, vec![80, 80, 80]);
     }
 
@@ -226,5 +324,55 @@ mod tests {
         assert_eq!(deposit_colour(0.0), LARGE_COLOUR.map(f32::from));
         assert_eq!(deposit_colour(f32::NAN), EMPTY_COLOUR.map(f32::from));
         assert_eq!(deposit_colour(0.5)[0], 80.0);
+    }
+
+    #[test]
+    fn frames_drawn_from_the_frame_before_are_the_frames_drawn_afresh() {
+        use strata_core::continuum::{ContinuumParams, ContinuumSpec};
+        use strata_core::flow::{Boundary, Regime};
+        let spec = ContinuumSpec {
+            length: 20.0,
+            cells: 80,
+            regime: Regime::Thick,
+            r1_0: 1.0,
+            r2_0: 1.0,
+            epsilon: 0.25,
+            v: 1.0,
+            theta11: 0.5,
+            theta12: 0.9,
+            theta21: 0.2,
+            theta22: 0.6,
+            g11: 1.0,
+            g22: 1.0,
+            g12: 0.1,
+            g21: 0.1,
+            boundary: Boundary::Wall,
+            courant: 0.45,
+            deposit_dz: 0.25,
+            deposit_tolerance: 0.01,
+        };
+        let mut continuum = Continuum::new(ContinuumParams::new(spec).unwrap());
+        let options = super::super::tests::unscaled();
+        let (dz, rows) = (0.25, 120);
+        let mut before = None;
+        let mut unchanged_rows = 0;
+        for k in 1..=12 {
+            continuum.run_until(f64::from(k) * 4.0, &mut ());
+            let fresh = render_deposit(&continuum, dz, true, Some(rows), &options);
+            let kept = before.as_ref().map(|b: &FrameBefore| b.image.rgb.clone());
+            let frame = render_deposit_frame(&continuum, dz, rows, &options, &mut before);
+            assert!(frame.rgb == fresh.rgb, "frame {k}");
+            let stride = 3 * frame.width as usize;
+            if let Some(kept) = kept {
+                unchanged_rows += frame
+                    .rgb
+                    .chunks_exact(stride)
+                    .zip(kept.chunks_exact(stride))
+                    .filter(|(a, b)| a == b)
+                    .count();
+            }
+        }
+        // Most rows were copied from the frame before (the deposit below the surface).
+        assert!(unchanged_rows > 0);
     }
 }

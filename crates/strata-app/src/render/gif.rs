@@ -1,10 +1,15 @@
 //! Animated GIFs: [`GifWriter`] writes the frames of a run as it goes, each quantized to
-//! one fixed palette ([`Palette`]) that holds the pure colours of a picture exactly.
+//! one fixed palette ([`Palette`]) that holds the pure colours of a picture exactly. A frame
+//! after the first is written as the rectangle that holds what changed since the frame
+//! before, its unchanged pixels transparent over that frame: a pile changes near its
+//! surface, and the encoder's work goes as the pixels it is given.
 
 use std::borrow::Cow;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::thread;
 
 use super::{path_error, with_path, Image};
 
@@ -13,12 +18,15 @@ const CUBE_LEVELS: [u8; 5] = [0, 64, 128, 191, 255];
 const CUBE_SIDE: usize = CUBE_LEVELS.len();
 /// Most pure colours a palette holds: those of a pile of nine species.
 const MAX_PURE: usize = 20;
+/// The palette entry no colour maps to: the pixels of a frame that show the frame before.
+const TRANSPARENT: u8 = 255;
 
 /// The palette of a GIF and an O(1) map from RGB to its nearest entry.
 ///
 /// Layout: the pure colours of the pictures (six for two species, up to [`MAX_PURE`]), a
-/// 5x5x5 colour cube, and a ramp of greys between black and white filling the rest
-/// (grey-black-white mixes are the common mixed shades of a pile).
+/// 5x5x5 colour cube, a ramp of greys between black and white filling the rest
+/// (grey-black-white mixes are the common mixed shades of a pile), and the last entry,
+/// [`TRANSPARENT`], which no colour maps to.
 struct Palette {
     colours: [[u8; 3]; 256],
     /// The pure colours, `colours[..pure.len()]`.
@@ -38,7 +46,7 @@ impl Palette {
         let cube_start = pure.len();
         let ramp_start = cube_start + CUBE_SIDE * CUBE_SIDE * CUBE_SIDE;
         // Levels of the grey ramp: `k * 255 / (ramp + 1)` for `k = 1..=ramp`.
-        let ramp = 256 - ramp_start;
+        let ramp = usize::from(TRANSPARENT) - ramp_start;
         let mut colours = [[0u8; 3]; 256];
         colours[..cube_start].copy_from_slice(pure);
         for r in 0..CUBE_SIDE {
@@ -68,7 +76,7 @@ impl Palette {
         for v in 0..=255u8 {
             grey[usize::from(v)] = nearest(
                 v,
-                &mut colours
+                &mut colours[..usize::from(TRANSPARENT)]
                     .iter()
                     .enumerate()
                     .filter(|(_, c)| c[0] == c[1] && c[1] == c[2])
@@ -122,9 +130,11 @@ impl Palette {
 }
 
 /// An animated GIF written frame by frame as the run goes (frames must all be the same
-/// size, the size of the first frame).
+/// size, the size of the first frame). The compression and the writing go on in a thread
+/// of their own, frame after frame in order, while the run goes on.
 pub struct GifWriter {
-    encoder: ::gif::Encoder<Sink>,
+    /// The thread that encodes; `None` once it has stopped.
+    worker: Option<Worker>,
     path: PathBuf,
     width: u16,
     height: u16,
@@ -132,6 +142,13 @@ pub struct GifWriter {
     palette: Palette,
     /// Palette indices of the frame being written.
     indices: Vec<u8>,
+    /// Palette indices of the frame shown before it (empty before the first frame).
+    shown: Vec<u8>,
+    /// The RGB pixels of the frame before, where known (not after a resume): a row that
+    /// has not changed takes that frame's indices unlooked-up.
+    shown_rgb: Vec<u8>,
+    /// The rectangle of the frame being written.
+    rect: Vec<u8>,
 }
 
 /// The file under the encoder, which passes over the first `skip` bytes written to it: a
@@ -157,12 +174,103 @@ impl Write for Sink {
     }
 }
 
+/// What the encoding thread is asked to do.
+enum Job {
+    /// Compress and write a frame.
+    Frame(::gif::Frame<'static>),
+    /// Flush the file and answer with its length.
+    Flush(mpsc::Sender<io::Result<u64>>),
+}
+
+/// The encoding thread and the queue of its jobs.
+struct Worker {
+    jobs: mpsc::SyncSender<Job>,
+    thread: thread::JoinHandle<io::Result<::gif::Encoder<Sink>>>,
+}
+
+impl Worker {
+    /// Starts the thread that does the jobs on `encoder`, a few frames queued at most.
+    fn start(mut encoder: ::gif::Encoder<Sink>, path: PathBuf) -> Worker {
+        let (jobs, queue) = mpsc::sync_channel::<Job>(2);
+        let thread = thread::spawn(move || {
+            for job in queue {
+                match job {
+                    Job::Frame(frame) => encoder
+                        .write_frame(&frame)
+                        .map_err(|e| gif_error(&path, e))?,
+                    Job::Flush(answer) => {
+                        let flushed = encoder.get_mut().flush();
+                        let length = flushed.map(|()| encoder.get_ref().length);
+                        let _ = answer.send(length.map_err(|e| with_path(&path, e)));
+                    }
+                }
+            }
+            Ok(encoder)
+        });
+        Worker { jobs, thread }
+    }
+
+    /// Waits for the thread to end (its queue closed) and hands back its encoder, or the
+    /// error that stopped it.
+    fn stop(self, path: &Path) -> io::Result<::gif::Encoder<Sink>> {
+        drop(self.jobs);
+        match self.thread.join() {
+            Ok(ended) => ended,
+            Err(_) => Err(path_error(
+                path,
+                io::ErrorKind::Other,
+                "the GIF encoder failed",
+            )),
+        }
+    }
+}
+
 /// An error of the GIF encoder as an `io::Error` that names `path`.
 fn gif_error(path: &Path, e: ::gif::EncodingError) -> io::Error {
     match e {
         ::gif::EncodingError::Io(e) => with_path(path, e),
         e => path_error(path, io::ErrorKind::InvalidData, e),
     }
+}
+
+/// The palette indices shown after the last frame of `written` (a GIF of `size` without
+/// its trailer, as checkpointed), each frame drawn over the one before; empty where it has
+/// no frame.
+fn last_frame(written: &[u8], (width, height): (u16, u16)) -> io::Result<Vec<u8>> {
+    if written.is_empty() {
+        return Ok(Vec::new());
+    }
+    let with_trailer = [written, &[0x3B]].concat();
+    let mut options = ::gif::DecodeOptions::new();
+    options.set_color_output(::gif::ColorOutput::Indexed);
+    let invalid = |e: ::gif::DecodingError| io::Error::new(io::ErrorKind::InvalidData, e);
+    let mut decoder = options
+        .read_info(with_trailer.as_slice())
+        .map_err(invalid)?;
+    let w = usize::from(width);
+    let mut shown = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().map_err(invalid)? {
+        if shown.is_empty() {
+            shown = vec![TRANSPARENT; w * usize::from(height)];
+        }
+        let (left, top) = (usize::from(frame.left), usize::from(frame.top));
+        let fw = usize::from(frame.width);
+        for (y, row) in frame.buffer.chunks_exact(fw).enumerate() {
+            let start = (top + y) * w + left;
+            let Some(out) = shown.get_mut(start..start + fw) else {
+                return Err(io::Error::new(
+                    io::ErrorKind::InvalidData,
+                    "a frame reaches beyond the picture",
+                ));
+            };
+            for (o, &i) in out.iter_mut().zip(row) {
+                if frame.transparent != Some(i) {
+                    *o = i;
+                }
+            }
+        }
+    }
+    Ok(shown)
 }
 
 impl GifWriter {
@@ -226,32 +334,62 @@ impl GifWriter {
             skip: header,
             length: written.len() as u64,
         };
-        let mut writer = GifWriter {
-            encoder: ::gif::Encoder::new(sink, w, h, &palette.bytes())
-                .map_err(|e| gif_error(path, e))?,
+        let mut encoder =
+            ::gif::Encoder::new(sink, w, h, &palette.bytes()).map_err(|e| gif_error(path, e))?;
+        let repeat = encoder.set_repeat(::gif::Repeat::Infinite);
+        repeat.map_err(|e| gif_error(path, e))?;
+        Ok(GifWriter {
+            worker: Some(Worker::start(encoder, path.to_path_buf())),
             path: path.to_path_buf(),
             width: w,
             height: h,
             delay_centis,
             palette,
             indices: Vec::with_capacity(usize::from(w) * usize::from(h)),
+            shown: last_frame(written, (w, h)).map_err(|e| with_path(path, e))?,
+            shown_rgb: Vec::new(),
+            rect: Vec::new(),
+        })
+    }
+
+    /// Hands `job` to the encoding thread; the error that stopped it, if it has stopped.
+    fn send(&mut self, job: Job) -> io::Result<()> {
+        let sent = match &self.worker {
+            Some(worker) => worker.jobs.send(job).is_ok(),
+            None => false,
         };
-        let repeat = writer.encoder.set_repeat(::gif::Repeat::Infinite);
-        repeat.map_err(|e| gif_error(path, e))?;
-        Ok(writer)
+        if sent {
+            Ok(())
+        } else {
+            Err(self.stopped())
+        }
+    }
+
+    /// The error that stopped the encoding thread.
+    fn stopped(&mut self) -> io::Error {
+        match self.worker.take().map(|worker| worker.stop(&self.path)) {
+            Some(Err(e)) => e,
+            _ => path_error(
+                &self.path,
+                io::ErrorKind::BrokenPipe,
+                "the GIF encoder has stopped",
+            ),
+        }
     }
 
     /// The bytes of the animation so far, all on disk (no trailer: frames may follow).
     pub fn written(&mut self) -> io::Result<u64> {
-        self.encoder
-            .get_mut()
-            .flush()
-            .map_err(|e| with_path(&self.path, e))?;
-        Ok(self.encoder.get_ref().length)
+        let (answer, length) = mpsc::channel();
+        self.send(Job::Flush(answer))?;
+        match length.recv() {
+            Ok(length) => length,
+            Err(_) => Err(self.stopped()),
+        }
     }
 
-    /// Appends a frame; it must have the size the GIF was created with.
-    pub fn add_frame(&mut self, image: &Image) -> io::Result<()> {
+    /// Appends a frame; it must have the size the GIF was created with. The writer keeps
+    /// it, to compare the next frame with.
+    pub fn add_frame(&mut self, image: Image) -> io::Result<()> {
         image.check(&self.path)?;
         if (image.width, image.height) != (u32::from(self.width), u32::from(self.height)) {
             return Err(path_error(
@@ -263,43 +401,115 @@ impl GifWriter {
                 ),
             ));
         }
-        self.indices.clear();
-        // A row like the one above it (most rows of a picture) takes that row's indices;
-        // other pixels are looked up in the palette, once for a run of one colour.
+        self.index(&image);
+        let frame = match self.changed() {
+            None => ::gif::Frame {
+                width: self.width,
+                height: self.height,
+                buffer: Cow::Owned(self.indices.clone()),
+                ..::gif::Frame::default()
+            },
+            Some((left, top, width, height)) => {
+                self.rect.clear();
+                let w = usize::from(self.width);
+                for y in top..top + height {
+                    let row = y * w + left..y * w + left + width;
+                    let (new, old) = (&self.indices[row.clone()], &self.shown[row]);
+                    self.rect.extend(
+                        new.iter()
+                            .zip(old)
+                            .map(|(&n, &o)| if n == o { TRANSPARENT } else { n }),
+                    );
+                }
+                ::gif::Frame {
+                    left: left as u16,
+                    top: top as u16,
+                    width: width as u16,
+                    height: height as u16,
+                    buffer: Cow::Owned(std::mem::take(&mut self.rect)),
+                    transparent: Some(TRANSPARENT),
+                    ..::gif::Frame::default()
+                }
+            }
+        };
+        let frame = ::gif::Frame {
+            delay: self.delay_centis,
+            dispose: ::gif::DisposalMethod::Keep,
+            ..frame
+        };
+        self.send(Job::Frame(frame))?;
+        std::mem::swap(&mut self.indices, &mut self.shown);
+        self.shown_rgb = image.rgb;
+        Ok(())
+    }
+
+    /// The palette indices of `image` into `indices`. A row as it was in the frame before
+    /// takes that frame's indices, a row like the one above it that row's; other pixels are
+    /// looked up in the palette, once for a run of one colour.
+    fn index(&mut self, image: &Image) {
         let width = usize::from(self.width);
-        let mut above: &[u8] = &[];
+        self.indices.resize(width * usize::from(self.height), 0);
         let mut last = ([0u8; 3], self.palette.index([0; 3]));
-        for row in image.rgb.chunks_exact(3 * width) {
-            if row == above {
-                self.indices
-                    .extend_from_within(self.indices.len() - width..);
+        let rows = image.rgb.chunks_exact(3 * width);
+        for (y, row) in rows.enumerate() {
+            let (done, rest) = self.indices.split_at_mut(y * width);
+            let out = &mut rest[..width];
+            let before = self.shown_rgb.get(y * 3 * width..(y + 1) * 3 * width);
+            if before == Some(row) {
+                out.copy_from_slice(&self.shown[y * width..(y + 1) * width]);
+            } else if y > 0 && image.rgb[(y - 1) * 3 * width..y * 3 * width] == *row {
+                out.copy_from_slice(&done[(y - 1) * width..]);
+            } else {
+                for (index, p) in out.iter_mut().zip(row.chunks_exact(3)) {
+                    let c = [p[0], p[1], p[2]];
+                    if c != last.0 {
+                        last = (c, self.palette.index(c));
+                    }
+                    *index = last.1;
+                }
+            }
+        }
+    }
+
+    /// The rectangle `(left, top, width, height)` of the pixels whose indices differ from
+    /// the frame shown before (at least one pixel); `None` for the first frame.
+    fn changed(&self) -> Option<(usize, usize, usize, usize)> {
+        if self.shown.is_empty() {
+            return None;
+        }
+        let width = usize::from(self.width);
+        let rows = self
+            .indices
+            .chunks_exact(width)
+            .zip(self.shown.chunks_exact(width));
+        let (mut left, mut right, mut top, mut bottom) = (width, 0, usize::MAX, 0);
+        for (y, (new, old)) in rows.enumerate() {
+            if new == old {
                 continue;
             }
-            for p in row.chunks_exact(3) {
-                let c = [p[0], p[1], p[2]];
-                if c != last.0 {
-                    last = (c, self.palette.index(c));
-                }
-                self.indices.push(last.1);
-            }
-            above = row;
+            let differs = |(&n, &o): (&u8, &u8)| n != o;
+            let pairs = || new.iter().zip(old);
+            // A row that differs has a first and a last differing pixel.
+            let first = pairs().position(differs).unwrap_or(0);
+            let last = width - 1 - pairs().rev().position(differs).unwrap_or(0);
+            (left, right) = (left.min(first), right.max(last));
+            (top, bottom) = (top.min(y), y);
         }
-        let frame = ::gif::Frame {
-            width: self.width,
-            height: self.height,
-            delay: self.delay_centis,
-            buffer: Cow::Borrowed(&self.indices),
-            ..::gif::Frame::default()
-        };
-        let written = self.encoder.write_frame(&frame);
-        written.map_err(|e| gif_error(&self.path, e))
+        if top == usize::MAX {
+            // Nothing changed: one transparent pixel keeps the frame's time.
+            return Some((0, 0, 1, 1));
+        }
+        Some((left, top, right + 1 - left, bottom + 1 - top))
     }
 
     /// Writes the trailer and flushes the file.
-    pub fn finish(self) -> io::Result<()> {
-        let path = self.path;
-        let mut sink = self.encoder.into_inner().map_err(|e| with_path(&path, e))?;
-        sink.flush().map_err(|e| with_path(&path, e))
+    pub fn finish(mut self) -> io::Result<()> {
+        let Some(worker) = self.worker.take() else {
+            return Err(self.stopped());
+        };
+        let encoder = worker.stop(&self.path)?;
+        let mut sink = encoder.into_inner().map_err(|e| with_path(&self.path, e))?;
+        sink.flush().map_err(|e| with_path(&self.path, e))
     }
 }
 
@@ -328,7 +538,7 @@ mod tests {
             rgb: rows.iter().flatten().flatten().copied().collect(),
         };
         let mut gif = GifWriter::create(&path, 4, 5, 1, &lattice_colours(2)).unwrap();
-        gif.add_frame(&image).unwrap();
+        gif.index(&image);
         let expect: Vec<u8> = rows
             .iter()
             .flatten()
@@ -375,11 +585,11 @@ mod tests {
             pile.push(step, Cell::LARGE, 3);
             let rolling = vec![1; 40];
             let image = render_pile(&pile, Some(&rolling), Some(10), &opts);
-            gif.add_frame(&image).unwrap();
+            gif.add_frame(image).unwrap();
         }
         let wrong = render_pile(&pile, None, Some(11), &opts);
         assert_eq!(
-            gif.add_frame(&wrong).unwrap_err().kind(),
+            gif.add_frame(wrong).unwrap_err().kind(),
             io::ErrorKind::InvalidInput
         );
         gif.finish().unwrap();
@@ -390,17 +600,158 @@ mod tests {
         options.set_color_output(::gif::ColorOutput::RGBA);
         let mut decoder = options.read_info(bytes.as_slice()).unwrap();
         assert_eq!((decoder.width(), decoder.height()), (20, 10));
-        let mut frames = 0;
         while let Some(frame) = decoder.read_next_frame().unwrap() {
             assert_eq!(frame.delay, 5);
-            let last = &frame.buffer[frame.buffer.len() - 4..];
-            assert_eq!(last[..3], SUBSTRATE_COLOUR);
-            frames += 1;
         }
-        assert_eq!(frames, 3);
+        let shown = shown_frames(&path);
+        assert_eq!(shown.len(), 3);
+        for frame in shown {
+            // The bottom right pixel is substrate.
+            assert_eq!(frame[frame.len() - 3..], SUBSTRATE_COLOUR);
+        }
         std::fs::remove_file(&path).unwrap();
 
         let too_wide = GifWriter::create(&temp_path("wide.gif"), 70_000, 10, 5, &[]);
         assert_eq!(too_wide.err().unwrap().kind(), io::ErrorKind::InvalidInput);
+    }
+
+    /// Frames of a pile-like picture: a few colours, and between frames changes here and
+    /// there (none, one pixel in a corner, a band, everything), mixed shades among them.
+    fn changing_frames(width: u32, height: u32) -> Vec<Image> {
+        let colours = lattice_colours(3);
+        let mut seed = 7u64;
+        let mut next = move |n: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % n
+        };
+        let mut rgb: Vec<u8> = (0..width * height)
+            .flat_map(|_| colours[next(colours.len() as u64) as usize])
+            .collect();
+        let mut frames = Vec::new();
+        for k in 0..12u32 {
+            let pixels = (width * height) as usize;
+            let changes: Vec<usize> = match k % 4 {
+                0 => Vec::new(),
+                1 => vec![pixels - 1],
+                2 => (0..40).map(|_| next(pixels as u64) as usize).collect(),
+                _ => (0..pixels).collect(),
+            };
+            for p in changes {
+                let c = if next(3) == 0 {
+                    [next(256) as u8, next(256) as u8, next(256) as u8]
+                } else {
+                    colours[next(colours.len() as u64) as usize]
+                };
+                rgb[3 * p..3 * p + 3].copy_from_slice(&c);
+            }
+            frames.push(Image {
+                width,
+                height,
+                rgb: rgb.clone(),
+            });
+        }
+        frames
+    }
+
+    /// Every frame of the GIF at `path` as shown: each drawn over the one before.
+    fn shown_frames(path: &Path) -> Vec<Vec<u8>> {
+        let bytes = std::fs::read(path).unwrap();
+        let mut options = ::gif::DecodeOptions::new();
+        options.set_color_output(::gif::ColorOutput::RGBA);
+        let mut decoder = options.read_info(bytes.as_slice()).unwrap();
+        let w = usize::from(decoder.width());
+        let mut canvas = vec![0u8; 3 * w * usize::from(decoder.height())];
+        let mut shown = Vec::new();
+        while let Some(frame) = decoder.read_next_frame().unwrap() {
+            assert_eq!(frame.dispose, ::gif::DisposalMethod::Keep);
+            let (left, top) = (usize::from(frame.left), usize::from(frame.top));
+            for (y, row) in frame
+                .buffer
+                .chunks_exact(4 * usize::from(frame.width))
+                .enumerate()
+            {
+                for (x, p) in row.chunks_exact(4).enumerate() {
+                    if p[3] != 0 {
+                        let at = 3 * ((top + y) * w + left + x);
+                        canvas[at..at + 3].copy_from_slice(&p[..3]);
+                    }
+                }
+            }
+            shown.push(canvas.clone());
+        }
+        shown
+    }
+
+    #[test]
+    fn frames_of_changes_decode_to_exactly_the_frames_given() {
+        let (width, height) = (37, 23);
+        let frames = changing_frames(width, height);
+        let path = temp_path("changes.gif");
+        let pure = lattice_colours(3);
+        let mut gif = GifWriter::create(&path, width, height, 4, &pure).unwrap();
+        let palette = Palette::new(&pure);
+        let expected: Vec<Vec<u8>> = frames
+            .iter()
+            .map(|f| {
+                f.rgb
+                    .chunks_exact(3)
+                    .flat_map(|p| palette.colours[usize::from(palette.index([p[0], p[1], p[2]]))])
+                    .collect()
+            })
+            .collect();
+        for frame in frames.clone() {
+            gif.add_frame(frame).unwrap();
+        }
+        gif.finish().unwrap();
+        let shown = shown_frames(&path);
+        assert_eq!(shown.len(), frames.len());
+        for (k, (shown, expected)) in shown.iter().zip(&expected).enumerate() {
+            assert!(shown == expected, "frame {k} is not shown as given");
+        }
+        // The pure colours are shown exactly.
+        for (frame, shown) in frames.iter().zip(&shown) {
+            for (p, q) in frame.rgb.chunks_exact(3).zip(shown.chunks_exact(3)) {
+                if pure.iter().any(|c| c == p) {
+                    assert_eq!(p, q);
+                }
+            }
+        }
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn a_resumed_gif_is_the_gif_written_at_once() {
+        let (width, height) = (29, 17);
+        let frames = changing_frames(width, height);
+        let pure = lattice_colours(3);
+        let whole = temp_path("whole.gif");
+        let mut gif = GifWriter::create(&whole, width, height, 4, &pure).unwrap();
+        for frame in frames.clone() {
+            gif.add_frame(frame).unwrap();
+        }
+        gif.finish().unwrap();
+        for stop in [1, 5, 6] {
+            let path = temp_path("resumed.gif");
+            let mut gif = GifWriter::create(&path, width, height, 4, &pure).unwrap();
+            for frame in frames[..stop].iter().cloned() {
+                gif.add_frame(frame).unwrap();
+            }
+            let length = gif.written().unwrap() as usize;
+            drop(gif);
+            let written = std::fs::read(&path).unwrap()[..length].to_vec();
+            let mut gif = GifWriter::resume(&path, (width, height), 4, &pure, &written).unwrap();
+            for frame in frames[stop..].iter().cloned() {
+                gif.add_frame(frame).unwrap();
+            }
+            gif.finish().unwrap();
+            assert!(
+                std::fs::read(&path).unwrap() == std::fs::read(&whole).unwrap(),
+                "resumed after {stop} frames"
+            );
+            std::fs::remove_file(&path).unwrap();
+        }
+        std::fs::remove_file(&whole).unwrap();
     }
 }

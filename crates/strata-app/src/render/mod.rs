@@ -17,6 +17,7 @@ mod resample;
 use std::io;
 use std::path::Path;
 
+pub use self::deposit::FrameBefore;
 pub use self::gif::GifWriter;
 pub use self::png::write_png;
 pub use pile::render_pile;

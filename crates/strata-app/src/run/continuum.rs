@@ -22,7 +22,8 @@ use super::frames::{FrameRecorder, Framed, Frames};
 use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
-use crate::render::deposit::{deposit_size, render_deposit};
+use crate::render::deposit::{deposit_size, render_deposit, render_deposit_frame};
+use crate::render::FrameBefore;
 use crate::render::{CellWindow, Image, PictureOptions, Reduction};
 
 impl RunModel for Continuum {
@@ -51,9 +52,14 @@ impl RunModel for Continuum {
 
 impl Framed for Continuum {
     /// The deposit with the rolling layers on top.
-    fn frame(&self, rows: u64, options: &PictureOptions) -> Image {
+    fn frame(
+        &self,
+        rows: u64,
+        options: &PictureOptions,
+        before: &mut Option<FrameBefore>,
+    ) -> Image {
         let dz = self.params().deposit_dz;
-        render_deposit(self, dz, true, Some(rows as usize), options)
+        render_deposit_frame(self, dz, rows as usize, options, before)
     }
 }
 
@@ -158,6 +164,7 @@ pub(super) fn run(
             frames,
             schedule: Schedule::new(every, t0),
             options,
+            before: None,
         }),
         _ => None,
     };

@@ -11,12 +11,14 @@ use strata_files::config::OutputOptions;
 use super::checkpoint::{restore_files, Saved, Session};
 use super::driver::{Recorder, RunModel, Schedule};
 use crate::output::OutputDir;
-use crate::render::{self, GifWriter, Image, PictureOptions};
+use crate::render::{self, FrameBefore, GifWriter, Image, PictureOptions};
 
 /// A model whose state the animation draws.
 pub trait Framed {
-    /// The frame of the run now, `rows` rows high (rolling grains or layers included).
-    fn frame(&self, rows: u64, options: &PictureOptions) -> Image;
+    /// The frame of the run now, `rows` rows high (rolling grains or layers included);
+    /// `before` is what the model kept of the frame before (drawn the same without it).
+    fn frame(&self, rows: u64, options: &PictureOptions, before: &mut Option<FrameBefore>)
+        -> Image;
 }
 
 /// Draws a frame of the run at every multiple of `schedule` until the animation is full.
@@ -24,6 +26,8 @@ pub struct FrameRecorder {
     pub frames: Frames,
     pub schedule: Schedule,
     pub options: PictureOptions,
+    /// What the model kept of the frame before.
+    pub before: Option<FrameBefore>,
 }
 
 impl<M: RunModel + Framed> Recorder<M> for FrameRecorder {
@@ -33,8 +37,8 @@ impl<M: RunModel + Framed> Recorder<M> for FrameRecorder {
 
     fn record(&mut self, model: &M) -> Result<()> {
         self.schedule.pass(model.position());
-        let frame = model.frame(self.frames.state.rows, &self.options);
-        self.frames.add(&frame, || model.at())
+        let frame = model.frame(self.frames.state.rows, &self.options, &mut self.before);
+        self.frames.add(frame, || model.at())
     }
 
     fn save(&mut self, saved: &mut Saved) -> Result<()> {
@@ -159,12 +163,12 @@ impl Frames {
     }
 
     /// Adds a frame; `when` says where the run is, for the warning at the last one.
-    pub fn add(&mut self, frame: &Image, when: impl FnOnce() -> String) -> Result<()> {
-        self.gif.add_frame(frame)?;
+    pub fn add(&mut self, frame: Image, when: impl FnOnce() -> String) -> Result<()> {
         self.state.count += 1;
         if let Some(folder) = &self.pngs {
-            render::write_png(&folder.join(format!("{:05}.png", self.state.count)), frame)?;
+            render::write_png(&folder.join(format!("{:05}.png", self.state.count)), &frame)?;
         }
+        self.gif.add_frame(frame)?;
         if self.state.count == self.max_frames {
             eprintln!(
                 "strata: warning: recorded the maximum of {} frames (output.max_frames) at {}; \

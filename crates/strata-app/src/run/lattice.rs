@@ -15,7 +15,7 @@ use super::frames::{FrameRecorder, Framed, Frames};
 use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
-use crate::render::{self, CellWindow, Image, PictureOptions, Reduction};
+use crate::render::{self, CellWindow, FrameBefore, Image, PictureOptions, Reduction};
 
 impl RunModel for Lattice {
     const UNITS: &'static str = "steps";
@@ -45,7 +45,7 @@ impl RunModel for Lattice {
 
 impl Framed for Lattice {
     /// The pile with its rolling grains.
-    fn frame(&self, rows: u64, options: &PictureOptions) -> Image {
+    fn frame(&self, rows: u64, options: &PictureOptions, _: &mut Option<FrameBefore>) -> Image {
         let rows = u32::try_from(rows).unwrap_or(u32::MAX);
         render::render_pile(self.pile(), Some(self.rolling()), Some(rows), options)
     }
@@ -114,6 +114,7 @@ pub(super) fn run(
                 frames,
                 schedule: Schedule::new(every as f64, position),
                 options,
+                before: None,
             })
         }
         _ => None,
