@@ -548,7 +548,8 @@ fn an_interrupt_while_the_outputs_are_written_leaves_a_finished_run() {
     use std::io::{BufRead, BufReader, Read};
     let dir = scratch("late-interrupt");
     let out = dir.join("run");
-    // About two seconds of frames, then a large picture to draw.
+    // About two seconds of frames (the progress, and its line that the outputs are being
+    // written, shows after a second), then a large picture to draw.
     let args = [
         "examples/fig3b.toml",
         "--set",
@@ -556,7 +557,7 @@ fn an_interrupt_while_the_outputs_are_written_leaves_a_finished_run() {
         "--set",
         "stop.max_height=4000",
         "--set",
-        "output.frames_every=200",
+        "output.frames_every=40",
         "--set",
         "output.max_frames=100000",
         "--set",
