@@ -12,7 +12,7 @@ use strata_core::lattice::Lattice;
 use strata_files::config::RunConfig;
 use strata_files::keys::{self, Goes, Key};
 
-use super::common::keep_section;
+use super::common::{keep_section, scratch, strata};
 
 // example: a new output
 /// `heights.csv`: the height of every column of the pile at the end.
@@ -83,19 +83,22 @@ fn a_new_output_is_one_entry_of_the_exports() {
         ),
         ("fig6a", exports::CONTINUUM.iter().map(|e| e.name).collect()),
     ] {
-        let dir = super::common::scratch(&format!("exports-{model}"));
-        let status = std::process::Command::new(env!("CARGO_BIN_EXE_strata"))
-            .args(["run", &format!("examples/{model}.toml"), "--out"])
-            .arg(&dir)
-            .args(["--force", "--set", "output.pictures=false", "--set"])
-            .arg(if model == "fig3a" {
+        let dir = scratch(&format!("exports-{model}"));
+        let status = strata(&[
+            "run",
+            &format!("examples/{model}.toml"),
+            "--out",
+            dir.to_str().unwrap(),
+            "--force",
+            "--set",
+            "output.pictures=false",
+            "--set",
+            if model == "fig3a" {
                 "stop.max_height=60"
             } else {
                 "stop.time=5"
-            })
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
+            },
+        ]);
         assert!(status.status.success(), "{status:?}");
         let summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())

@@ -175,12 +175,10 @@ fn num(x: f64) -> String {
     }
 }
 
-fn holds(i: &Inequality) -> &'static str {
-    if i.holds {
-        "holds"
-    } else {
-        "fails"
-    }
+/// An inequality as `lhs < rhs: holds` (or `fails`).
+fn inequality(i: &Inequality) -> String {
+    let verdict = if i.holds { "holds" } else { "fails" };
+    format!("{} < {}: {verdict}", num(i.lhs), num(i.rhs))
 }
 
 /// One aligned line: a label and its value.
@@ -276,12 +274,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
     line(
         &mut out,
         "(theta11 + theta21)/2 < theta22",
-        format!(
-            "{} < {}: {} (eq. 47, condStrat)",
-            num(t.kink_exists.lhs),
-            num(t.kink_exists.rhs),
-            holds(&t.kink_exists)
-        ),
+        format!("{} (eq. 47, condStrat)", inequality(&t.kink_exists)),
     );
     if let Some(note) = &t.note {
         line(&mut out, "", note);
@@ -305,16 +298,7 @@ fn continuum_text(header: &str, t: &ContinuumTheory) -> String {
             num(k.params.v_up)
         };
         line(&mut out, "v_up", v_up);
-        line(
-            &mut out,
-            "v_up < gamma R^0",
-            format!(
-                "{} < {}: {}",
-                num(k.speed_condition.lhs),
-                num(k.speed_condition.rhs),
-                holds(&k.speed_condition)
-            ),
-        );
+        line(&mut out, "v_up < gamma R^0", inequality(&k.speed_condition));
         line(&mut out, "w = v_up/(v + v_up)", num(k.w));
         line(
             &mut out,
@@ -393,20 +377,16 @@ fn lattice_text(header: &str, t: &LatticeTheory) -> String {
         &mut out,
         "s11 < s22",
         format!(
-            "{} < {}: {} (section II.B: stratification)",
-            num(t.stratifies.lhs),
-            num(t.stratifies.rhs),
-            holds(&t.stratifies)
+            "{} (section II.B: stratification)",
+            inequality(&t.stratifies)
         ),
     );
     line(
         &mut out,
         "(s11 + s21)/2 < s22",
         format!(
-            "{} < {}: {} (eq. (47, condStrat): a stationary kink)",
-            num(t.kink_exists.lhs),
-            num(t.kink_exists.rhs),
-            holds(&t.kink_exists)
+            "{} (eq. (47, condStrat): a stationary kink)",
+            inequality(&t.kink_exists)
         ),
     );
     match &t.wavelength {

@@ -5,8 +5,8 @@
 use strata_core::continuum::{Continuum, ContinuumParams};
 
 use super::{
-    canvas_size, Image, PictureOptions, EMPTY_COLOUR, LARGE_COLOUR, ROLLING_LARGE_COLOUR,
-    ROLLING_SMALL_COLOUR, SMALL_COLOUR,
+    canvas_size, differing, Image, PictureOptions, EMPTY_COLOUR, LARGE_COLOUR,
+    ROLLING_LARGE_COLOUR, ROLLING_SMALL_COLOUR, SMALL_COLOUR,
 };
 
 /// Colour of a deposit of small-grain fraction `phi1` (NaN: no deposit).
@@ -35,8 +35,7 @@ pub fn render_deposit(
         let (r0, r1) = w.rows.unwrap_or((0, rows as u64));
         (w.columns, (r0 as usize, r1 as usize))
     });
-    let phi = deposit.raster(dz, window.map_or(rows, |(_, (_, r1))| r1));
-    let mut raster: Vec<[f32; 3]> = phi.iter().map(|&p| deposit_colour(p)).collect();
+    let raster = colours(continuum, dz, window.map_or(rows, |(_, (_, r1))| r1));
     if let Some(((c0, c1), (r0, r1))) = window {
         // The picture of the window alone.
         let raster: Vec<[f32; 3]> = (r0..r1)
@@ -59,11 +58,7 @@ pub fn render_deposit(
             None,
         );
     }
-    if rolling {
-        draw_rolling(continuum, dz, rows, &mut raster);
-    }
-    let (width, height) = deposit_size(continuum.params(), dz, rows, opts);
-    resample(&raster, cells, rows, width as usize, height as usize, None)
+    draw_whole(continuum, dz, rows, raster, rolling, opts, None).image
 }
 
 /// An animation frame drawn before, and the raster it was drawn from: pixel rows whose
@@ -84,9 +79,34 @@ pub fn render_deposit_frame(
     before: &mut Option<FrameBefore>,
 ) -> Image {
     let rows = rows.max(1);
+    let raster = colours(continuum, dz, rows);
+    let drawn = draw_whole(continuum, dz, rows, raster, true, opts, before.as_ref());
+    let image = drawn.image.clone();
+    *before = Some(drawn);
+    image
+}
+
+/// The colours of the deposit's first `rows` rows of `dz`, every cell of each.
+fn colours(continuum: &Continuum, dz: f64, rows: usize) -> Vec<[f32; 3]> {
     let phi = continuum.deposit().raster(dz, rows);
-    let mut raster: Vec<[f32; 3]> = phi.iter().map(|&p| deposit_colour(p)).collect();
-    draw_rolling(continuum, dz, rows, &mut raster);
+    phi.iter().map(|&p| deposit_colour(p)).collect()
+}
+
+/// The picture of the whole deposit from its colours `raster` (`rows` rows of `dz`), with
+/// the rolling layers on the surface if `rolling`, drawn from `before` where unchanged;
+/// with the raster it was drawn from.
+fn draw_whole(
+    continuum: &Continuum,
+    dz: f64,
+    rows: usize,
+    mut raster: Vec<[f32; 3]>,
+    rolling: bool,
+    opts: &PictureOptions,
+    before: Option<&FrameBefore>,
+) -> FrameBefore {
+    if rolling {
+        draw_rolling(continuum, dz, rows, &mut raster);
+    }
     let cells = continuum.params().cells;
     let (width, height) = deposit_size(continuum.params(), dz, rows, opts);
     let image = resample(
@@ -95,13 +115,9 @@ pub fn render_deposit_frame(
         rows,
         width as usize,
         height as usize,
-        before.as_ref(),
+        before,
     );
-    *before = Some(FrameBefore {
-        raster,
-        image: image.clone(),
-    });
-    image
+    FrameBefore { raster, image }
 }
 
 /// The rolling layers `R1` and `R2` stacked on the surface of `raster` (`rows` rows of
@@ -181,10 +197,8 @@ fn resample(
             Some(before) => {
                 let (mut first, mut last) = (cells, 0);
                 for &(row, _) in row_taps {
-                    let pairs = || raster[span(row)].iter().zip(&before.raster[span(row)]);
-                    if let Some(a) = pairs().position(|(n, o)| n != o) {
-                        let b = pairs().rev().position(|(n, o)| n != o).unwrap_or(0);
-                        (first, last) = (first.min(a), last.max(cells - 1 - b));
+                    if let Some((a, b)) = differing(&raster[span(row)], &before.raster[span(row)]) {
+                        (first, last) = (first.min(a), last.max(b));
                     }
                 }
                 rgb.extend_from_slice(&before.image.rgb[y * stride..(y + 1) * stride]);

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::thread;
 
-use super::{path_error, with_path, Image};
+use super::{differing, path_error, with_path, Image};
 
 /// Levels of each channel in the palette's colour cube.
 const CUBE_LEVELS: [u8; 5] = [0, 64, 128, 191, 255];
@@ -147,8 +147,6 @@ pub struct GifWriter {
     /// The RGB pixels of the frame before, where known (not after a resume): a row that
     /// has not changed takes that frame's indices unlooked-up.
     shown_rgb: Vec<u8>,
-    /// The rectangle of the frame being written.
-    rect: Vec<u8>,
 }
 
 /// The file under the encoder, which passes over the first `skip` bytes written to it: a
@@ -348,7 +346,6 @@ impl GifWriter {
             indices: Vec::with_capacity(usize::from(w) * usize::from(h)),
             shown: last_frame(written, (w, h)).map_err(|e| with_path(path, e))?,
             shown_rgb: Vec::new(),
-            rect: Vec::new(),
         })
     }
 
@@ -410,12 +407,12 @@ impl GifWriter {
                 ..::gif::Frame::default()
             },
             Some((left, top, width, height)) => {
-                self.rect.clear();
+                let mut rect = Vec::with_capacity(width * height);
                 let w = usize::from(self.width);
                 for y in top..top + height {
                     let row = y * w + left..y * w + left + width;
                     let (new, old) = (&self.indices[row.clone()], &self.shown[row]);
-                    self.rect.extend(
+                    rect.extend(
                         new.iter()
                             .zip(old)
                             .map(|(&n, &o)| if n == o { TRANSPARENT } else { n }),
@@ -426,7 +423,7 @@ impl GifWriter {
                     top: top as u16,
                     width: width as u16,
                     height: height as u16,
-                    buffer: Cow::Owned(std::mem::take(&mut self.rect)),
+                    buffer: Cow::Owned(rect),
                     transparent: Some(TRANSPARENT),
                     ..::gif::Frame::default()
                 }
@@ -484,16 +481,14 @@ impl GifWriter {
             .zip(self.shown.chunks_exact(width));
         let (mut left, mut right, mut top, mut bottom) = (width, 0, usize::MAX, 0);
         for (y, (new, old)) in rows.enumerate() {
+            // Most rows are as they were: compared at memory speed first.
             if new == old {
                 continue;
             }
-            let differs = |(&n, &o): (&u8, &u8)| n != o;
-            let pairs = || new.iter().zip(old);
-            // A row that differs has a first and a last differing pixel.
-            let first = pairs().position(differs).unwrap_or(0);
-            let last = width - 1 - pairs().rev().position(differs).unwrap_or(0);
-            (left, right) = (left.min(first), right.max(last));
-            (top, bottom) = (top.min(y), y);
+            if let Some((first, last)) = differing(new, old) {
+                (left, right) = (left.min(first), right.max(last));
+                (top, bottom) = (top.min(y), y);
+            }
         }
         if top == usize::MAX {
             // Nothing changed: one transparent pixel keeps the frame's time.

@@ -199,6 +199,14 @@ fn path_error(path: &Path, kind: io::ErrorKind, what: impl std::fmt::Display) ->
 }
 
 /// `e`, its message prefixed with `path`.
+/// The first and the last place where `new` and `old` (of one length) differ, if any: the
+/// span of a row that an animation frame redraws.
+fn differing<T: PartialEq>(new: &[T], old: &[T]) -> Option<(usize, usize)> {
+    let first = new.iter().zip(old).position(|(n, o)| n != o)?;
+    let from_end = new.iter().zip(old).rev().position(|(n, o)| n != o)?;
+    Some((first, new.len() - 1 - from_end))
+}
+
 fn with_path(path: &Path, e: io::Error) -> io::Error {
     path_error(path, e.kind(), e)
 }

@@ -160,12 +160,11 @@ pub(super) fn run(
     };
     let t0 = model.time();
     let mut frames = match (frames, frame_every, frame_options) {
-        (Some(frames), Some(every), Some(options)) => Some(FrameRecorder {
+        (Some(frames), Some(every), Some(options)) => Some(FrameRecorder::new(
             frames,
-            schedule: Schedule::new(every, t0),
+            Schedule::new(every, t0),
             options,
-            before: None,
-        }),
+        )),
         _ => None,
     };
     let mut profiles = match (session, session.and_then(|s| s.output.profile_every)) {

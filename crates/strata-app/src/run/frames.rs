@@ -27,7 +27,19 @@ pub struct FrameRecorder {
     pub schedule: Schedule,
     pub options: PictureOptions,
     /// What the model kept of the frame before.
-    pub before: Option<FrameBefore>,
+    before: Option<FrameBefore>,
+}
+
+impl FrameRecorder {
+    /// Records into `frames` at `schedule`, drawing with `options`.
+    pub fn new(frames: Frames, schedule: Schedule, options: PictureOptions) -> Self {
+        FrameRecorder {
+            frames,
+            schedule,
+            options,
+            before: None,
+        }
+    }
 }
 
 impl<M: RunModel + Framed> Recorder<M> for FrameRecorder {

@@ -110,12 +110,11 @@ pub(super) fn run(
             let every = session.output.frames_every.map_or(1, |schedule| {
                 frame_interval(schedule, params, stop, session.output.max_frames)
             });
-            Some(FrameRecorder {
+            Some(FrameRecorder::new(
                 frames,
-                schedule: Schedule::new(every as f64, position),
+                Schedule::new(every as f64, position),
                 options,
-                before: None,
-            })
+            ))
         }
         _ => None,
     };

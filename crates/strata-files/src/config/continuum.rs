@@ -37,7 +37,7 @@ pub(super) fn validate_continuum(
     warn_unmet_assumptions(
         warnings,
         "continuum",
-        params.regime == Regime::Thin && not_default(Some(params.epsilon), ck::EPSILON.default),
+        params.regime == Regime::Thin && not_default(params.epsilon, ck::EPSILON.default),
         [
             (
                 params.theta21 < params.theta11,

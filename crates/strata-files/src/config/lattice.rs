@@ -129,8 +129,6 @@ pub(super) fn validate_lattice(
             ),
         ));
     }
-    let (regime, boundary, substrate, columns) =
-        (spec.regime, spec.boundary, spec.substrate, spec.columns);
     let params = LatticeParams::new(spec).map_err(|e| source.invalid("lattice", e))?;
     let s = |a: usize, b: usize| params.s(a, b);
     let big = species - 1;
@@ -159,7 +157,8 @@ pub(super) fn validate_lattice(
     warn_unmet_assumptions(
         warnings,
         "lattice",
-        regime == Regime::Thin && not_default(Some(i64::from(params.epsilon)), lk::EPSILON.default),
+        params.regime == Regime::Thin
+            && not_default(i64::from(params.epsilon), lk::EPSILON.default),
         inequalities,
         if species == 2 {
             "eqs. t2, t3"
@@ -170,7 +169,7 @@ pub(super) fn validate_lattice(
 
     let mut t = Section::new(source, "stop", stop_table);
     t.refuse_unknown(&names(lk::STOP.keys))?;
-    let max_height = t.int_from(&lk::MAX_HEIGHT, i64::from(substrate) + 1)?;
+    let max_height = t.int_from(&lk::MAX_HEIGHT, i64::from(params.substrate) + 1)?;
     let steps = t.int(&lk::STEPS)?;
     t.finish()?;
     let stop = LatticeStop::new(max_height.map(count), steps.map(|s| s as u64)).map_err(|_| {
@@ -180,10 +179,11 @@ pub(super) fn validate_lattice(
             lk::STEPS.accepted()
         ))
     })?;
-    if let (Boundary::Open, Some(h), None) = (boundary, max_height, steps) {
+    if let (Boundary::Open, Some(h), None) = (params.boundary, max_height, steps) {
         // With a free edge, h_i <= h_{i+1} + max s + 1 and the last column sits on the floor,
         // so column 1 can never exceed this: the run would not end.
-        let reachable = i64::from(substrate) + columns as i64 * (i64::from(params.max_slope()) + 1);
+        let reachable = i64::from(params.substrate)
+            + params.columns as i64 * (i64::from(params.max_slope()) + 1);
         if h > reachable {
             return Err(source.key_error(
                 "stop.max_height",

@@ -434,13 +434,10 @@ fn validate(source: &Source, root: &toml::Table) -> Result<RunConfig, ConfigErro
     })
 }
 
-/// Whether a key was given another value than its default (a resolved file writes every
-/// default: the default given is as good as none).
-fn not_default<T: PartialEq>(given: Option<T>, default: Fallback<T>) -> bool {
-    match (given, default) {
-        (Some(x), Fallback::Value(d)) => x != d,
-        (given, _) => given.is_some(),
-    }
+/// Whether a key's value is other than its default (a resolved file writes every default:
+/// the default given is as good as none).
+fn not_default<T: PartialEq>(value: T, default: Fallback<T>) -> bool {
+    !matches!(default, Fallback::Value(d) if d == value)
 }
 
 /// Warnings for valid runs outside the paper's assumptions: `epsilon` given in thin flow

@@ -109,7 +109,7 @@ impl<'a> Section<'a> {
     }
 
     /// `given`, or else the default of the key.
-    pub(super) fn or_default<T>(
+    fn or_default<T>(
         &self,
         name: &str,
         given: Option<T>,
