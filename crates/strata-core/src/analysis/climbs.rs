@@ -365,4 +365,41 @@ mod tests {
             assert_eq!(bits(&fast), bits(&plain), "{vertical:?}, streak {streak}");
         }
     }
+
+    #[test]
+    fn runs_of_whole_grains_measure_as_the_same_runs_of_lengths() {
+        // The lattice's verticals hold whole grains in 4 bytes; every number of the
+        // layering must be the one the same runs give as f64.
+        let mut seed = 777u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 33
+        };
+        for case in 0..200 {
+            let species = 2 + case % 3;
+            let grains: Vec<Vec<(u8, u32)>> = (0..1 + case % 7)
+                .map(|_| {
+                    (0..next() % 80)
+                        .map(|_| ((next() % species as u64) as u8, 1 + (next() % 9) as u32))
+                        .collect()
+                })
+                .collect();
+            let lengths: Vec<Vec<(u8, f64)>> = grains
+                .iter()
+                .map(|v| v.iter().map(|&(a, n)| (a, f64::from(n))).collect())
+                .collect();
+            let (a, b) = (
+                super::streak_of(&grains, 1.0, species),
+                super::streak_of(&lengths, 1.0, species),
+            );
+            assert_eq!(a.to_bits(), b.to_bits());
+            let (a, b) = (
+                super::layering(&grains, a, species),
+                super::layering(&lengths, b, species),
+            );
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "case {case}");
+        }
+    }
 }

@@ -8,40 +8,45 @@ use super::*;
 /// for the lattice; the inflow thickness `R^0` for the continuum model, below which eq.
 /// (48, conser), `lambda = R^0 (v + v_up)/v_up`, allows no layer pair): [`STREAK`] times the
 /// larger of `scale` and the mean pair thickness before streaks are removed.
-pub fn streak_of(verticals: &[Vertical], scale: f64, species: usize) -> f64 {
-    let first = repeats_of(verticals, 0.0, species);
-    let pair = mean(first.iter().map(|r| r.iter().map(|l| l.1).sum()));
-    STREAK * pair.max(scale).max(0.0)
+pub fn streak_of<T: Thickness>(verticals: &[Vertical<T>], scale: f64, species: usize) -> f64 {
+    let mut sums = Vec::new();
+    for_each_repeat(verticals, 0.0, species, |r| sums.push(thickness_of(r)));
+    STREAK * mean(sums.into_iter()).max(scale).max(0.0)
 }
 
 /// Layer statistics of some verticals through a pile of `species` species, runs thinner
-/// than `streak` removed.
-pub fn layering(verticals: &[Vertical], streak: f64, species: usize) -> Layering {
-    let repeats = repeats_of(verticals, streak, species);
-    let thickness: Vec<f64> = repeats
-        .iter()
-        .map(|r| r.iter().map(|l| l.1).sum())
-        .collect();
+/// than `streak` removed. The repeats are read one at a time, never held together.
+pub fn layering<T: Thickness>(verticals: &[Vertical<T>], streak: f64, species: usize) -> Layering {
+    let mut thickness: Vec<f64> = Vec::new();
+    // The sum and the number of the thicknesses of each species' runs, in the repeats' order.
+    let mut of_species = vec![(0.0, 0usize); species];
+    // Each order of the repeats' species (labels from 1) and how often it comes.
+    let mut orders: Vec<(Vec<u8>, usize)> = Vec::new();
+    for_each_repeat(verticals, streak, species, |r| {
+        thickness.push(thickness_of(r));
+        for &(a, t) in r {
+            let (sum, n) = &mut of_species[usize::from(a)];
+            *sum += t.into();
+            *n += 1;
+        }
+        if species > 2 {
+            let labels = r.iter().map(|l| l.0 + 1);
+            match orders.iter_mut().find(|(o, _)| o.iter().copied().eq(labels.clone())) {
+                Some((_, n)) => *n += 1,
+                None => orders.push((labels.collect(), 1)),
+            }
+        }
+    });
+    let repeats = thickness.len();
     let wavelength = mean(thickness.iter().copied());
     let spread = mean(thickness.iter().map(|t| (t - wavelength).powi(2))).sqrt();
-    let of_species = |a: usize| {
-        mean(
-            repeats
-                .iter()
-                .flat_map(|r| r.iter().filter(|l| usize::from(l.0) == a).map(|l| l.1)),
-        )
+    let of_species = |a: usize| match of_species[a] {
+        (_, 0) => f64::NAN,
+        (sum, n) => sum / n as f64,
     };
     let (mut order, mut order_share, mut species_thickness) = (None, None, None);
     if species > 2 {
         // The most common order (the first seen of equals).
-        let mut orders: Vec<(Vec<u8>, usize)> = Vec::new();
-        for r in &repeats {
-            let labels: Vec<u8> = r.iter().map(|l| l.0 + 1).collect();
-            match orders.iter_mut().find(|(o, _)| *o == labels) {
-                Some((_, n)) => *n += 1,
-                None => orders.push((labels, 1)),
-            }
-        }
         let best = orders
             .iter()
             .fold(None, |best: Option<&(Vec<u8>, usize)>, o| {
@@ -52,11 +57,11 @@ pub fn layering(verticals: &[Vertical], streak: f64, species: usize) -> Layering
                 }
             });
         order = Some(best.map(|b| b.0.clone()).unwrap_or_default());
-        order_share = Some(best.map_or(f64::NAN, |b| b.1 as f64 / repeats.len() as f64));
+        order_share = Some(best.map_or(f64::NAN, |b| b.1 as f64 / repeats as f64));
         species_thickness = Some((0..species).map(of_species).collect());
     }
     Layering {
-        layer_pairs: repeats.len() as f64 / verticals.len().max(1) as f64,
+        layer_pairs: repeats as f64 / verticals.len().max(1) as f64,
         wavelength,
         wavelength_spread: spread,
         small_thickness: of_species(0),
@@ -67,31 +72,41 @@ pub fn layering(verticals: &[Vertical], streak: f64, species: usize) -> Layering
     }
 }
 
-/// The complete repeats of verticals through a pile of `species` species, after removing
-/// the streaks thinner than `streak`.
-pub(super) fn repeats_of(verticals: &[Vertical], streak: f64, species: usize) -> Vec<Vertical> {
-    verticals
-        .iter()
-        .flat_map(|v| complete_repeats(&without_streaks(v, streak), species))
-        .collect()
+/// The thickness of some runs, summed bottom first.
+fn thickness_of<T: Thickness>(runs: &[(u8, T)]) -> f64 {
+    runs.iter().map(|l| l.1.into()).sum()
+}
+
+/// Calls `visit` with each complete repeat of verticals through a pile of `species`
+/// species, bottom first and vertical after vertical, after removing the streaks thinner
+/// than `streak`.
+pub(super) fn for_each_repeat<T: Thickness>(
+    verticals: &[Vertical<T>],
+    streak: f64,
+    species: usize,
+    mut visit: impl FnMut(&[(u8, T)]),
+) {
+    for v in verticals {
+        complete_repeats(&without_streaks(v, streak), species).for_each(&mut visit);
+    }
 }
 
 /// The complete repeats of one vertical's runs through a pile of `species` species: runs
 /// of every species once, consecutive, the first of species 0, none of them the first or
 /// the last run (cut by the floor and the surface). For two species, a small-rich run and
 /// the large-rich run on it: a layer pair.
-pub(super) fn complete_repeats(runs: &[(u8, f64)], species: usize) -> Vec<Vertical> {
-    if runs.len() < species + 2 {
-        return Vec::new();
-    }
-    runs[1..runs.len() - 1]
-        .windows(species)
-        .filter(|w| {
-            w[0].0 == 0
-                && (0..species).all(|a| w.iter().filter(|l| usize::from(l.0) == a).count() == 1)
-        })
-        .map(<[(u8, f64)]>::to_vec)
-        .collect()
+pub(super) fn complete_repeats<T: Thickness>(
+    runs: &[(u8, T)],
+    species: usize,
+) -> impl Iterator<Item = &[(u8, T)]> {
+    let inner = if runs.len() < species + 2 {
+        &[][..]
+    } else {
+        &runs[1..runs.len() - 1]
+    };
+    inner.windows(species).filter(move |w| {
+        w[0].0 == 0 && (0..species).all(|a| w.iter().filter(|l| usize::from(l.0) == a).count() == 1)
+    })
 }
 
 /// The runs of a vertical, with the streaks removed: the thinnest run under `streak`
@@ -102,10 +117,10 @@ pub(super) fn complete_repeats(runs: &[(u8, f64)], species: usize) -> Vec<Vertic
 ///
 /// The runs are a linked list and the candidates a heap (thinnest first, the lowest of
 /// equals first), so a mixed column of many thin runs costs `k log k`, not `k^2`.
-pub(super) fn without_streaks(vertical: &[(u8, f64)], streak: f64) -> Vertical {
+pub(super) fn without_streaks<T: Thickness>(vertical: &[(u8, T)], streak: f64) -> Vertical<T> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
-    let mut runs: Vertical = Vec::new();
+    let mut runs: Vertical<T> = Vec::new();
     for &(species, thickness) in vertical {
         match runs.last_mut() {
             Some(last) if last.0 == species => last.1 += thickness,
@@ -123,14 +138,14 @@ pub(super) fn without_streaks(vertical: &[(u8, f64)], streak: f64) -> Vertical {
     let mut heap: BinaryHeap<Reverse<(u64, usize)>> = runs
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.1 < streak)
-        .map(|(i, r)| Reverse((r.1.to_bits(), i)))
+        .filter(|(_, r)| r.1.into() < streak)
+        .map(|(i, r)| Reverse((r.1.into().to_bits(), i)))
         .collect();
     while left > 1 {
         let Some(Reverse((bits, i))) = heap.pop() else {
             break;
         };
-        if !alive[i] || runs[i].1.to_bits() != bits {
+        if !alive[i] || runs[i].1.into().to_bits() != bits {
             continue;
         }
         let thickness = runs[i].1;
@@ -149,7 +164,8 @@ pub(super) fn without_streaks(vertical: &[(u8, f64)], streak: f64) -> Vertical {
             p
         } else if runs[p].0 == runs[q].0 {
             // A run between two of one species: the three join into the one below.
-            runs[p].1 += thickness + runs[q].1;
+            let joined = thickness + runs[q].1;
+            runs[p].1 += joined;
             alive[q] = false;
             left -= 1;
             let after = next[q];
@@ -170,8 +186,8 @@ pub(super) fn without_streaks(vertical: &[(u8, f64)], streak: f64) -> Vertical {
             prev[q] = p;
             p
         };
-        if runs[grown].1 < streak {
-            heap.push(Reverse((runs[grown].1.to_bits(), grown)));
+        if runs[grown].1.into() < streak {
+            heap.push(Reverse((runs[grown].1.into().to_bits(), grown)));
         }
     }
     runs.into_iter()
@@ -217,8 +233,8 @@ pub(super) fn vertical(slices: impl Iterator<Item = (f64, f64)>) -> Vertical {
 }
 
 /// Slices `(species, thickness)`, bottom first, joined into runs of one species.
-pub(super) fn runs(slices: impl Iterator<Item = (u8, f64)>) -> Vertical {
-    let mut runs: Vertical = Vec::new();
+pub(super) fn runs<T: Thickness>(slices: impl Iterator<Item = (u8, T)>) -> Vertical<T> {
+    let mut runs: Vertical<T> = Vec::new();
     for (species, thickness) in slices {
         match runs.last_mut() {
             Some(last) if last.0 == species => last.1 += thickness,

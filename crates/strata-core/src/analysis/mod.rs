@@ -49,7 +49,18 @@ pub const MAJORITY_BAND: f64 = 0.1;
 /// A vertical line through the static pile, bottom first: `(species, thickness)` runs,
 /// species from 0 (the smallest). For two species, 0 is a small-rich run and 1 a
 /// large-rich one.
-pub type Vertical = Vec<(u8, f64)>;
+pub type Vertical<T = f64> = Vec<(u8, T)>;
+
+/// The thickness of a run of a [`Vertical`]: whole grains on the lattice (`u32`, so that a
+/// run takes 8 bytes and the verticals of a pile of 10^8 grains some tens of MB), a length
+/// in the continuum model (`f64`). Sums of whole grains are exact either way, so the
+/// lattice's numbers are those of `f64` runs.
+pub trait Thickness:
+    Copy + PartialOrd + std::ops::Add<Output = Self> + std::ops::AddAssign + Into<f64>
+{
+}
+impl Thickness for u32 {}
+impl Thickness for f64 {}
 
 /// The layers of one pile.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -353,14 +364,13 @@ fn tenth(i: usize, columns: usize) -> usize {
     (i * 10 / columns.max(1)).min(9)
 }
 
-/// What the analysis reads of a pile, column by column: the slices of each column
-/// (`(phi1, thickness)`, bottom first) and its vertical (its runs of one species, or of
-/// one majority), the amounts of each species, the height and the surface's composition;
-/// the width `dx` of a column and the streak rule's length scale `scale` (see
-/// [`streak_of`]).
-struct ColumnData {
-    slices: Vec<Vec<(f64, f64)>>,
-    verticals: Vec<Vertical>,
+/// What the analysis reads of a pile, column by column: the modulation of each column's
+/// slices ([`modulation`]) and its vertical (its runs of one species, or of one majority),
+/// the amounts of each species, the height and the surface's composition; the width `dx`
+/// of a column and the streak rule's length scale `scale` (see [`streak_of`]).
+struct ColumnData<T> {
+    modulation: Vec<f64>,
+    verticals: Vec<Vertical<T>>,
     /// `amounts[a][i]`: species `a` in column `i`.
     amounts: Vec<Vec<f64>>,
     h: Vec<f64>,
@@ -373,7 +383,7 @@ struct ColumnData {
 /// Everything but the verdict's confirmation by the kink: the layers over the layered band
 /// (over the whole pile when there is none, with no wavelength), those along the
 /// `perpendicular` lines, the profile by tenths, the segregation and the slopes.
-fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
+fn analyse<T: Thickness>(columns: ColumnData<T>, perpendicular: Vec<Vertical>) -> Analysis {
     let n = columns.h.len();
     let k = columns.amounts.len();
     let reach = extent(columns.h.iter().copied()).max(1).min(n);
@@ -388,12 +398,12 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
         if !here.is_empty() {
             let count: usize = here
                 .iter()
-                .map(|&i| complete_repeats(&without_streaks(&verticals[i], streak), k).len())
+                .map(|&i| complete_repeats(&without_streaks(&verticals[i], streak), k).count())
                 .sum();
             pairs_by_tenth[t] = count as f64 / here.len() as f64;
             modulation_by_tenth[t] = mean(
                 here.iter()
-                    .map(|&i| modulation(&columns.slices[i]))
+                    .map(|&i| columns.modulation[i])
                     .filter(|m| !m.is_nan()),
             );
         }
@@ -433,14 +443,14 @@ fn analyse(columns: ColumnData, perpendicular: Vec<Vertical>) -> Analysis {
     }
     let mut layering = match layered_band {
         Some(band) => {
-            let inside: Vec<Vertical> = (0..reach)
-                .filter(|&i| {
-                    let x = tenth(i, n) as f64 / 10.0;
-                    x >= band.from - 1e-9 && x < band.to - 1e-9
-                })
-                .map(|i| verticals[i].clone())
-                .collect();
-            self::layering(&inside, streak, k)
+            // The band's columns, consecutive since tenths grow with the column.
+            let inside = |i: &usize| {
+                let x = tenth(*i, n) as f64 / 10.0;
+                x >= band.from - 1e-9 && x < band.to - 1e-9
+            };
+            let first = (0..reach).find(inside).unwrap_or(reach);
+            let end = (first..reach).find(|i| !inside(i)).unwrap_or(reach);
+            self::layering(&verticals[first..end], streak, k)
         }
         None => self::layering(verticals, streak, k),
     };
@@ -478,13 +488,14 @@ pub fn of_pile(pile: &Pile) -> Analysis {
     let (n, k) = (pile.columns(), pile.species());
     let grains = |i: usize| {
         pile.column_runs(i)
-            .filter_map(|(cell, len)| cell.species().map(|a| (a as u8, f64::from(len))))
+            .filter_map(|(cell, len)| cell.species().map(|a| (a as u8, len)))
     };
-    let slices: Vec<Vec<(f64, f64)>> = (0..n)
+    let modulation: Vec<f64> = (0..n)
         .map(|i| {
-            grains(i)
-                .map(|(a, len)| (f64::from(u8::from(a == 0)), len))
-                .collect()
+            let slices: Vec<(f64, f64)> = grains(i)
+                .map(|(a, len)| (f64::from(u8::from(a == 0)), f64::from(len)))
+                .collect();
+            self::modulation(&slices)
         })
         .collect();
     let amounts: Vec<Vec<f64>> = (0..k)
@@ -493,7 +504,7 @@ pub fn of_pile(pile: &Pile) -> Analysis {
                 .map(|i| {
                     grains(i)
                         .filter(|&(a, _)| usize::from(a) == species)
-                        .map(|(_, len)| len)
+                        .map(|(_, len)| f64::from(len))
                         .sum()
                 })
                 .collect()
@@ -516,7 +527,7 @@ pub fn of_pile(pile: &Pile) -> Analysis {
     analyse(
         ColumnData {
             verticals: (0..n).map(|i| runs(grains(i))).collect(),
-            slices,
+            modulation,
             amounts,
             h,
             surface,
@@ -533,14 +544,15 @@ pub fn of_pile(pile: &Pile) -> Analysis {
 /// apart at one resolution whatever the grid laid them down at; a slice is small-rich or
 /// large-rich by its majority species ([`MAJORITY_BAND`]).
 pub fn of_deposit(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analysis {
-    let slices: Vec<Vec<(f64, f64)>> = (0..cells)
+    let (verticals, modulation): (Vec<Vertical>, Vec<f64>) = (0..cells)
         .map(|i| {
-            binned(deposit.layers(i), STREAK * flux)
+            let slices: Vec<(f64, f64)> = binned(deposit.layers(i), STREAK * flux)
                 .into_iter()
                 .map(|l| (l.phi1, l.thickness))
-                .collect()
+                .collect();
+            (vertical(slices.iter().copied()), self::modulation(&slices))
         })
-        .collect();
+        .unzip();
     let amount = |i: usize, small: bool| -> f64 {
         deposit
             .layers(i)
@@ -571,8 +583,8 @@ pub fn of_deposit(deposit: &Deposit, cells: usize, dx: f64, flux: f64) -> Analys
     .collect();
     analyse(
         ColumnData {
-            verticals: slices.iter().map(|s| vertical(s.iter().copied())).collect(),
-            slices,
+            verticals,
+            modulation,
             amounts: vec![
                 (0..cells).map(|i| amount(i, true)).collect(),
                 (0..cells).map(|i| amount(i, false)).collect(),
