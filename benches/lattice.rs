@@ -186,6 +186,6 @@ fn large_checkpoint(bencher: Bencher) {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(checkpoint::CHECKPOINT);
     let state = (&lattice, &fronts[..], None::<()>);
-    bencher.bench(|| checkpoint::write(&path, &header, &state, []).unwrap());
+    bencher.bench(|| checkpoint::write(&path, &header, &state, &[]).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }

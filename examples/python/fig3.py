@@ -16,23 +16,29 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-import numpy as np
+from matplotlib.patches import Patch
 
 import strata
 
 EXAMPLES = Path(__file__).resolve().parents[1]
 # Where the figures go: runs/ of the folder it is run from, as the command line's runs do.
 OUT = Path("runs") / "python"
-# Cell codes of pile.npy: empty, small, large, substrate.
-COLOURS = np.array([[1, 1, 1], [0.15, 0.35, 0.85], [0.85, 0.25, 0.15], [0.4, 0.4, 0.4]])
+# The command line's colours by cell code of pile.npy (empty, small, large, substrate, then
+# rolling small and large), so that this figure and pile.png look alike.
+COLOURS = strata.colours(2)
+NAMES = {1: "small", 2: "large", 3: "substrate"}
 
 
 def show(ax, run, title):
-    """Draws a lattice pile, row 0 at the bottom."""
-    ax.imshow(COLOURS[run.pile], origin="lower", interpolation="nearest", aspect="auto")
+    """Draws a lattice pile, row 0 at the bottom, columns from 1, with a legend."""
+    height, columns = run.pile.shape
+    ax.imshow(COLOURS[run.pile], origin="lower", interpolation="nearest", aspect="auto",
+              extent=(0.5, columns + 0.5, 0, height))
     ax.set_title(f"{title}: {run.summary['verdict']}")
     ax.set_xlabel("column")
-    ax.set_ylabel("height")
+    ax.set_ylabel("height (grains)")
+    ax.legend(handles=[Patch(facecolor=COLOURS[code] / 255, edgecolor="black", label=name)
+                       for code, name in NAMES.items()], loc="upper right")
 
 
 def main():

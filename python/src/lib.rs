@@ -531,6 +531,30 @@ fn theory(
     json_to_py(py, &value)
 }
 
+/// The colours of the command line's pictures of a lattice pile of `species` species,
+/// `numpy.uint8 [2 species + 2, 3]` indexed by cell code: empty, each species (the
+/// smallest first), substrate, then the rolling grains of each species. `colours()[pile]`
+/// draws a pile as `pile.png` does.
+#[pyfunction]
+#[pyo3(signature = (species=2))]
+fn colours(py: Python<'_>, species: i64) -> PyResult<PyObject> {
+    use strata_core::lattice::{MAX_SPECIES, MIN_SPECIES};
+    let species = usize::try_from(species)
+        .ok()
+        .filter(|k| (MIN_SPECIES..=MAX_SPECIES).contains(k))
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "species: {species} is not from {MIN_SPECIES} to {MAX_SPECIES}"
+            ))
+        })?;
+    let colours = strata_app::render::lattice_colours(species);
+    let rows = colours.len();
+    Ok(PyArray1::from_vec(py, colours.concat())
+        .reshape([rows, 3])?
+        .into_any()
+        .unbind())
+}
+
 #[pymodule]
 fn _strata(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConfigError", m.py().get_type::<ConfigError>())?;
@@ -543,5 +567,6 @@ fn _strata(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(theory, m)?)?;
+    m.add_function(wrap_pyfunction!(colours, m)?)?;
     Ok(())
 }

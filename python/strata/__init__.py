@@ -16,6 +16,8 @@ The models of Cizeau, Makse & Stanley, Phys. Rev. E 59, 4408 (1999), on NumPy ar
 - ``check(config, set=None)``: the resolved configuration, as a dict.
 - ``theory(config=None, set=None, v_up=None, theta0=None)``: the predictions of section V.
 - ``Lattice(config)``, ``Continuum(config)``: the models stepped from Python.
+- ``colours(species=2)``: the command line's colours of a lattice pile by cell code, so
+  that ``colours()[run.pile]`` draws it as ``pile.png`` does.
 - ``ConfigError``: a bad configuration (a ``ValueError``), with the command line's message.
 
 The same library as the ``strata`` command runs underneath: the same configuration gives
@@ -32,6 +34,7 @@ from ._strata import (
     __version__,
     analyze,
     check,
+    colours,
     load,
     run,
     theory,
@@ -46,6 +49,7 @@ __all__ = [
     "__version__",
     "analyze",
     "check",
+    "colours",
     "load",
     "run",
     "theory",

@@ -7,6 +7,7 @@ from ._strata import (
     __version__ as __version__,
     analyze as analyze,
     check as check,
+    colours as colours,
     load as load,
     run as run,
     theory as theory,

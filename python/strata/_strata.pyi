@@ -46,6 +46,7 @@ def analyze(
     """Arrays in any layout (Fortran order, strided views, big-endian) give the C-ordered
     array's answer; ValueError for one that holds no pile or deposit."""
 def check(config: Config, set: Overrides = None) -> dict[str, Any]: ...
+def colours(species: int = 2) -> npt.NDArray[np.uint8]: ...
 def theory(
     config: Optional[Config] = None,
     set: Overrides = None,

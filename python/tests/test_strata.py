@@ -428,3 +428,26 @@ def test_help_shows_docstrings():
     assert "ConfigError" in strata.run.__doc__
     assert "stepped from Python" in strata.Lattice.__doc__
     assert strata.__version__
+
+
+def test_colours_are_the_command_lines_by_cell_code(tmp_path):
+    two = strata.colours()
+    assert two.dtype == np.uint8 and two.shape == (6, 3)
+    # Empty, small, large, substrate, rolling small, rolling large: the pure colours of
+    # pile.png and dynamics.gif.
+    assert two[0].tolist() == [255, 255, 255]
+    assert two[1].tolist() == [160, 160, 160] and two[2].tolist() == [0, 0, 0]
+    assert strata.colours(3).shape == (8, 3)
+    # output.annotate = false: pile.png is the bare picture; annotated, it is framed.
+    sizes = {}
+    for annotate in (False, True):
+        run = strata.run(EXAMPLES / "fig3b.toml", out=tmp_path / str(annotate),
+                         set={"stop.steps": 40, "output.annotate": annotate})
+        ihdr = (tmp_path / str(annotate) / "pile.png").read_bytes()[16:24]
+        size = (int.from_bytes(ihdr[:4], "big"), int.from_bytes(ihdr[4:], "big"))
+        assert size == (run.summary["picture"]["width"], run.summary["picture"]["height"])
+        sizes[annotate] = size
+    assert sizes[True][0] > sizes[False][0] and sizes[True][1] > sizes[False][1]
+    for bad in (1, 10):
+        with pytest.raises(ValueError, match="species"):
+            strata.colours(bad)

@@ -338,7 +338,11 @@ fn resume_refuses_what_it_cannot_continue() {
     use strata_files::checkpoint::{self, Header};
     let dir = scratch("refuse");
     let out = dir.join("run");
-    reference(&["examples/fig3b.toml", "--set", "stop.steps=300"], &out);
+    let args = ["examples/fig3b.toml", "--set", "stop.steps=300"];
+    reference(
+        &[&args[..], &["--set", "output.frames_every=50"]].concat(),
+        &out,
+    );
     let saved = out.join("checkpoint.strata");
     let bytes = std::fs::read(&saved).unwrap();
     let summary = std::fs::read(out.join("summary.json")).unwrap();
@@ -373,13 +377,42 @@ fn resume_refuses_what_it_cannot_continue() {
         config_file: String::new(),
         position: "step 1".into(),
     };
-    checkpoint::write(&saved, &header, &(), []).unwrap();
+    checkpoint::write(&saved, &header, &(), &[]).unwrap();
     refused(&["resume", &run], "written by strata 0.0.1");
     std::fs::write(&saved, &bytes).unwrap();
     let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
     std::fs::write(out.join("config.toml"), config.replace("N1 = 10", "N1 = 9")).unwrap();
     refused(&["resume", &run], "another configuration");
     std::fs::write(out.join("config.toml"), &config).unwrap();
+    // The finished run's checkpoint names its animation in the folder, by its length and
+    // hash; the animation changed, cut or removed is refused.
+    let files = checkpoint::read(&saved).unwrap().files;
+    assert!(files.iter().any(|(name, _)| name == "dynamics.gif"));
+    assert!(files
+        .iter()
+        .all(|(_, file)| matches!(file, checkpoint::SavedFile::InFolder { .. })));
+    let gif = out.join("dynamics.gif");
+    let animation = std::fs::read(&gif).unwrap();
+    let mut edited = animation.clone();
+    edited[animation.len() / 2] ^= 1;
+    for (bytes, says) in [
+        (
+            Some(&edited[..]),
+            "dynamics.gif: changed since the checkpoint",
+        ),
+        (
+            Some(&animation[..100]),
+            "dynamics.gif: cut short since the checkpoint",
+        ),
+        (None, "dynamics.gif: removed since the checkpoint"),
+    ] {
+        match bytes {
+            Some(bytes) => std::fs::write(&gif, bytes).unwrap(),
+            None => std::fs::remove_file(&gif).unwrap(),
+        }
+        refused(&["resume", &run], says);
+    }
+    std::fs::write(&gif, &animation).unwrap();
     let fine = resume(&out);
     assert!(fine.status.success(), "{}", text(&fine.stderr));
     std::fs::remove_dir_all(&dir).unwrap();

@@ -48,8 +48,9 @@ pub fn folder_for(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
 
 /// A run's output folder while it is being written: its files go to a hidden staging
 /// folder beside the destination, and move into it (replacing the run's own earlier files,
-/// keeping anything else) only once everything is written. Its checkpoints go straight to
-/// the destination, each atomically.
+/// keeping anything else) only once everything is written. The checkpoints written as the
+/// run goes go straight to the destination, each atomically; the one it ends with moves in
+/// with its files, which it names there.
 pub struct OutputDir {
     target: PathBuf,
     staging: PathBuf,
@@ -147,9 +148,16 @@ impl OutputDir {
             .filter_map(|e| e.ok())
             .map(|e| e.file_name().to_string_lossy().into_owned())
             .collect();
-        let (last, first): (Vec<&String>, Vec<&String>) =
-            staged.iter().partition(|n| n.as_str() == SUMMARY);
-        for name in first.into_iter().chain(last) {
+        // The checkpoint follows the files it names by their hash, and summary.json goes
+        // last; a run killed in between leaves its earlier checkpoint, which holds its files.
+        let rank = |name: &String| match name.as_str() {
+            SUMMARY => 2,
+            CHECKPOINT => 1,
+            _ => 0,
+        };
+        let mut staged = staged;
+        staged.sort_by_key(rank);
+        for name in &staged {
             let (from, to) = (self.staging.join(name), self.target.join(name));
             remove(&to)?;
             fs::rename(&from, &to)

@@ -112,6 +112,15 @@ pub fn chart(
         }
     };
     let (xs, ys) = (range(|p| p.0), range(|p| p.1));
+    // An axis whose every value is a whole number (columns, steps) is ticked at whole
+    // numbers, labelled without decimals.
+    let whole = |pick: fn(&(f64, f64)) -> f64| all().all(|p| pick(p).fract() == 0.0);
+    let ticks = |range: &std::ops::Range<f64>| {
+        ((range.end - range.start).floor() as usize + 1).clamp(2, 10)
+    };
+    let (x_whole, y_whole) = (whole(|p| p.0), whole(|p| p.1));
+    let (x_ticks, y_ticks) = (ticks(&xs), ticks(&ys));
+    let whole_label = |v: &f64| crate::render::annotate::tick_label(*v, true);
     let failed = |e: &dyn std::fmt::Display| anyhow!("cannot draw {}: {e}", path.display());
     let root = SVGBackend::new(path, (800, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| failed(&e))?;
@@ -122,12 +131,15 @@ pub fn chart(
         .y_label_area_size(56)
         .build_cartesian_2d(xs, ys)
         .map_err(|e| failed(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .draw()
-        .map_err(|e| failed(&e))?;
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x_label).y_desc(y_label);
+    if x_whole {
+        mesh.x_labels(x_ticks).x_label_formatter(&whole_label);
+    }
+    if y_whole {
+        mesh.y_labels(y_ticks).y_label_formatter(&whole_label);
+    }
+    mesh.draw().map_err(|e| failed(&e))?;
     for (k, (s, points)) in series.iter().zip(shown).enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
         let drawn = match s.mark {

@@ -9,11 +9,15 @@
 //! | 4 | [`FORMAT`], the version of this layout |
 //! | 4 + H | the [`Header`] as JSON, after its length `H` |
 //! | 8 + S | the run's state, after its length `S`: its model (every array and counter) and its records, in the postcard encoding (postcard 1.x wire format) |
-//! | 4, then per file 4 + N + 8 + B | the output files written as the run went (the animation so far, `profiles.csv` so far, frame PNGs): their count, then each one's name (after its length `N`) and its bytes (after their length `B`) |
+//! | 4, then per file 4 + N + 1 + ... | the output files written as the run went (the animation so far, `profiles.csv` so far, frame PNGs): their count, then each one's name (after its length `N`) and a tag: 0, then its bytes after their length (8 + B), for a file the checkpoint holds ([`SavedFile::Held`]); 1, then its length and the SHA-256 of that many first bytes (8 + 32), for a file left in the run's folder ([`SavedFile::InFolder`]) |
 //! | 4 | CRC-32 (IEEE) of every byte before it |
 //!
 //! A checkpoint is written whole to a hidden file beside its destination, synced to disk, and
 //! renamed over it: a reader finds the old checkpoint or the new one, never a part of one.
+//!
+//! The checkpoints written while a run goes hold its files, which are then in its staging
+//! folder (gone with a run killed outright); the one a finished or interrupted run ends
+//! with names them in its folder, where they are, and a resumed run checks them there.
 
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
@@ -21,6 +25,7 @@ use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 use strata_core::model::Model;
 
 /// The file name of a run's checkpoint in its output folder.
@@ -30,7 +35,7 @@ pub const CHECKPOINT: &str = "checkpoint.strata";
 pub const MAGIC: [u8; 8] = *b"strata\0C";
 
 /// The version of the layout; a checkpoint of another is refused.
-pub const FORMAT: u32 = 2;
+pub const FORMAT: u32 = 3;
 
 /// What a checkpoint says of itself, readable without decoding the state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,8 +58,28 @@ pub struct Header {
 pub struct Checkpoint {
     pub header: Header,
     state: Vec<u8>,
-    pub files: Vec<(String, Vec<u8>)>,
+    pub files: Vec<(String, SavedFile)>,
     path: PathBuf,
+}
+
+/// An output file as a checkpoint keeps it: the first `length` bytes of a file that only
+/// grows (the animation, `profiles.csv`) or a whole one (a frame PNG).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SavedFile {
+    /// Its bytes, in the checkpoint.
+    Held(Vec<u8>),
+    /// Left in the run's folder: its length and the SHA-256 of that many first bytes.
+    InFolder { length: u64, sha256: [u8; 32] },
+}
+
+impl SavedFile {
+    /// `bytes`, known by their length and hash.
+    pub fn in_folder(bytes: &[u8]) -> Self {
+        SavedFile::InFolder {
+            length: bytes.len() as u64,
+            sha256: Sha256::digest(bytes).into(),
+        }
+    }
 }
 
 /// Why a checkpoint cannot be written or read.
@@ -71,6 +96,16 @@ pub enum CheckpointError {
     Format { path: PathBuf, found: u32 },
     #[error("{}: the checkpoint is damaged ({what}); it cannot be resumed", path.display())]
     Corrupt { path: PathBuf, what: String },
+    #[error(
+        "{}: {what} since the checkpoint was written, which goes on from its first {length} \
+         bytes; the run cannot be resumed (rerun it with `strata run`)",
+        path.display()
+    )]
+    Changed {
+        path: PathBuf,
+        what: &'static str,
+        length: u64,
+    },
 }
 
 impl CheckpointError {
@@ -100,13 +135,13 @@ impl<W: Write> Write for Summed<W> {
     }
 }
 
-/// Writes a checkpoint of `state` with `header` and the output files `files` (name,
-/// bytes) to `path`, atomically; returns its size in bytes.
-pub fn write<'a>(
+/// Writes a checkpoint of `state` with `header` and the output files `files` to `path`,
+/// atomically; returns its size in bytes.
+pub fn write(
     path: &Path,
     header: &Header,
     state: &impl Serialize,
-    files: impl IntoIterator<Item = (&'a str, &'a [u8])>,
+    files: &[(String, SavedFile)],
 ) -> Result<u64, CheckpointError> {
     let io_error = |source| CheckpointError::Io {
         path: path.to_path_buf(),
@@ -132,15 +167,26 @@ pub fn write<'a>(
         out.write_all(&header)?;
         out.write_all(&(encoded.len() as u64).to_le_bytes())?;
         out.write_all(&encoded)?;
-        let files: Vec<(&str, &[u8])> = files.into_iter().collect();
         out.write_all(&(files.len() as u32).to_le_bytes())?;
         let mut size = 8 + 4 + 4 + header.len() as u64 + 8 + encoded.len() as u64 + 4 + 4;
-        for (name, bytes) in files {
+        for (name, file) in files {
             out.write_all(&(name.len() as u32).to_le_bytes())?;
             out.write_all(name.as_bytes())?;
-            out.write_all(&(bytes.len() as u64).to_le_bytes())?;
-            out.write_all(bytes)?;
-            size += 4 + name.len() as u64 + 8 + bytes.len() as u64;
+            size += 4 + name.len() as u64 + 1 + 8;
+            match file {
+                SavedFile::Held(bytes) => {
+                    out.write_all(&[0])?;
+                    out.write_all(&(bytes.len() as u64).to_le_bytes())?;
+                    out.write_all(bytes)?;
+                    size += bytes.len() as u64;
+                }
+                SavedFile::InFolder { length, sha256 } => {
+                    out.write_all(&[1])?;
+                    out.write_all(&length.to_le_bytes())?;
+                    out.write_all(sha256)?;
+                    size += 32;
+                }
+            }
         }
         let crc = out.crc.clone().finalize();
         out.write_all(&crc.to_le_bytes())?;
@@ -219,8 +265,21 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Checkpoint, CheckpointError> 
         let length = reader.u32("a file name")? as usize;
         let name = String::from_utf8(reader.take(length, "a file name")?.to_vec())
             .map_err(|_| CheckpointError::corrupt(path, "a file name"))?;
-        let length = reader.u64("a file")?;
-        files.push((name, reader.take(length, "a file")?.to_vec()));
+        let file = match reader.take(1usize, "a file")?[0] {
+            0 => {
+                let length = reader.u64("a file")?;
+                SavedFile::Held(reader.take(length, "a file")?.to_vec())
+            }
+            1 => SavedFile::InFolder {
+                length: reader.u64("a file")?,
+                sha256: reader
+                    .take(32usize, "a file's hash")?
+                    .try_into()
+                    .expect("32 bytes"),
+            },
+            _ => return Err(CheckpointError::corrupt(path, "a file's tag")),
+        };
+        files.push((name, file));
     }
     if reader.at != body.len() {
         return Err(CheckpointError::corrupt(path, "bytes after its files"));
@@ -268,6 +327,43 @@ impl Checkpoint {
     pub fn state<T: DeserializeOwned>(&self) -> Result<T, CheckpointError> {
         postcard::from_bytes(&self.state)
             .map_err(|e| CheckpointError::corrupt(&self.path, format!("its state: {e}")))
+    }
+
+    /// The bytes of the output files the run had written at the checkpoint: those it holds,
+    /// and the first bytes of those left in its folder, refused unless they are the bytes
+    /// the checkpoint was written after (their length and SHA-256).
+    pub fn file_bytes(self) -> Result<Vec<(String, Vec<u8>)>, CheckpointError> {
+        let folder = self.path.parent().unwrap_or(Path::new("."));
+        self.files
+            .into_iter()
+            .map(|(name, file)| {
+                let (length, sha256) = match file {
+                    SavedFile::Held(bytes) => return Ok((name, bytes)),
+                    SavedFile::InFolder { length, sha256 } => (length, sha256),
+                };
+                let path = folder.join(&name);
+                let changed = |what| CheckpointError::Changed {
+                    path: path.clone(),
+                    what,
+                    length,
+                };
+                let mut bytes = match fs::read(&path) {
+                    Ok(bytes) => bytes,
+                    Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                        return Err(changed("removed"))
+                    }
+                    Err(source) => return Err(CheckpointError::Io { path, source }),
+                };
+                if (bytes.len() as u64) < length {
+                    return Err(changed("cut short"));
+                }
+                bytes.truncate(length as usize);
+                if <[u8; 32]>::from(Sha256::digest(&bytes)) != sha256 {
+                    return Err(changed("changed"));
+                }
+                Ok((name, bytes))
+            })
+            .collect()
     }
 }
 
@@ -330,10 +426,16 @@ mod tests {
         let path = dir.join(CHECKPOINT);
         let state = (vec![1u32, 2, 3], f64::NAN.to_bits(), -0.0f64);
         let files = [
-            ("dynamics.gif", &b"GIF89a"[..]),
-            ("frames/00001.png", &[0u8; 3][..]),
+            (
+                "dynamics.gif".to_string(),
+                SavedFile::Held(b"GIF89a".to_vec()),
+            ),
+            (
+                "frames/00001.png".to_string(),
+                SavedFile::in_folder(&[0u8; 3]),
+            ),
         ];
-        let size = write(&path, &header(), &state, files).unwrap();
+        let size = write(&path, &header(), &state, &files).unwrap();
         assert_eq!(size, fs::metadata(&path).unwrap().len());
         let back = read(&path).unwrap();
         assert_eq!(back.header, header());
@@ -341,7 +443,7 @@ mod tests {
         assert_eq!(decoded.0, state.0);
         assert_eq!(decoded.1, state.1);
         assert_eq!(decoded.2.to_bits(), state.2.to_bits());
-        assert_eq!(back.files[1], ("frames/00001.png".to_string(), vec![0; 3]));
+        assert_eq!(back.files, files);
         assert!(!dir.join(".checkpoint.strata.tmp").exists());
 
         // Every single flipped byte and every cut is refused, never a panic.
@@ -353,6 +455,53 @@ mod tests {
             assert!(read(&path).is_err(), "byte {k} flipped");
             fs::write(&path, &bytes[..k]).unwrap();
             assert!(read(&path).is_err(), "cut at {k}");
+        }
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn files_left_in_the_folder_are_read_back_only_as_they_were() {
+        let dir = std::env::temp_dir().join(format!("strata-in-folder-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(CHECKPOINT);
+        let animation = b"GIF89a and frames".to_vec();
+        let files = [
+            (
+                "profiles.csv".to_string(),
+                SavedFile::Held(b"t,x\n".to_vec()),
+            ),
+            ("dynamics.gif".to_string(), SavedFile::in_folder(&animation)),
+        ];
+        write(&path, &header(), &0u8, &files).unwrap();
+        let bytes_back = || read(&path).unwrap().file_bytes();
+
+        // The folder's file grew after the checkpoint (the animation's last frame and its
+        // trailer): its first bytes are what the run goes on from.
+        let grown = [&animation[..], b";"].concat();
+        fs::write(dir.join("dynamics.gif"), &grown).unwrap();
+        let back = bytes_back().unwrap();
+        assert_eq!(back[0], ("profiles.csv".to_string(), b"t,x\n".to_vec()));
+        assert_eq!(back[1], ("dynamics.gif".to_string(), animation.clone()));
+
+        // Changed, cut short or removed: refused, naming the file and what became of it.
+        let mut edited = grown.clone();
+        edited[3] ^= 1;
+        for (bytes, what) in [
+            (Some(&edited[..]), "changed"),
+            (Some(&animation[..5]), "cut short"),
+            (None, "removed"),
+        ] {
+            match bytes {
+                Some(bytes) => fs::write(dir.join("dynamics.gif"), bytes).unwrap(),
+                None => fs::remove_file(dir.join("dynamics.gif")).unwrap(),
+            }
+            let message = bytes_back().unwrap_err().to_string();
+            assert!(
+                message.contains("dynamics.gif: ")
+                    && message.contains(&format!("{what} since the checkpoint was written"))
+                    && message.contains(&format!("first {} bytes", animation.len())),
+                "{message}"
+            );
         }
         fs::remove_dir_all(&dir).unwrap();
     }

@@ -702,6 +702,11 @@ pub mod output {
     pub const PROFILE_EVERY: Num = num!("profile_every", above 0.0, MAX_TIME, Otherwise("none"), "continuum only: write the profiles every this many time units into `profiles.csv` (`t,x,h,R1,R2,phi1,theta`), after the first step at or past each multiple (`t` is that step's time; no step is shortened, so recording does not change the run)");
     pub const CHECKPOINT_EVERY_LATTICE: Int = int!("checkpoint_every", 1, MAX_STEPS, Otherwise("none"), "also write the run's full state to `checkpoint.strata` every this many steps (lattice) or time units (continuum), atomically, so that a run killed outright loses at most this much (`strata resume`); an interrupted and a finished run write one in any case");
     pub const CHECKPOINT_EVERY_CONTINUUM: Num = num!("checkpoint_every", above 0.0, MAX_TIME, Otherwise("none"), "also write the run's full state to `checkpoint.strata` every this many steps (lattice) or time units (continuum), atomically, so that a run killed outright loses at most this much (`strata resume`); an interrupted and a finished run write one in any case");
+    pub const ANNOTATE: Bool = Bool {
+        name: "annotate",
+        default: true,
+        meaning: "draw `pile.png`, `deposit.png` and the animation's frames with axes in the run's units, a legend of the colours, the stretch when there is one and the step or time of each frame; `false`: the bare picture, one pixel per pixel of the pile, for figures that draw their own axes",
+    };
     pub const PICTURES: Bool = Bool {
         name: "pictures",
         default: true,
@@ -765,6 +770,7 @@ pub mod output {
             Key::Bool(&FRAME_PNGS),
             Key::Int(&CHECKPOINT_EVERY_LATTICE),
             Key::Bool(&PICTURES),
+            Key::Bool(&ANNOTATE),
             Key::Window(&WINDOW_LATTICE),
         ],
     };
@@ -782,6 +788,7 @@ pub mod output {
             Key::Num(&PROFILE_EVERY),
             Key::Num(&CHECKPOINT_EVERY_CONTINUUM),
             Key::Bool(&PICTURES),
+            Key::Bool(&ANNOTATE),
             Key::Window(&WINDOW_CONTINUUM),
         ],
     };

@@ -7,6 +7,7 @@
 //! writers. `pile` (with `resample`) draws a lattice pile, `deposit` a continuum deposit,
 //! `raster` a plot; `png` and `gif` write the files.
 
+pub mod annotate;
 pub(crate) mod deposit;
 mod gif;
 mod pile;

@@ -1,10 +1,15 @@
 //! A run's checkpoints, for either model: what a checkpoint holds of a run (the model, the
-//! record of its fronts, the animation's state, and the output files written so far), how
-//! it is written, and how a resumed run starts from one.
+//! record of its fronts, the animation's state, and the output files written so far, or
+//! their length and hash where they are in the folder), how it is written, and how a
+//! resumed run starts from one.
+
+use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use strata_core::model::Model;
-use strata_files::checkpoint::{self, FramesState, Header, SavedRun, SavedRunRef};
+use strata_files::checkpoint::{
+    self, FramesState, Header, SavedFile, SavedRun, SavedRunRef, CHECKPOINT,
+};
 use strata_files::config::{OutputOptions, ResolvedStop, RunConfig};
 
 use super::driver::{Last, Ran, RunModel};
@@ -27,13 +32,43 @@ pub struct Saved {
 }
 
 impl Session<'_> {
-    /// Writes the run's checkpoint, atomically: `model` and `record` with what the
-    /// recorders had `saved`; returns its size in bytes.
+    /// Writes a checkpoint of the run as it goes, atomically, into the destination folder:
+    /// `model` and `record` with what the recorders had `saved`, the bytes of their files
+    /// held in it (they are in the staging folder, which a run killed outright loses);
+    /// returns its size in bytes.
     pub fn checkpoint<M: RunModel>(
         &self,
         model: &M,
         record: &M::Record,
         saved: &Saved,
+    ) -> Result<u64> {
+        self.write(&self.dir.checkpoint()?, model, record, saved, true)
+    }
+
+    /// Writes the checkpoint a run ends with, from which a finished run is extended or an
+    /// interrupted one resumed. It goes into the staging folder, and into the destination
+    /// with the files it names there by their length and hash, instead of a copy of them.
+    pub fn last_checkpoint<M: RunModel>(&self, ran: &Ran<M>) -> Result<()> {
+        let path = self.dir.file(CHECKPOINT);
+        match &ran.last {
+            Some(Last::End(saved)) => self.write(&path, &ran.model, &ran.record, saved, false)?,
+            Some(Last::BeforeLanding(before)) => {
+                self.write(&path, &before.model, &before.record, &before.saved, false)?
+            }
+            None => return Ok(()),
+        };
+        Ok(())
+    }
+
+    /// Writes a checkpoint to `path`: the files' bytes `held` in it, or their length and
+    /// hash.
+    fn write<M: RunModel>(
+        &self,
+        path: &Path,
+        model: &M,
+        record: &M::Record,
+        saved: &Saved,
+        held: bool,
     ) -> Result<u64> {
         let header = Header {
             model: M::NAME.to_string(),
@@ -46,29 +81,18 @@ impl Session<'_> {
             let mut bytes =
                 std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
             bytes.truncate(*length as usize);
-            files.push((name.as_str(), bytes));
+            let file = match held {
+                true => SavedFile::Held(bytes),
+                false => SavedFile::in_folder(&bytes),
+            };
+            files.push((name.clone(), file));
         }
-        let path = self.dir.checkpoint()?;
-        let files = files.iter().map(|(name, bytes)| (*name, bytes.as_slice()));
         let state = SavedRunRef {
             model,
             record,
             frames: saved.frames,
         };
-        Ok(checkpoint::write(&path, &header, &state, files)?)
-    }
-
-    /// Writes the checkpoint a run ends with, from which a finished run is extended or an
-    /// interrupted one resumed.
-    pub fn last_checkpoint<M: RunModel>(&self, ran: &Ran<M>) -> Result<()> {
-        match &ran.last {
-            Some(Last::End(saved)) => self.checkpoint(&ran.model, &ran.record, saved)?,
-            Some(Last::BeforeLanding(before)) => {
-                self.checkpoint(&before.model, &before.record, &before.saved)?
-            }
-            None => return Ok(()),
-        };
-        Ok(())
+        Ok(checkpoint::write(path, &header, &state, &files)?)
     }
 }
 
@@ -111,7 +135,7 @@ impl<M: Model> Start<M> {
             .stop;
         Ok(Start::Resumed {
             run,
-            files: saved.files,
+            files: saved.file_bytes()?,
             was,
         })
     }

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use strata_core::continuum::{Continuum, ContinuumParams, ContinuumStop};
 use strata_core::model::ContinuumFronts;
-use strata_files::config::{Every, FrameSchedule};
+use strata_files::config::{Every, FrameSchedule, OutputOptions};
 use strata_files::npy;
 use strata_files::summary::{
     self, Conservation, ContinuumRecord, ContinuumStopReason, DepositRecord, Grains, ModelRecord,
@@ -18,10 +18,11 @@ use strata_files::table::{self, Profile};
 
 use super::checkpoint::{Saved, Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
-use super::frames::{FrameRecorder, Framed, Frames};
+use super::frames::{self, FrameRecorder, Framed, Frames};
 use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
+use crate::render::annotate::{Annotation, Chrome};
 use crate::render::deposit::{deposit_size, render_deposit, render_deposit_frame};
 use crate::render::FrameBefore;
 use crate::render::{CellWindow, Image, PictureOptions, Reduction};
@@ -61,6 +62,46 @@ impl Framed for Continuum {
         let dz = self.params().deposit_dz;
         render_deposit_frame(self, dz, rows as usize, options, before)
     }
+
+    fn frame_layout(&self, rows: u64, options: &PictureOptions) -> ((u32, u32), Annotation) {
+        let params = self.params();
+        let size = deposit_size(params, params.deposit_dz, rows as usize, options);
+        let annotation = Annotation::deposit(
+            params.dx(),
+            params.deposit_dz,
+            (0, params.cells),
+            (0, rows),
+            options.stretch,
+            true,
+        );
+        (size, annotation)
+    }
+
+    /// The time to two decimals: frames fall on the first step at or past each multiple
+    /// of their interval.
+    fn frame_note(&self) -> String {
+        format!("t = {:.2}", self.time())
+    }
+}
+
+/// `deposit.png`: the deposit of `model` drawn with `options` (its window, if any), in its
+/// frame of axes and legend where `output` annotates pictures.
+pub(crate) fn deposit_picture(
+    model: &Continuum,
+    output: &OutputOptions,
+    options: &PictureOptions,
+) -> Image {
+    let (params, dz) = (model.params(), model.params().deposit_dz);
+    let drawn = render_deposit(model, dz, false, None, options);
+    if !output.annotate {
+        return drawn;
+    }
+    let all_rows = (0, model.deposit().rows(dz).max(1) as u64);
+    let (cells, rows) = options.window.map_or(((0, params.cells), all_rows), |w| {
+        (w.columns, w.rows.unwrap_or(all_rows))
+    });
+    let annotation = Annotation::deposit(params.dx(), dz, cells, rows, options.stretch, false);
+    Chrome::new((drawn.width, drawn.height), &annotation).frame(&drawn, None)
 }
 
 /// `profiles.csv`: the surface at every multiple of `output.profile_every`.
@@ -118,10 +159,11 @@ pub(super) fn run(
         session.map(|s| picture_options(s.output, s.output.frame_pixels, Reduction::Mean));
     let (model, fronts, frames, had_profiles) = match start {
         Start::Fresh => {
+            let model = Continuum::new(params.clone());
             let frames = match (session, &frame_options, frame_every) {
                 (Some(session), Some(options), Some(_)) => {
                     let rows = canvas_rows(params, stop);
-                    let size = deposit_size(params, dz, rows, options);
+                    let (size, _) = frames::layout(&model, session.output, rows as u64, options);
                     Some(Frames::create(
                         session.dir,
                         session.output,
@@ -132,7 +174,6 @@ pub(super) fn run(
                 }
                 _ => None,
             };
-            let model = Continuum::new(params.clone());
             (model, ContinuumFronts::default(), frames, false)
         }
         Start::Resumed {
@@ -159,11 +200,13 @@ pub(super) fn run(
         }
     };
     let t0 = model.time();
-    let mut frames = match (frames, frame_every, frame_options) {
-        (Some(frames), Some(every), Some(options)) => Some(FrameRecorder::new(
+    let mut frames = match (frames, frame_every, frame_options, session) {
+        (Some(frames), Some(every), Some(options), Some(session)) => Some(FrameRecorder::new(
             frames,
             Schedule::new(every, t0),
             options,
+            &model,
+            session.output,
         )),
         _ => None,
     };
@@ -253,7 +296,7 @@ pub(super) fn run(
                 }),
                 ..picture_options(output, output.picture_pixels, Reduction::Mean)
             };
-            let drawn = render_deposit(model, dz, false, None, &options);
+            let drawn = deposit_picture(model, output, &options);
             crate::render::write_png(&dir.file("deposit.png"), &drawn)?;
             files.insert(1, "deposit.png".to_string());
             picture = Some(Size {
@@ -313,7 +356,10 @@ pub(super) fn run(
                 &mut files,
                 &findings,
                 &fronts.kink,
-                model.dx(),
+                super::ProfilePlot {
+                    x_of: &|i| (i as f64 + 0.5) * model.dx(),
+                    fractions: None,
+                },
                 ("x", "t"),
             )?;
         }

@@ -11,6 +11,7 @@ use strata_files::config::OutputOptions;
 use super::checkpoint::{restore_files, Saved, Session};
 use super::driver::{Recorder, RunModel, Schedule};
 use crate::output::OutputDir;
+use crate::render::annotate::{Annotation, Chrome};
 use crate::render::{self, FrameBefore, GifWriter, Image, PictureOptions};
 
 /// A model whose state the animation draws.
@@ -19,6 +20,28 @@ pub trait Framed {
     /// `before` is what the model kept of the frame before (drawn the same without it).
     fn frame(&self, rows: u64, options: &PictureOptions, before: &mut Option<FrameBefore>)
         -> Image;
+
+    /// The size of the frames `rows` rows high, and what is written around them.
+    fn frame_layout(&self, rows: u64, options: &PictureOptions) -> ((u32, u32), Annotation);
+
+    /// What a frame of the run now says of it: its step or its time.
+    fn frame_note(&self) -> String;
+}
+
+/// The size of the animation's frames `rows` rows high drawn with `options`, and the
+/// frame around them where the run annotates its pictures (`output.annotate`).
+pub fn layout(
+    model: &impl Framed,
+    output: &OutputOptions,
+    rows: u64,
+    options: &PictureOptions,
+) -> ((u32, u32), Option<Chrome>) {
+    let (size, annotation) = model.frame_layout(rows, options);
+    if !output.annotate {
+        return (size, None);
+    }
+    let chrome = Chrome::new(size, &annotation);
+    (chrome.size(), Some(chrome))
 }
 
 /// Draws a frame of the run at every multiple of `schedule` until the animation is full.
@@ -26,17 +49,28 @@ pub struct FrameRecorder {
     pub frames: Frames,
     pub schedule: Schedule,
     pub options: PictureOptions,
+    /// The frame around each picture, with its step or time; none for bare pictures.
+    chrome: Option<Chrome>,
     /// What the model kept of the frame before.
     before: Option<FrameBefore>,
 }
 
 impl FrameRecorder {
-    /// Records into `frames` at `schedule`, drawing with `options`.
-    pub fn new(frames: Frames, schedule: Schedule, options: PictureOptions) -> Self {
+    /// Records into `frames` at `schedule`, drawing `model`'s frames with `options`, in
+    /// their frame where `output` annotates pictures.
+    pub fn new(
+        frames: Frames,
+        schedule: Schedule,
+        options: PictureOptions,
+        model: &impl Framed,
+        output: &OutputOptions,
+    ) -> Self {
+        let (_, chrome) = layout(model, output, frames.state.rows, &options);
         FrameRecorder {
             frames,
             schedule,
             options,
+            chrome,
             before: None,
         }
     }
@@ -50,6 +84,10 @@ impl<M: RunModel + Framed> Recorder<M> for FrameRecorder {
     fn record(&mut self, model: &M) -> Result<()> {
         self.schedule.pass(model.position());
         let frame = model.frame(self.frames.state.rows, &self.options, &mut self.before);
+        let frame = match &self.chrome {
+            Some(chrome) => chrome.frame(&frame, Some(&model.frame_note())),
+            None => frame,
+        };
         self.frames.add(frame, || model.at())
     }
 

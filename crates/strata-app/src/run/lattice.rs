@@ -11,10 +11,11 @@ use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord
 
 use super::checkpoint::{Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
-use super::frames::{FrameRecorder, Framed, Frames};
+use super::frames::{self, FrameRecorder, Framed, Frames};
 use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
+use crate::render::annotate::{Annotation, Chrome};
 use crate::render::{self, CellWindow, FrameBefore, Image, PictureOptions, Reduction};
 
 impl RunModel for Lattice {
@@ -49,6 +50,24 @@ impl Framed for Lattice {
         let rows = u32::try_from(rows).unwrap_or(u32::MAX);
         render::render_pile(self.pile(), Some(self.rolling()), Some(rows), options)
     }
+
+    fn frame_layout(&self, rows: u64, options: &PictureOptions) -> ((u32, u32), Annotation) {
+        let (columns, species) = (self.params().columns, self.params().species());
+        let canvas = u32::try_from(rows).unwrap_or(u32::MAX);
+        let annotation = Annotation::lattice(
+            species,
+            (0, columns),
+            (0, rows),
+            options.stretch,
+            true,
+            self.params().substrate > 0,
+        );
+        (render::canvas_size(columns, canvas, options), annotation)
+    }
+
+    fn frame_note(&self) -> String {
+        self.at()
+    }
 }
 
 /// Runs a lattice from `start` to `stop`: into `session`'s folder where there is one, else
@@ -69,12 +88,13 @@ pub(super) fn run(
         session.map(|s| picture_options(s.output, s.output.frame_pixels, Reduction::Mean));
     let (lattice, fronts, frames) = match start {
         Start::Fresh => {
+            let lattice = Lattice::new(params.clone());
             let frames = match (session, &frame_options) {
                 (Some(session), Some(options))
                     if session.output.pictures && session.output.frames_every.is_some() =>
                 {
                     let rows = frame_rows(params, stop);
-                    let size = render::canvas_size(params.columns, rows, options);
+                    let (size, _) = frames::layout(&lattice, session.output, rows.into(), options);
                     Some(Frames::create(
                         session.dir,
                         session.output,
@@ -85,7 +105,7 @@ pub(super) fn run(
                 }
                 _ => None,
             };
-            (Lattice::new(params.clone()), StepFronts::default(), frames)
+            (lattice, StepFronts::default(), frames)
         }
         Start::Resumed {
             run,
@@ -114,6 +134,8 @@ pub(super) fn run(
                 frames,
                 Schedule::new(every as f64, position),
                 options,
+                &lattice,
+                session.output,
             ))
         }
         _ => None,
@@ -161,7 +183,23 @@ pub(super) fn run(
                 }),
                 ..picture_options(output, output.picture_pixels, Reduction::Dominant)
             };
-            let drawn = render::render_pile(pile, None, None, &options);
+            let mut drawn = render::render_pile(pile, None, None, &options);
+            if output.annotate {
+                let (c0, c1) = options.window.map_or((0, params.columns), |w| w.columns);
+                let rows = options.window.and_then(|w| w.rows).unwrap_or_else(|| {
+                    let top = pile.heights()[c0..c1].iter().max().copied().unwrap_or(0);
+                    (0, u64::from(top).max(1))
+                });
+                let annotation = Annotation::lattice(
+                    params.species(),
+                    (c0, c1),
+                    rows,
+                    options.stretch,
+                    false,
+                    params.substrate > 0,
+                );
+                drawn = Chrome::new((drawn.width, drawn.height), &annotation).frame(&drawn, None);
+            }
             render::write_png(&dir.file("pile.png"), &drawn)?;
             files.insert(1, "pile.png".to_string());
             picture = Some(Size {
@@ -193,12 +231,17 @@ pub(super) fn run(
     let findings = strata_core::analysis::lattice_findings(pile, Some(front), flux);
     if let Some(session) = session {
         if session.output.pictures {
+            // Columns numbered from 1, as the run file numbers them.
+            let fractions = strata_core::analysis::species_fractions(pile);
             super::plot_findings(
                 session.dir,
                 &mut files,
                 &findings,
                 front,
-                1.0,
+                super::ProfilePlot {
+                    x_of: &|i| (i + 1) as f64,
+                    fractions: Some(&fractions),
+                },
                 ("column", "step"),
             )?;
         }

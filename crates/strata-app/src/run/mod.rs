@@ -6,7 +6,7 @@
 //! - `frames.rs`: the animation; `checkpoint.rs`: checkpoints, and resuming from one.
 
 mod checkpoint;
-mod continuum;
+pub(crate) mod continuum;
 mod driver;
 pub mod exports;
 mod frames;
@@ -29,6 +29,7 @@ use strata_files::summary::{self, ModelRecord, Size, Summary};
 use self::checkpoint::{Session, Start};
 use crate::interrupt::Cancel;
 use crate::output::OutputDir;
+use crate::plots::{Points, Series};
 use crate::progress::Progress;
 use crate::render::{PictureOptions, Reduction};
 
@@ -440,32 +441,61 @@ pub(crate) fn picture_options(
     }
 }
 
+/// What `phi1.svg` draws: column `i` at `x_of(i)`, and with `fractions` (of three or
+/// more species) the fraction of each species, not only of the smallest.
+struct ProfilePlot<'a> {
+    x_of: &'a dyn Fn(usize) -> f64,
+    fractions: Option<&'a [Vec<f64>]>,
+}
+
 /// The plots every run draws of its analysis, given the units of `x` and of time:
-/// `phi1.svg` (the segregation profile against `x`, cells of width `dx`) and `kink.svg`
-/// (the front against time); their names are added to `files`.
+/// `phi1.svg` (the segregation profile against `x`, as `profile` says) and `kink.svg` (the
+/// front against time); their names are added to `files`.
 fn plot_findings(
     dir: &OutputDir,
     files: &mut Vec<String>,
     findings: &Findings,
     front: &dyn KinkSeries,
-    dx: f64,
+    plot: ProfilePlot,
     (x_unit, time_unit): (&str, &str),
 ) -> Result<()> {
-    let profile: Vec<(f64, f64)> = findings
-        .pile
-        .segregation
-        .phi1
-        .iter()
-        .enumerate()
-        .map(|(i, &p)| ((i as f64 + 0.5) * dx, p))
-        .collect();
-    crate::plots::line_plot(
-        &dir.file("phi1.svg"),
-        "Fraction of small grains in the pile along the slope",
-        x_unit,
-        "phi1",
-        &profile,
-    )?;
+    let profile = |fraction: &[f64]| -> Points {
+        fraction
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| ((plot.x_of)(i), p))
+            .collect()
+    };
+    match plot.fractions {
+        Some(fractions) if fractions.len() > 2 => {
+            let k = fractions.len();
+            let series: Vec<Series> = fractions
+                .iter()
+                .enumerate()
+                .map(|(a, f)| {
+                    let name = match a + 1 {
+                        1 => "species 1 (smallest)".to_string(),
+                        n if n == k => format!("species {n} (largest)"),
+                        n => format!("species {n}"),
+                    };
+                    Series::line(&name, profile(f))
+                })
+                .collect();
+            crate::plots::chart(
+                &dir.file("phi1.svg"),
+                "Fraction of each species in the pile along the slope",
+                (x_unit, "fraction"),
+                &series,
+            )?;
+        }
+        _ => crate::plots::line_plot(
+            &dir.file("phi1.svg"),
+            "Fraction of small grains in the pile along the slope",
+            x_unit,
+            "phi1",
+            &profile(&findings.pile.segregation.phi1),
+        )?,
+    }
     let series = plotted(front, PLOTTED_BUCKETS);
     crate::plots::line_plot(
         &dir.file("kink.svg"),

@@ -10,7 +10,6 @@ use strata_files::config::{ModelConfig, RunConfig};
 
 use super::{num, Case, Check, Figure, Workspace};
 use crate::plots::{chart, Series};
-use crate::render::deposit::render_deposit;
 use crate::render::Reduction;
 
 pub const FIG6A: &str = include_str!("../../../../examples/fig6a.toml");
@@ -60,7 +59,7 @@ fn deposit_figure(
         .expect("every run was made")
         .3;
     let options = crate::run::picture_options(&output, output.picture_pixels, Reduction::Mean);
-    let picture = render_deposit(model, model.params().deposit_dz, false, None, &options);
+    let picture = crate::run::continuum::deposit_picture(model, &output, &options);
     crate::render::write_png(&work.figure(name), &picture)?;
     Ok(Figure {
         file: name.into(),

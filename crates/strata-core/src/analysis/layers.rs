@@ -31,7 +31,10 @@ pub fn layering<T: Thickness>(verticals: &[Vertical<T>], streak: f64, species: u
         }
         if species > 2 {
             let labels = r.iter().map(|l| l.0 + 1);
-            match orders.iter_mut().find(|(o, _)| o.iter().copied().eq(labels.clone())) {
+            match orders
+                .iter_mut()
+                .find(|(o, _)| o.iter().copied().eq(labels.clone()))
+            {
                 Some((_, n)) => *n += 1,
                 None => orders.push((labels.collect(), 1)),
             }

@@ -483,9 +483,45 @@ fn analyse<T: Thickness>(columns: ColumnData<T>, perpendicular: Vec<Vertical>) -
     }
 }
 
+/// The static grains of each species in each column of a lattice pile (`[a][i]`, the
+/// smallest species first; substrate left out).
+fn amounts(pile: &Pile) -> Vec<Vec<f64>> {
+    (0..pile.species())
+        .map(|species| {
+            (0..pile.columns())
+                .map(|i| {
+                    pile.column_runs(i)
+                        .filter(|(cell, _)| cell.species() == Some(species))
+                        .map(|(_, len)| f64::from(len))
+                        .sum()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The composition of a lattice pile along its slope: the fraction of each species among
+/// the static grains of each column (`[a][i]`, the smallest species first; substrate left
+/// out; NaN in a column of none). The first is [`Segregation::phi1`].
+pub fn species_fractions(pile: &Pile) -> Vec<Vec<f64>> {
+    let amounts = amounts(pile);
+    let total: Vec<f64> = (0..pile.columns())
+        .map(|i| amounts.iter().map(|a| a[i]).sum())
+        .collect();
+    amounts
+        .iter()
+        .map(|a| {
+            a.iter()
+                .zip(&total)
+                .map(|(&n, &t)| if t > 0.0 { n / t } else { f64::NAN })
+                .collect()
+        })
+        .collect()
+}
+
 /// The analysis of a lattice pile: its runs of each species (substrate left out).
 pub fn of_pile(pile: &Pile) -> Analysis {
-    let (n, k) = (pile.columns(), pile.species());
+    let n = pile.columns();
     let grains = |i: usize| {
         pile.column_runs(i)
             .filter_map(|(cell, len)| cell.species().map(|a| (a as u8, len)))
@@ -498,18 +534,7 @@ pub fn of_pile(pile: &Pile) -> Analysis {
             self::modulation(&slices)
         })
         .collect();
-    let amounts: Vec<Vec<f64>> = (0..k)
-        .map(|species| {
-            (0..n)
-                .map(|i| {
-                    grains(i)
-                        .filter(|&(a, _)| usize::from(a) == species)
-                        .map(|(_, len)| f64::from(len))
-                        .sum()
-                })
-                .collect()
-        })
-        .collect();
+    let amounts = amounts(pile);
     let h: Vec<f64> = pile.heights().iter().map(|&h| f64::from(h)).collect();
     let surface: Vec<f64> = (0..n)
         .map(|i| f64::from(u8::from(pile.top(i) == Cell::SMALL)))

@@ -125,6 +125,10 @@ pub struct OutputOptions {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_every: Option<Every>,
     pub pictures: bool,
+    /// Axes, legend and notes on the pictures; `false`, the bare picture. (Absent from the
+    /// configurations of strata before it, whose pictures were bare.)
+    #[serde(default)]
+    pub annotate: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<PictureWindow>,
 }

@@ -45,6 +45,7 @@ pub(super) fn validate_output(
             t.num(&ok::CHECKPOINT_EVERY_CONTINUUM)?.map(Every::Time)
         },
         pictures: t.boolean(&ok::PICTURES)?,
+        annotate: t.boolean(&ok::ANNOTATE)?,
         window: if lattice {
             t.window(&ok::WINDOW_LATTICE, width)?
                 .map(|[columns, rows]| PictureWindow {
