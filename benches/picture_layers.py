@@ -4,6 +4,9 @@ thinner than a fifth of the wavelength merged into their neighbours). Usage:
 
     python3 benches/picture_layers.py RUN_FOLDER
 
+The run must have drawn its bare picture (`--set output.annotate=false`): the script maps
+the pile's columns onto the picture's whole width.
+
 Needs numpy; reads pile.png, pile.npy and summary.json, writes nothing (docs/model.md,
 "Pictures")."""
 import json, sys, zlib, struct
@@ -48,6 +51,8 @@ run = sys.argv[1]
 img = read_png(f'{run}/pile.png')
 pile = np.load(f'{run}/pile.npy')
 s = json.load(open(f'{run}/summary.json'))
+if s['config']['output'].get('annotate', False):
+    sys.exit(f'{run}: pile.png is annotated; run with --set output.annotate=false for the bare picture')
 H, W = img.shape[:2]; rows, L = pile.shape
 lam = s['wavelength']
 print(f'{run}: picture {W}x{H}, pile {L} columns x {rows} rows, wavelength {lam:.1f}, layer_pairs {s["layer_pairs"]:.1f}')
