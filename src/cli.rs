@@ -99,6 +99,21 @@ pub enum Command {
     /// Prints the analytical predictions of paper section V for a run file (steady state,
     /// kink, wavelength), or with --experiment for the experiment of section V.C.
     Theory(TheoryArgs),
+    /// Serves a local web page that runs either model and shows it growing: a form of
+    /// every key, run, pause, step, stop, a speed, and a save that writes the run under
+    /// runs/ as `strata run` does (docs/serve.md). Ctrl-C stops it.
+    Serve {
+        /// A run file to fill the form with.
+        #[arg(value_name = "RUN_FILE")]
+        config: Option<PathBuf>,
+        /// The port [default: a free one].
+        #[arg(long, default_value_t = 0)]
+        port: u16,
+        /// The address to listen on: the loopback unless you say otherwise (any other
+        /// address lets other machines reach the page).
+        #[arg(long, default_value = "127.0.0.1")]
+        host: std::net::IpAddr,
+    },
     /// Runs the validation cases (the paper figure by figure, and its analytical results)
     /// and writes validation.md with its figures (validation/), replacing earlier ones.
     Validate {

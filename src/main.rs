@@ -31,7 +31,7 @@ fn main() -> ExitCode {
     let runs_models = matches!(
         args.command,
         None | Some(Command::Demo { .. } | Command::Run { .. } | Command::Resume { .. })
-            | Some(Command::Sweep(_))
+            | Some(Command::Sweep(_) | Command::Serve { .. })
     );
     // Ctrl-C and SIGTERM set this token, which every run of the command is given.
     let cancel = Cancel::new();
@@ -131,6 +131,35 @@ fn dispatch(args: Args, command: &[String], cancel: &Cancel) -> Result<bool> {
                 v_up: args.v_up,
                 theta0: args.theta0,
                 json: args.json,
+            })?;
+            Ok(false)
+        }
+        Some(Command::Serve { config, port, host }) => {
+            let initial = match config {
+                Some(file) => {
+                    // Checked as `strata check` checks it, before the page is served.
+                    let text = std::fs::read_to_string(&file)
+                        .map_err(|e| anyhow::anyhow!("{}: cannot read it: {e}", file.display()))?;
+                    RunConfig::parse(&file.display().to_string(), &text, &[])?;
+                    Some((file.display().to_string(), text))
+                }
+                None => None,
+            };
+            if !host.is_loopback() {
+                eprintln!(
+                    "strata: warning: serving on {host}, not the loopback: other machines that \
+                     reach this address can use the page"
+                );
+            }
+            let settings = strata_app::serve::ServeSettings {
+                host,
+                port,
+                initial,
+                runs: std::path::PathBuf::from("runs"),
+                grace: std::time::Duration::from_secs(5),
+            };
+            strata_app::serve::serve(settings, cancel, |address| {
+                println!("strata serve: {address} (Ctrl-C stops it)");
             })?;
             Ok(false)
         }

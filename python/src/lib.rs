@@ -380,6 +380,7 @@ fn run(
                 memory: memory_budget(),
                 cancel,
                 command: &command,
+                live: None,
             };
             match out {
                 Some(out) => {

@@ -60,6 +60,7 @@ fn a_new_output_is_one_entry_of_the_exports() {
         memory: 1 << 30,
         cancel: &cancel,
         command: &[],
+        live: None,
     };
     let outcome = run::run_in_memory(&config, "fig3a.toml", watch).unwrap();
     let Ended::Lattice { lattice, fronts } = &outcome.ended else {

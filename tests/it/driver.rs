@@ -19,6 +19,7 @@ fn watch<'a>(cancel: &'a Cancel, command: &'a [String]) -> Watch<'a> {
         memory: 1 << 30,
         cancel,
         command,
+        live: None,
     }
 }
 

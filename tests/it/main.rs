@@ -13,6 +13,7 @@ mod fuzzed;
 mod lattice;
 mod plain_continuum;
 mod reliability;
+mod serve;
 mod surface;
 mod sweep;
 mod sweep_examples;

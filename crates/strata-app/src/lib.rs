@@ -13,6 +13,7 @@ pub mod plots;
 pub mod progress;
 pub mod render;
 pub mod run;
+pub mod serve;
 pub mod sweep;
 pub mod theory;
 pub mod validate;

@@ -209,7 +209,8 @@ impl Key {
         }
     }
 
-    fn meaning(self) -> &'static str {
+    /// What the key sets, in words.
+    pub fn meaning(self) -> &'static str {
         match self {
             Key::Int(k) => k.meaning,
             Key::Num(k) => k.meaning,
@@ -219,7 +220,8 @@ impl Key {
         }
     }
 
-    fn accepted(self) -> String {
+    /// What it accepts, in words.
+    pub fn accepted(self) -> String {
         match self {
             Key::Int(k) => k.accepted(),
             Key::Num(k) => k.accepted(),
@@ -234,7 +236,8 @@ impl Key {
         }
     }
 
-    fn default(self) -> String {
+    /// Its default, in words (Markdown: values in backticks).
+    pub fn default(self) -> String {
         fn fallback<T: std::fmt::Display>(f: Fallback<T>) -> String {
             match f {
                 Fallback::Required => "required".to_string(),

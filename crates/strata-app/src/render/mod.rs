@@ -20,7 +20,7 @@ use std::path::Path;
 
 pub use self::deposit::FrameBefore;
 pub use self::gif::GifWriter;
-pub use self::png::write_png;
+pub use self::png::{encode_png, write_png};
 pub use pile::render_pile;
 pub use raster::Raster;
 

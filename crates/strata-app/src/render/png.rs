@@ -11,14 +11,18 @@ use super::{with_path, Image};
 pub fn write_png(path: &Path, image: &Image) -> io::Result<()> {
     image.check(path)?;
     let file = File::create(path).map_err(|e| with_path(path, e))?;
-    let mut encoder = ::png::Encoder::new(BufWriter::new(file), image.width, image.height);
+    encode_png(BufWriter::new(file), image).map_err(|e| with_path(path, e))
+}
+
+/// `image` as an RGB PNG (8-bit, fast compression) into `out`.
+pub fn encode_png(out: impl io::Write, image: &Image) -> io::Result<()> {
+    let mut encoder = ::png::Encoder::new(out, image.width, image.height);
     encoder.set_color(::png::ColorType::Rgb);
     encoder.set_depth(::png::BitDepth::Eight);
     encoder.set_compression(::png::Compression::Fast);
-    let png_error = |e: ::png::EncodingError| with_path(path, e.into());
-    let mut writer = encoder.write_header().map_err(png_error)?;
-    writer.write_image_data(&image.rgb).map_err(png_error)?;
-    writer.finish().map_err(png_error)?;
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(&image.rgb)?;
+    writer.finish()?;
     Ok(())
 }
 

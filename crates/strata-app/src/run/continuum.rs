@@ -19,6 +19,7 @@ use strata_files::table::{self, Profile};
 use super::checkpoint::{Saved, Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
 use super::frames::{self, FrameRecorder, Framed, Frames};
+use super::live::{Live, LiveRecorder};
 use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
@@ -82,6 +83,10 @@ impl Framed for Continuum {
     fn frame_note(&self) -> String {
         format!("t = {:.2}", self.time())
     }
+
+    fn front_now(&self) -> f64 {
+        self.front_position()
+    }
 }
 
 /// `deposit.png`: the deposit of `model` drawn with `options` (its window, if any), in its
@@ -141,6 +146,7 @@ pub(super) fn run(
     progress: Progress,
     start: Start<Continuum>,
     cancel: &Cancel,
+    live: Option<(&dyn Live, &OutputOptions)>,
 ) -> Result<ModelRun> {
     let mut files = Vec::new();
     if session.is_some() {
@@ -236,6 +242,12 @@ pub(super) fn run(
     let mut recorders: Vec<&mut dyn Recorder<Continuum>> = Vec::new();
     if let Some(frames) = frames.as_mut() {
         recorders.push(frames);
+    }
+    let mut live = live.map(|(live, output)| {
+        LiveRecorder::new(live, &model, stop, output, canvas_rows(params, stop) as u64)
+    });
+    if let Some(live) = live.as_mut() {
+        recorders.push(live);
     }
     if let Some(profiles) = profiles.as_mut() {
         recorders.push(profiles);

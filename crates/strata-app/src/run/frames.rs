@@ -26,6 +26,10 @@ pub trait Framed {
 
     /// What a frame of the run now says of it: its step or its time.
     fn frame_note(&self) -> String;
+
+    /// The front of the rolling stream now (the kink): the column from 1 (0 with no
+    /// stream), or `x`.
+    fn front_now(&self) -> f64;
 }
 
 /// The size of the animation's frames `rows` rows high drawn with `options`, and the

@@ -5,13 +5,14 @@ use anyhow::Result;
 use strata_core::analysis::StepFronts;
 use strata_core::lattice::{Lattice, LatticeParams, LatticeStop, StopReason};
 use strata_core::model::Model;
-use strata_files::config::{Every, FrameSchedule, ResolvedStop};
+use strata_files::config::{Every, FrameSchedule, OutputOptions, ResolvedStop};
 use strata_files::npy;
 use strata_files::summary::{self, Grains, LatticeRecord, ModelRecord, PileRecord, Size};
 
 use super::checkpoint::{Session, Start};
 use super::driver::{drive, Checkpoints, Recorder, RunModel, Schedule};
 use super::frames::{self, FrameRecorder, Framed, Frames};
+use super::live::{Live, LiveRecorder};
 use super::{exports, picture_options, write_file, Ended, ModelRun};
 use crate::interrupt::Cancel;
 use crate::progress::Progress;
@@ -68,6 +69,10 @@ impl Framed for Lattice {
     fn frame_note(&self) -> String {
         self.at()
     }
+
+    fn front_now(&self) -> f64 {
+        self.front().map_or(0.0, |i| i as f64 + 1.0)
+    }
 }
 
 /// Runs a lattice from `start` to `stop`: into `session`'s folder where there is one, else
@@ -79,6 +84,7 @@ pub(super) fn run(
     progress: Progress,
     start: Start<Lattice>,
     cancel: &Cancel,
+    live: Option<(&dyn Live, &OutputOptions)>,
 ) -> Result<ModelRun> {
     let mut files = Vec::new();
     if session.is_some() {
@@ -144,6 +150,18 @@ pub(super) fn run(
     let mut recorders: Vec<&mut dyn Recorder<Lattice>> = Vec::new();
     if let Some(frames) = frames.as_mut() {
         recorders.push(frames);
+    }
+    let mut live = live.map(|(live, output)| {
+        LiveRecorder::new(
+            live,
+            &lattice,
+            stop,
+            output,
+            frame_rows(params, stop).into(),
+        )
+    });
+    if let Some(live) = live.as_mut() {
+        recorders.push(live);
     }
     let ran = drive(
         lattice,

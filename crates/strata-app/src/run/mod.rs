@@ -11,6 +11,7 @@ mod driver;
 pub mod exports;
 mod frames;
 mod lattice;
+pub mod live;
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -32,6 +33,7 @@ use crate::output::OutputDir;
 use crate::plots::{Points, Series};
 use crate::progress::Progress;
 use crate::render::{PictureOptions, Reduction};
+use live::Live;
 
 /// A validated request to run one configuration.
 #[derive(Debug)]
@@ -115,6 +117,8 @@ pub struct Watch<'a> {
     pub memory: u64,
     pub cancel: &'a Cancel,
     pub command: &'a [String],
+    /// Who watches it live, if anyone (`strata serve`).
+    pub live: Option<&'a dyn Live>,
 }
 
 /// Runs one configuration and writes its output folder, showing its progress under
@@ -131,6 +135,7 @@ pub fn run(
         memory: memory_budget(),
         cancel,
         command,
+        live: None,
     };
     run_with(settings, watch, None)
 }
@@ -175,6 +180,7 @@ pub fn run_several(
                 memory,
                 cancel,
                 command,
+                live: None,
             };
             run_with(settings, watch, None)
         })
@@ -197,6 +203,7 @@ pub fn resume(
         memory: memory_budget(),
         cancel,
         command,
+        live: None,
     };
     resume_with(dir, overrides, watch)
 }
@@ -278,7 +285,12 @@ pub fn run_watched(settings: &Settings, watch: Watch) -> Result<Finished> {
 pub fn run_in_memory(config: &RunConfig, config_file: &str, watch: Watch) -> Result<Outcome> {
     refuse_beyond_memory(config, config_file, watch.memory)?;
     let start = Instant::now();
-    let model = run_model(config, None, watch.progress, None, watch.cancel)?;
+    let model = run_model(
+        config,
+        None,
+        (watch.progress, watch.cancel, watch.live),
+        None,
+    )?;
     Ok(finished(model, config, config_file, watch.command, start))
 }
 
@@ -295,18 +307,18 @@ fn refuse_beyond_memory(config: &RunConfig, config_file: &str, memory: u64) -> R
 fn run_model(
     config: &RunConfig,
     session: Option<&Session>,
-    progress: Progress,
+    (progress, cancel, live): (Progress, &Cancel, Option<&dyn Live>),
     resumed: Option<saved::Checkpoint>,
-    cancel: &Cancel,
 ) -> Result<ModelRun> {
+    let live = live.map(|live| (live, config.output()));
     match config.model() {
         ModelConfig::Lattice { params, stop } => {
             let start = Start::of(resumed, params)?;
-            lattice::run(session, params, stop, progress, start, cancel)
+            lattice::run(session, params, stop, progress, start, cancel, live)
         }
         ModelConfig::Continuum { params, stop } => {
             let start = Start::of(resumed, params)?;
-            continuum::run(session, params, stop, progress, start, cancel)
+            continuum::run(session, params, stop, progress, start, cancel, live)
         }
     }
 }
@@ -335,13 +347,8 @@ fn run_with(
             position: String::new(),
         },
     };
-    let model = run_model(
-        config,
-        Some(&session),
-        watch.progress,
-        resumed,
-        watch.cancel,
-    )?;
+    let watched = (watch.progress, watch.cancel, watch.live);
+    let model = run_model(config, Some(&session), watched, resumed)?;
     let outcome = finished(model, config, &config_file, watch.command, start);
     write_config(&dir, config)?;
     write_summary(&dir, &outcome.summary)?;

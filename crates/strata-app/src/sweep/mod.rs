@@ -145,6 +145,7 @@ fn run_sweep(
                     memory,
                     cancel,
                     command,
+                    live: None,
                 };
                 let failed = run_point(sweep, &folder, i, file, watch)?;
                 if let Ok(mut progress) = progress.lock() {

@@ -164,6 +164,21 @@ impl RunConfig {
         Self::from_table(file, table, overrides)
     }
 
+    /// The values a run file `text` (read from `file`) states, table by table, as written
+    /// and not resolved: for a form to show. Only its TOML is checked.
+    pub fn stated(file: &str, text: &str) -> Result<serde_json::Value, ConfigError> {
+        let table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ConfigError::Syntax {
+                    file: file.to_string(),
+                    message: syntax_message(&e),
+                })?;
+        serde_json::to_value(table).map_err(|e| ConfigError::File {
+            file: file.to_string(),
+            message: e.to_string(),
+        })
+    }
+
     /// As [`RunConfig::parse`], from the file's table already parsed (a sweep's base, once
     /// for all its points).
     pub fn from_table(
