@@ -72,7 +72,6 @@ try {
   check(inked > 100, "the kink's front is plotted (" + inked + " pixels drawn)");
 
   // Pause holds the run; a step goes one step further.
-  console.log("status before pausing: " + (await page.locator("#status").textContent()));
   await page.click("#pause");
   await page.waitForFunction(() => document.querySelector("#status").textContent === "paused");
   const held = await page.locator("#pile").screenshot();

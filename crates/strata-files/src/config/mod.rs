@@ -133,6 +133,15 @@ pub struct OutputOptions {
     pub window: Option<PictureWindow>,
 }
 
+/// The TOML table of a run file `text` (read from `file`).
+fn toml_table(file: &str, text: &str) -> Result<toml::Table, ConfigError> {
+    text.parse()
+        .map_err(|e: toml::de::Error| ConfigError::Syntax {
+            file: file.to_string(),
+            message: syntax_message(&e),
+        })
+}
+
 impl RunConfig {
     /// Reads, overrides and validates a run file. `overrides` are `key.path=value` strings
     /// (`--set lattice.N1=5`); the value is a TOML value, or a bare word taken as a string.
@@ -155,25 +164,13 @@ impl RunConfig {
 
     /// As [`RunConfig::load`], from the text of a file named `file` in messages.
     pub fn parse(file: &str, text: &str, overrides: &[String]) -> Result<RunConfig, ConfigError> {
-        let table: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ConfigError::Syntax {
-                    file: file.to_string(),
-                    message: syntax_message(&e),
-                })?;
-        Self::from_table(file, table, overrides)
+        Self::from_table(file, toml_table(file, text)?, overrides)
     }
 
     /// The values a run file `text` (read from `file`) states, table by table, as written
     /// and not resolved: for a form to show. Only its TOML is checked.
     pub fn stated(file: &str, text: &str) -> Result<serde_json::Value, ConfigError> {
-        let table: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ConfigError::Syntax {
-                    file: file.to_string(),
-                    message: syntax_message(&e),
-                })?;
-        serde_json::to_value(table).map_err(|e| ConfigError::File {
+        serde_json::to_value(toml_table(file, text)?).map_err(|e| ConfigError::File {
             file: file.to_string(),
             message: e.to_string(),
         })
