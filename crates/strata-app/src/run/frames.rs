@@ -48,15 +48,50 @@ pub fn layout(
     (chrome.size(), Some(chrome))
 }
 
+/// Draws the animation's frames of a model, `rows` high: the model's picture with
+/// `options`, in its frame (with the step or time) where the run annotates its pictures;
+/// the animation and the live view both draw through one.
+pub struct FrameDrawer {
+    options: PictureOptions,
+    rows: u64,
+    /// The frame around each picture; none for bare pictures.
+    chrome: Option<Chrome>,
+    /// What the model kept of the frame before.
+    before: Option<FrameBefore>,
+}
+
+impl FrameDrawer {
+    /// Frames of `model` `rows` high, drawn with `options`, annotated as `output` says.
+    pub fn new(
+        model: &impl Framed,
+        output: &OutputOptions,
+        rows: u64,
+        options: PictureOptions,
+    ) -> Self {
+        let (_, chrome) = layout(model, output, rows, &options);
+        FrameDrawer {
+            options,
+            rows,
+            chrome,
+            before: None,
+        }
+    }
+
+    /// The frame of `model` now.
+    pub fn draw(&mut self, model: &impl Framed) -> Image {
+        let frame = model.frame(self.rows, &self.options, &mut self.before);
+        match &self.chrome {
+            Some(chrome) => chrome.frame(&frame, Some(&model.frame_note())),
+            None => frame,
+        }
+    }
+}
+
 /// Draws a frame of the run at every multiple of `schedule` until the animation is full.
 pub struct FrameRecorder {
     pub frames: Frames,
     pub schedule: Schedule,
-    pub options: PictureOptions,
-    /// The frame around each picture, with its step or time; none for bare pictures.
-    chrome: Option<Chrome>,
-    /// What the model kept of the frame before.
-    before: Option<FrameBefore>,
+    drawer: FrameDrawer,
 }
 
 impl FrameRecorder {
@@ -69,13 +104,11 @@ impl FrameRecorder {
         model: &impl Framed,
         output: &OutputOptions,
     ) -> Self {
-        let (_, chrome) = layout(model, output, frames.state.rows, &options);
+        let drawer = FrameDrawer::new(model, output, frames.state.rows, options);
         FrameRecorder {
             frames,
             schedule,
-            options,
-            chrome,
-            before: None,
+            drawer,
         }
     }
 }
@@ -87,11 +120,7 @@ impl<M: RunModel + Framed> Recorder<M> for FrameRecorder {
 
     fn record(&mut self, model: &M) -> Result<()> {
         self.schedule.pass(model.position());
-        let frame = model.frame(self.frames.state.rows, &self.options, &mut self.before);
-        let frame = match &self.chrome {
-            Some(chrome) => chrome.frame(&frame, Some(&model.frame_note())),
-            None => frame,
-        };
+        let frame = self.drawer.draw(model);
         self.frames.add(frame, || model.at())
     }
 

@@ -75,6 +75,30 @@ impl Framed for Lattice {
     }
 }
 
+/// `pile.png`: the pile of `lattice` drawn with `options` (its window, if any), in its
+/// frame of axes and legend where `output` annotates pictures.
+fn pile_picture(lattice: &Lattice, output: &OutputOptions, options: &PictureOptions) -> Image {
+    let (pile, params) = (lattice.pile(), lattice.params());
+    let drawn = render::render_pile(pile, None, None, options);
+    if !output.annotate {
+        return drawn;
+    }
+    let (c0, c1) = options.window.map_or((0, params.columns), |w| w.columns);
+    let rows = options.window.and_then(|w| w.rows).unwrap_or_else(|| {
+        let top = pile.heights()[c0..c1].iter().max().copied().unwrap_or(0);
+        (0, u64::from(top).max(1))
+    });
+    let annotation = Annotation::lattice(
+        params.species(),
+        (c0, c1),
+        rows,
+        options.stretch,
+        false,
+        params.substrate > 0,
+    );
+    Chrome::new((drawn.width, drawn.height), &annotation).frame(&drawn, None)
+}
+
 /// Runs a lattice from `start` to `stop`: into `session`'s folder where there is one, else
 /// in memory, drawing nothing.
 pub(super) fn run(
@@ -201,23 +225,7 @@ pub(super) fn run(
                 }),
                 ..picture_options(output, output.picture_pixels, Reduction::Dominant)
             };
-            let mut drawn = render::render_pile(pile, None, None, &options);
-            if output.annotate {
-                let (c0, c1) = options.window.map_or((0, params.columns), |w| w.columns);
-                let rows = options.window.and_then(|w| w.rows).unwrap_or_else(|| {
-                    let top = pile.heights()[c0..c1].iter().max().copied().unwrap_or(0);
-                    (0, u64::from(top).max(1))
-                });
-                let annotation = Annotation::lattice(
-                    params.species(),
-                    (c0, c1),
-                    rows,
-                    options.stretch,
-                    false,
-                    params.substrate > 0,
-                );
-                drawn = Chrome::new((drawn.width, drawn.height), &annotation).frame(&drawn, None);
-            }
+            let drawn = pile_picture(lattice, output, &options);
             render::write_png(&dir.file("pile.png"), &drawn)?;
             files.insert(1, "pile.png".to_string());
             picture = Some(Size {

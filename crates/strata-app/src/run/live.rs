@@ -11,9 +11,8 @@ use strata_files::config::OutputOptions;
 
 use super::checkpoint::Saved;
 use super::driver::{Recorder, RunModel};
-use super::frames::{self, Framed};
-use crate::render::annotate::Chrome;
-use crate::render::{FrameBefore, Image, PictureOptions, Reduction};
+use super::frames::{FrameDrawer, Framed};
+use crate::render::{Image, Reduction};
 
 /// What a live watcher is shown of the run.
 pub struct View<'a> {
@@ -44,10 +43,7 @@ pub trait Live: Sync {
 pub struct LiveRecorder<'a, M: Model> {
     live: &'a dyn Live,
     stop: &'a M::Stop,
-    options: PictureOptions,
-    rows: u64,
-    chrome: Option<Chrome>,
-    before: Option<FrameBefore>,
+    drawer: FrameDrawer,
 }
 
 impl<'a, M: RunModel + Framed> LiveRecorder<'a, M> {
@@ -61,14 +57,10 @@ impl<'a, M: RunModel + Framed> LiveRecorder<'a, M> {
         rows: u64,
     ) -> Self {
         let options = super::picture_options(output, output.frame_pixels, Reduction::Mean);
-        let (_, chrome) = frames::layout(model, output, rows, &options);
         LiveRecorder {
             live,
             stop,
-            options,
-            rows,
-            chrome,
-            before: None,
+            drawer: FrameDrawer::new(model, output, rows, options),
         }
     }
 }
@@ -79,20 +71,13 @@ impl<M: RunModel + Framed> Recorder<M> for LiveRecorder<'_, M> {
     }
 
     fn record(&mut self, model: &M) -> Result<()> {
-        let (rows, options, before) = (self.rows, &self.options, &mut self.before);
-        let chrome = &self.chrome;
+        let drawer = &mut self.drawer;
         self.live.show(View {
             at: model.at(),
             position: model.position(),
             last: model.reached(self.stop),
             front: model.front_now(),
-            frame: &mut || {
-                let frame = model.frame(rows, options, before);
-                match chrome {
-                    Some(chrome) => chrome.frame(&frame, Some(&model.frame_note())),
-                    None => frame,
-                }
-            },
+            frame: &mut || drawer.draw(model),
         });
         Ok(())
     }

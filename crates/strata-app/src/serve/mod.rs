@@ -51,8 +51,9 @@ pub struct ServeSettings {
 
 /// The server's state, shared by the threads that answer requests.
 struct Served {
-    /// The `Host` values it answers to.
+    /// The `Host` values it answers to, and its port.
     hosts: Vec<String>,
+    port: u16,
     token: String,
     settings: ServeSettings,
     sessions: Mutex<HashMap<u64, Arc<Session>>>,
@@ -78,6 +79,7 @@ pub fn serve(settings: ServeSettings, cancel: &Cancel, ready: impl FnOnce(&str))
     }
     let served = Arc::new(Served {
         hosts,
+        port,
         token: token(),
         settings,
         sessions: Mutex::new(HashMap::new()),
@@ -173,11 +175,6 @@ fn plain_name(name: &str) -> Result<&str, String> {
 }
 
 impl Served {
-    /// The port it listens on.
-    fn port(&self) -> Option<u16> {
-        self.hosts[0].rsplit(':').next()?.parse().ok()
-    }
-
     fn sessions(&self) -> std::sync::MutexGuard<'_, HashMap<u64, Arc<Session>>> {
         self.sessions.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -303,7 +300,7 @@ impl Served {
         let any_address = self.settings.host.is_unspecified()
             && host
                 .parse::<SocketAddr>()
-                .is_ok_and(|a| Some(a.port()) == self.port());
+                .is_ok_and(|a| a.port() == self.port);
         if !self.hosts.contains(&host) && !any_address {
             return Err(Answer::refused(
                 403,

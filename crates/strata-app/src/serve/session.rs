@@ -174,10 +174,10 @@ impl Session {
         }
         control.paced_from = (Instant::now(), f64::NAN);
         self.control_changed.notify_all();
+        let paused = control.paused;
         drop(control);
         let mut shown = lock(&self.shown);
         if let Some(state @ (State::Running | State::Paused)) = shown.state {
-            let paused = lock(&self.control).paused;
             let now = if paused {
                 State::Paused
             } else {
